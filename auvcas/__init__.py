@@ -1,0 +1,27 @@
+"""auvcas: robust depth control of autonomous underwater vehicles in the diving plane.
+
+A CasADi model of the paper's diving-plane dynamics (Eqs. 2-5) with the surge speed as
+a symbolic parameter, exact linearisation (Eq. 12), H-infinity state-feedback gains from
+LMIs (Theorems 2-4) with certificates re-checked outside the solver, and closed-loop
+simulation through CasADi integrators and generated C.
+"""
+
+from __future__ import annotations
+
+from auvcas.errors import AuvcasError, CodegenError, SimulationError, SynthesisError
+from auvcas.model import STATE_LABELS, DivingPlaneModel, LinearPlant
+from auvcas.vehicle import Vehicle, paper_vehicle
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "STATE_LABELS",
+    "AuvcasError",
+    "CodegenError",
+    "DivingPlaneModel",
+    "LinearPlant",
+    "SimulationError",
+    "SynthesisError",
+    "Vehicle",
+    "paper_vehicle",
+]

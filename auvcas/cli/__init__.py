@@ -1,0 +1,69 @@
+"""Command-line front of auvcas: ``auvcas <command> ...``.
+
+Each sub-command lives in its own small module with ``register(subparsers)`` and
+``run(args) -> int``; this module only wires them and maps errors to exit codes:
+bad arguments or values -> exit 2 with a one-line message; domain failures
+(:class:`auvcas.errors.AuvcasError`, e.g. an infeasible LMI) -> exit 1 with
+``error: ...``; never a traceback.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+from collections.abc import Sequence
+
+from auvcas.cli._common import ArgumentParser
+
+#: Sub-command modules, in the order ``--help`` lists them.
+COMMANDS: tuple[str, ...] = (
+    "linearize",
+)
+
+
+def build_parser() -> ArgumentParser:
+    """Build the top-level parser with every available sub-command."""
+    from auvcas import __version__
+
+    parser = ArgumentParser(
+        prog="auvcas",
+        description=(
+            "auvcas: robust H-infinity depth control of an AUV in the diving plane "
+            "(backstepping guidance + LMI state feedback), reproduced from the paper."
+        ),
+    )
+    parser.add_argument("--version", action="version", version=f"auvcas {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="<command>", parser_class=ArgumentParser)
+    for name in COMMANDS:
+        importlib.import_module(f"auvcas.cli.{name}").register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``auvcas`` console script; returns the exit status."""
+    from auvcas.errors import AuvcasError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "func", None) is None:
+        parser.print_help()
+        return 2
+    prog = f"auvcas {args.command}"
+    try:
+        return int(args.func(args) or 0)
+    except AuvcasError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    except ValueError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

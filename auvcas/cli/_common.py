@@ -1,0 +1,60 @@
+"""Shared pieces of the command-line front: argument types, error mapping, output."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from auvcas import _io
+from auvcas._validate import finite_float, finite_vector, positive_float
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """An ``argparse.ArgumentParser`` whose errors are one line on stderr and exit 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def positive(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    try:
+        return positive_float("value", text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).replace("value ", "", 1)) from None
+
+
+def finite(text: str) -> float:
+    """argparse type: a finite number."""
+    try:
+        return finite_float("value", text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).replace("value ", "", 1)) from None
+
+
+def vector3(text: str) -> tuple[float, float, float]:
+    """argparse type: three finite comma-separated numbers, e.g. ``0,0,0.1``."""
+    parts = [p.strip() for p in text.split(",")]
+    try:
+        vals = [float(p) for p in parts]
+        arr = finite_vector("value", vals, 3)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected three finite comma-separated numbers, got {text!r}"
+        ) from None
+    return (float(arr[0]), float(arr[1]), float(arr[2]))
+
+
+def print_json(obj: Any) -> None:
+    """Print one strict JSON object on stdout."""
+    sys.stdout.write(_io.dumps(obj) + "\n")
+
+
+def format_matrix(name: str, M: Any, fmt: str = "{:10.4f}") -> str:
+    """Human-readable matrix block: ``name =`` then one indented row per line."""
+    import numpy as np
+
+    M = np.atleast_2d(np.asarray(M, dtype=float))
+    rows = ["  [" + " ".join(fmt.format(v) for v in row) + " ]" for row in M]
+    return f"{name} =\n" + "\n".join(rows)

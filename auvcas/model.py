@@ -1,0 +1,217 @@
+"""CasADi model of the diving plane (paper Eqs. 2-5) and its linearisation (Eq. 12).
+
+:class:`DivingPlaneModel` builds, once, an immutable bundle of named ``casadi.Function``
+objects: the full dynamics ``x' = F(x, U) + G(U) delta`` with the surge speed ``U`` a
+symbolic parameter, the drift, and the Jacobians of the (w, q, theta) dynamics.
+:meth:`DivingPlaneModel.linearize` evaluates them numerically into a :class:`LinearPlant`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import casadi as ca
+import numpy as np
+
+from auvcas._validate import finite_vector, positive_float
+from auvcas.vehicle import Vehicle
+
+__all__ = ["STATE_LABELS", "DivingPlaneModel", "LinearPlant", "LinearizationMethod"]
+
+LinearizationMethod = Literal["jacobian", "paper"]
+
+#: State labels with units, in state order (w, q, theta, z).
+STATE_LABELS: tuple[str, ...] = ("w [m/s]", "q [rad/s]", "theta [rad]", "z [m]")
+
+
+@dataclass(frozen=True)
+class LinearPlant:
+    """Linear design plant ``x' = A x + B u``, ``y = C x`` of the (w, q, theta) dynamics (Eq. 12).
+
+    Attributes
+    ----------
+    A : numpy.ndarray, shape (3, 3)
+        State matrix [1/s and mixed units].
+    B : numpy.ndarray, shape (3, 1)
+        Input matrix (stern-plane angle [rad] to accelerations).
+    C : numpy.ndarray, shape (1, 3)
+        Output matrix, pitch ``(0 0 1)``.
+    surge : float
+        Surge speed U [m/s] of the linearisation.
+    point : tuple of float
+        Operating point ``(w0 [m/s], q0 [rad/s], theta0 [rad])``.
+    method : {"jacobian", "paper"}
+        How A and B were obtained (SPEC section 2).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    surge: float
+    point: tuple[float, float, float]
+    method: str
+    labels: tuple[str, ...] = field(default=STATE_LABELS[:3])
+
+    def __post_init__(self) -> None:
+        for name, shape in (("A", (3, 3)), ("B", (3, 1)), ("C", (1, 3))):
+            arr = np.array(getattr(self, name), dtype=float)
+            if arr.shape != shape:
+                raise ValueError(f"LinearPlant.{name} must have shape {shape}, got {arr.shape}")
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"LinearPlant.{name} must be finite")
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    @property
+    def B_pinv(self) -> np.ndarray:
+        """Moore-Penrose pseudo-inverse of B, shape (1, 3) (paper Remark 5)."""
+        return np.linalg.pinv(self.B)
+
+    def to_statespace(self):
+        """Return the plant as a ``control.StateSpace`` (requires python-control).
+
+        Returns
+        -------
+        control.StateSpace
+            ``(A, B, C, 0)`` with input ``delta`` [rad] and output ``theta`` [rad].
+        """
+        try:
+            import control
+        except ImportError as exc:  # pragma: no cover - control is a dependency
+            raise ImportError("to_statespace() needs python-control: pip install control") from exc
+        return control.ss(
+            self.A, self.B, self.C, np.zeros((1, 1)),
+            inputs=["delta"], outputs=["theta"], states=["w", "q", "theta"],
+        )
+
+
+class DivingPlaneModel:
+    """Nonlinear diving-plane model of paper Eqs. 2-5 as CasADi Functions, U symbolic.
+
+    State ``x = (w, q, theta, z)`` (heave velocity [m/s], pitch rate [rad/s], pitch [rad],
+    depth [m, positive down]); input ``delta`` (stern-plane angle [rad]); parameter ``U``
+    (surge speed [m/s]).  All Functions are built once in the constructor.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        Physical parameters.
+
+    Attributes
+    ----------
+    dynamics : casadi.Function
+        ``dynamics(x[4], delta, U) -> xdot[4]``, Eqs. 2-5 (no saturation: the model knows
+        nothing of actuators' limits; controllers apply them).
+    drift : casadi.Function
+        ``drift(x3[3], U) -> F[3]``: the (w, q, theta) dynamics at ``delta = 0``.
+    input_matrix : casadi.Function
+        ``input_matrix(U) -> G[3]``: the (w, q, theta) dynamics are affine in delta,
+        ``x3' = F(x3, U) + G(U) delta``.
+    jacobians : casadi.Function
+        ``jacobians(x3[3], delta, U) -> (A[3x3], B[3x1])``, exact symbolic Jacobians.
+    quasi_linear : casadi.Function
+        ``quasi_linear(U) -> (A[3x3], B[3x1])``, the paper's Eq. 12 matrices.
+
+    Examples
+    --------
+    >>> import auvcas
+    >>> model = auvcas.DivingPlaneModel(auvcas.paper_vehicle())
+    >>> plant = model.linearize(surge=2.0, method="paper")
+    >>> round(float(plant.A[0, 0]), 4)
+    -0.8761
+    """
+
+    def __init__(self, vehicle: Vehicle) -> None:
+        if not isinstance(vehicle, Vehicle):
+            raise ValueError(f"vehicle must be an auvcas.Vehicle, got {type(vehicle).__name__}")
+        self.vehicle = vehicle
+        v = vehicle
+        x = ca.SX.sym("x", 4)
+        delta = ca.SX.sym("delta")
+        U = ca.SX.sym("U")
+        w, q, theta = x[0], x[1], x[2]
+        mh, ip = v.heave_mass, v.pitch_inertia
+        w_dot = (
+            (v.weight - v.buoyancy) * ca.cos(theta)
+            + v.Z_w * U * w
+            + (v.mass + v.Z_q) * U * q
+            + v.Z_ds * U**2 * delta
+        ) / mh  # Eq. 2
+        q_dot = (
+            v.z_B * v.buoyancy * ca.sin(theta) + v.M_w * U * w + v.M_q * U * q + v.M_ds * U**2 * delta
+        ) / ip  # Eq. 4
+        theta_dot = q  # Eq. 5
+        z_dot = -U * ca.sin(theta) + w * ca.cos(theta)  # Eq. 3
+        xdot = ca.vertcat(w_dot, q_dot, theta_dot, z_dot)
+        self.dynamics = ca.Function(
+            "dynamics", [x, delta, U], [xdot], ["x", "delta", "U"], ["xdot"]
+        )
+
+        x3 = ca.SX.sym("x3", 3)
+        f3 = self.dynamics(ca.vertcat(x3, 0), delta, U)[:3]
+        drift = ca.substitute(f3, delta, 0)
+        self.drift = ca.Function("drift", [x3, U], [drift], ["x3", "U"], ["F"])
+        G = ca.jacobian(f3, delta)
+        self.input_matrix = ca.Function("input_matrix", [U], [ca.substitute(G, delta, 0)],
+                                        ["U"], ["G"])
+        self.jacobians = ca.Function(
+            "jacobians", [x3, delta, U], [ca.jacobian(f3, x3), ca.jacobian(f3, delta)],
+            ["x3", "delta", "U"], ["A", "B"],
+        )
+        # Eq. 12: quasi-linear form, gravity/buoyancy kept as coefficients (SPEC section 2).
+        A_paper = ca.vertcat(
+            ca.horzcat(v.Z_w * U / mh, (v.mass + v.Z_q) * U / mh, (v.weight - v.buoyancy) / mh),
+            ca.horzcat(v.M_w * U / ip, v.M_q * U / ip, v.z_B * v.buoyancy / ip),
+            ca.horzcat(0, 1, 0),
+        )
+        B_paper = ca.vertcat(v.Z_ds * U**2 / mh, v.M_ds * U**2 / ip, 0)
+        self.quasi_linear = ca.Function("quasi_linear", [U], [A_paper, B_paper], ["U"], ["A", "B"])
+
+    def linearize(
+        self,
+        surge: float = 2.0,
+        point: tuple[float, float, float] | np.ndarray = (0.0, 0.0, 0.0),
+        method: LinearizationMethod = "jacobian",
+    ) -> LinearPlant:
+        """Linearise the (w, q, theta) dynamics at a surge speed and operating point.
+
+        Parameters
+        ----------
+        surge : float
+            Surge speed U [m/s], finite and > 0.
+        point : sequence of 3 floats
+            Operating point ``(w0 [m/s], q0 [rad/s], theta0 [rad])`` (input delta0 = 0; the
+            dynamics are affine in delta so B does not depend on it).
+        method : {"jacobian", "paper"}
+            ``"jacobian"``: exact CasADi Jacobians at the point.  ``"paper"``: the
+            quasi-linear matrices of Eq. 12 (independent of the point).  At theta0 = 0 the
+            two differ only in A13 (SPEC section 2).
+
+        Returns
+        -------
+        LinearPlant
+            A, B, C = (0 0 1) and the inputs that produced them.
+
+        Raises
+        ------
+        ValueError
+            If ``surge`` is not finite and > 0, ``point`` is not three finite numbers, or
+            ``method`` is unknown.
+        """
+        U = positive_float("surge", surge)
+        p = finite_vector("point", point, 3)
+        if method == "jacobian":
+            A, B = self.jacobians(p, 0.0, U)
+        elif method == "paper":
+            A, B = self.quasi_linear(U)
+        else:
+            raise ValueError(f"method must be 'jacobian' or 'paper', got {method!r}")
+        return LinearPlant(
+            A=np.array(A, dtype=float),
+            B=np.array(B, dtype=float).reshape(3, 1),
+            C=np.array([[0.0, 0.0, 1.0]]),
+            surge=U,
+            point=(float(p[0]), float(p[1]), float(p[2])),
+            method=method,
+        )
