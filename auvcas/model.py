@@ -81,8 +81,13 @@ class LinearPlant:
         except ImportError as exc:  # pragma: no cover - control is a dependency
             raise ImportError("to_statespace() needs python-control: pip install control") from exc
         return control.ss(
-            self.A, self.B, self.C, np.zeros((1, 1)),
-            inputs=["delta"], outputs=["theta"], states=["w", "q", "theta"],
+            self.A,
+            self.B,
+            self.C,
+            np.zeros((1, 1)),
+            inputs=["delta"],
+            outputs=["theta"],
+            states=["w", "q", "theta"],
         )
 
 
@@ -139,7 +144,10 @@ class DivingPlaneModel:
             + v.Z_ds * U**2 * delta
         ) / mh  # Eq. 2
         q_dot = (
-            v.z_B * v.buoyancy * ca.sin(theta) + v.M_w * U * w + v.M_q * U * q + v.M_ds * U**2 * delta
+            v.z_B * v.buoyancy * ca.sin(theta)
+            + v.M_w * U * w
+            + v.M_q * U * q
+            + v.M_ds * U**2 * delta
         ) / ip  # Eq. 4
         theta_dot = q  # Eq. 5
         z_dot = -U * ca.sin(theta) + w * ca.cos(theta)  # Eq. 3
@@ -153,11 +161,15 @@ class DivingPlaneModel:
         drift = ca.substitute(f3, delta, 0)
         self.drift = ca.Function("drift", [x3, U], [drift], ["x3", "U"], ["F"])
         G = ca.jacobian(f3, delta)
-        self.input_matrix = ca.Function("input_matrix", [U], [ca.substitute(G, delta, 0)],
-                                        ["U"], ["G"])
+        self.input_matrix = ca.Function(
+            "input_matrix", [U], [ca.substitute(G, delta, 0)], ["U"], ["G"]
+        )
         self.jacobians = ca.Function(
-            "jacobians", [x3, delta, U], [ca.jacobian(f3, x3), ca.jacobian(f3, delta)],
-            ["x3", "delta", "U"], ["A", "B"],
+            "jacobians",
+            [x3, delta, U],
+            [ca.jacobian(f3, x3), ca.jacobian(f3, delta)],
+            ["x3", "delta", "U"],
+            ["A", "B"],
         )
         # Eq. 12: quasi-linear form, gravity/buoyancy kept as coefficients (SPEC section 2).
         A_paper = ca.vertcat(

@@ -116,7 +116,9 @@ def test_dynamics_function_is_named_and_depth_kinematics(model):
 def test_drift_plus_input_reconstructs_dynamics(model):
     x3 = np.array([0.1, -0.2, 0.4])
     full = np.array(model.dynamics(np.r_[x3, 0.0], 0.17, 2.2)).ravel()[:3]
-    split = np.array(model.drift(x3, 2.2)).ravel() + 0.17 * np.array(model.input_matrix(2.2)).ravel()
+    split = (
+        np.array(model.drift(x3, 2.2)).ravel() + 0.17 * np.array(model.input_matrix(2.2)).ravel()
+    )
     np.testing.assert_allclose(full, split, rtol=1e-14, atol=1e-15)
 
 

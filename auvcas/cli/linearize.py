@@ -20,12 +20,22 @@ def register(sub: argparse._SubParsersAction) -> None:
             "uses the quasi-linear matrices of Eq. 12 (at U = 2 they equal the printed A, B)."
         ),
     )
-    p.add_argument("--surge", type=positive, required=True, metavar="U",
-                   help="surge speed U [m/s], > 0")
-    p.add_argument("--point", type=vector3, default=(0.0, 0.0, 0.0), metavar="w,q,theta",
-                   help="operating point w0 [m/s], q0 [rad/s], theta0 [rad] (default 0,0,0)")
-    p.add_argument("--method", choices=("jacobian", "paper"), default="jacobian",
-                   help="linearisation method (default jacobian)")
+    p.add_argument(
+        "--surge", type=positive, required=True, metavar="U", help="surge speed U [m/s], > 0"
+    )
+    p.add_argument(
+        "--point",
+        type=vector3,
+        default=(0.0, 0.0, 0.0),
+        metavar="w,q,theta",
+        help="operating point w0 [m/s], q0 [rad/s], theta0 [rad] (default 0,0,0)",
+    )
+    p.add_argument(
+        "--method",
+        choices=("jacobian", "paper"),
+        default="jacobian",
+        help="linearisation method (default jacobian)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.set_defaults(func=run)
 
@@ -39,11 +49,21 @@ def run(args: argparse.Namespace) -> int:
         surge=args.surge, point=args.point, method=args.method
     )
     if args.json:
-        print_json({"A": plant.A, "B": plant.B, "C": plant.C, "surge": plant.surge,
-                    "point": list(plant.point), "method": plant.method})
+        print_json(
+            {
+                "A": plant.A,
+                "B": plant.B,
+                "C": plant.C,
+                "surge": plant.surge,
+                "point": list(plant.point),
+                "method": plant.method,
+            }
+        )
         return 0
-    print(f"surge U = {plant.surge:g} m/s, point (w, q, theta) = {plant.point}, "
-          f"method = {plant.method}")
+    print(
+        f"surge U = {plant.surge:g} m/s, point (w, q, theta) = {plant.point}, "
+        f"method = {plant.method}"
+    )
     print("state x = (w [m/s], q [rad/s], theta [rad]); input delta [rad]; output theta [rad]")
     print(format_matrix("A", plant.A))
     print(format_matrix("B", plant.B))
