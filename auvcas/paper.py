@@ -33,7 +33,7 @@ def paper_plant_matrices() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def paper_gain(scenario: str) -> np.ndarray:
-    """Printed gain K (shape (3,)) of a scenario: ``"nominal"``, ``"perturbed"``, ``"uncertain"``."""
+    """Printed gain K, shape (3,), of ``"nominal"``, ``"perturbed"`` or ``"uncertain"``."""
     cases = load_paper_values()["lmi_results"]
     if scenario not in cases:
         raise ValueError(f"scenario must be one of {sorted(cases)}, got {scenario!r}")
