@@ -13,7 +13,7 @@ import casadi as ca
 
 from auvcas._validate import positive_float
 
-__all__ = ["Guidance"]
+__all__ = ["Guidance", "theta_d_expr"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -37,16 +37,31 @@ class Guidance:
         positive_float("theta_I", self.theta_I)
         positive_float("K_z", self.K_z)
 
-    def depth_term(self, z: Any, z_ref: Any) -> Any:
-        """``theta_I tanh(K_z (z - z_D))`` [rad]: the part of theta_D driven by depth error."""
-        return self.theta_I * ca.tanh(self.K_z * (z - z_ref))
-
-    @staticmethod
-    def flow_angle(w: Any, U: Any) -> Any:
-        """``sigma_I = atan(w / U)`` [rad]: the angle of attack term of Eq. 15."""
-        return ca.atan(w / U)
-
     def theta_d(self, z: Any, z_ref: Any, w: Any, U: Any) -> Any:
         """Desired pitch theta_D [rad] (Eq. 15) at depth ``z`` [m], reference ``z_ref`` [m],
         heave velocity ``w`` [m/s] and surge speed ``U`` [m/s]."""
-        return self.depth_term(z, z_ref) + self.flow_angle(w, U)
+        return theta_d_expr(z, z_ref, w, U, self.theta_I, self.K_z)
+
+
+def depth_term(z: Any, z_ref: Any, theta_I: Any, K_z: Any) -> Any:
+    """``theta_I tanh(K_z (z - z_D))`` [rad]: the part of theta_D driven by depth error."""
+    return theta_I * ca.tanh(K_z * (z - z_ref))
+
+
+def flow_angle(w: Any, U: Any) -> Any:
+    """``sigma_I = atan(w / U)`` [rad]: the angle-of-attack term of Eq. 15."""
+    return ca.atan(w / U)
+
+
+def theta_d_expr(z: Any, z_ref: Any, w: Any, U: Any, theta_I: Any, K_z: Any) -> Any:
+    """Eq. 15 with every quantity possibly symbolic (CasADi SX/MX) or numeric.
+
+    Parameters
+    ----------
+    z, z_ref : depth and reference depth [m, positive down].
+    w : heave velocity [m/s].
+    U : surge speed [m/s].
+    theta_I : maximum approach angle [rad].
+    K_z : backstepping gain [1/m].
+    """
+    return depth_term(z, z_ref, theta_I, K_z) + flow_angle(w, U)
