@@ -1,0 +1,94 @@
+"""``auvcas reproduce``: the paper's study -- Table 2, figures, report -- into one folder."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from auvcas.cli._common import positive, print_json
+
+HELP = "reproduce the paper's study: all scenarios x {H-inf, FOFTSMC}, Table 2, figures, report"
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``reproduce`` sub-command to ``sub``."""
+    p = sub.add_parser(
+        "reproduce",
+        help=HELP,
+        description=(
+            "Run the three scenarios (nominal, perturbed, uncertain) with the H-infinity "
+            "controller -- once with the paper's printed gains, once with gains synthesised "
+            "and certified here -- and with the FOFTSMC comparison controller. Writes "
+            "table2.csv, table2.md, report.md (paper vs ours, and the inconsistencies found in "
+            "the paper's printed LMI results), results.json and PNG figures into DIR. Progress "
+            "lines go to stderr."
+        ),
+    )
+    p.add_argument(
+        "--out",
+        default="auvcas-out",
+        metavar="DIR",
+        help="output folder, created if needed (default auvcas-out)",
+    )
+    p.add_argument(
+        "--backend",
+        choices=("c", "rk4", "cvodes"),
+        default="c",
+        help="simulation backend (default c: generated, compiled C)",
+    )
+    p.add_argument(
+        "--dt", type=positive, default=0.01, metavar="S", help="integration step [s] (default 0.01)"
+    )
+    p.add_argument(
+        "--approach-angle",
+        type=positive,
+        default=0.1,
+        metavar="RAD",
+        help="guidance maximum approach angle theta_I [rad] (default 0.1)",
+    )
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object (the Table 2 rows and file names) on stdout",
+    )
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``auvcas reproduce``."""
+    from pathlib import Path
+
+    from auvcas.reproduce import (
+        ReproduceOptions,
+        prepare_output_dir,
+        run_reproduction,
+        table_rows,
+        write_outputs,
+    )
+
+    out = prepare_output_dir(Path(args.out))
+    t0 = time.perf_counter()
+
+    def say(msg: str) -> None:
+        print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)
+
+    rep = run_reproduction(
+        ReproduceOptions(backend=args.backend, dt=args.dt, theta_I=args.approach_angle),
+        progress=say,
+    )
+    files = write_outputs(rep, out)
+    say(f"wrote {len(files)} files into {out}/")
+    if args.json:
+        print_json(
+            {
+                "out": str(out),
+                "files": [f.name for f in files],
+                "table2": table_rows(rep),
+                "seconds": time.perf_counter() - t0,
+            }
+        )
+    else:
+        print((out / "table2.md").read_text(encoding="utf-8"))
+        print(f"report: {out / 'report.md'}")
+    return 0

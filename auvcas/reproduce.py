@@ -1,0 +1,549 @@
+"""The paper's study end to end (``auvcas reproduce``): Table 2, figures and a report.
+
+Runs the three scenarios x {H-infinity, FOFTSMC}; the H-infinity runs both with the
+paper's printed gains and with gains synthesised here (Theorems 3-4, certified).  Writes
+``table2.csv``, ``table2.md``, ``report.md``, ``results.json`` and PNG figures into one
+folder, every file atomically, and says with numbers where our results and the paper's
+disagree (SPEC section 6).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from auvcas import _io
+from auvcas.errors import SimulationError
+
+__all__ = [
+    "SCENARIOS",
+    "ReproduceOptions",
+    "Reproduction",
+    "RunRecord",
+    "prepare_output_dir",
+    "run_reproduction",
+    "write_outputs",
+]
+
+SCENARIOS: tuple[str, ...] = ("nominal", "perturbed", "uncertain")
+
+#: A run is reported as unbounded (and given no metrics) when it leaves this envelope.
+MAX_PITCH_RAD = np.pi / 2
+MAX_DEPTH_ERROR_M = 50.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReproduceOptions:
+    """Options of a reproduction run.
+
+    Parameters
+    ----------
+    backend : {"c", "rk4", "cvodes"}
+        Simulation backend (default the generated-C one).
+    dt : float
+        Integration / sampling step [s].
+    theta_I : float
+        Guidance maximum approach angle [rad] (SPEC section 3 default 0.1).
+    dpi : int
+        Resolution of the PNG figures.
+    """
+
+    backend: str = "c"
+    dt: float = 0.01
+    theta_I: float = 0.1
+    dpi: int = 110
+
+
+@dataclass
+class RunRecord:
+    """One closed-loop mission of the study."""
+
+    scenario: str
+    controller: str  # "hinf" or "foftsmc"
+    gain_source: str  # "paper", "paper, sign flipped", "ours" or "-" (FOFTSMC)
+    gain: list[float] | None
+    status: str  # "ok", "unbounded" or "diverged"
+    message: str = ""
+    metrics: Any = None  # MissionMetrics when status == "ok"
+    result: Any = None  # SimulationResult (None when diverged)
+    seconds: float = 0.0
+
+    @property
+    def label(self) -> str:
+        """Legend label, e.g. ``"H-inf (ours)"``."""
+        if self.controller == "foftsmc":
+            return "FOFTSMC"
+        return f"H-inf ({self.gain_source})"
+
+
+@dataclass
+class Reproduction:
+    """Everything a reproduction computed (see :func:`run_reproduction`)."""
+
+    options: ReproduceOptions
+    plant: Any
+    designs: dict[str, Any]
+    audit: Any
+    runs: list[RunRecord]
+    paper_table: list[dict[str, Any]]
+    versions: dict[str, str]
+    stern_limit: float
+    seconds: float = 0.0
+    files: list[str] = field(default_factory=list)
+
+
+def _versions() -> dict[str, str]:
+    import importlib.metadata as md
+
+    out = {"python": platform.python_version(), "platform": platform.platform()}
+    for pkg in ("auvcas", "casadi", "cvxpy", "clarabel", "numpy", "scipy", "matplotlib", "control"):
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def _classify(result: Any) -> tuple[str, str]:
+    """``("ok", "")`` or ``("unbounded", why)`` by the envelope of this module's constants."""
+    theta = np.abs(result.x[:, 2])
+    err = np.abs(result.x[:, 3] - result.z_ref)
+    if theta.max() > MAX_PITCH_RAD:
+        k = int(np.argmax(theta > MAX_PITCH_RAD))
+        return "unbounded", f"|theta| exceeds 90 deg at t = {result.t[k]:.2f} s"
+    if err.max() > MAX_DEPTH_ERROR_M:
+        k = int(np.argmax(err > MAX_DEPTH_ERROR_M))
+        return (
+            "unbounded",
+            f"depth error exceeds {MAX_DEPTH_ERROR_M:g} m at t = {result.t[k]:.2f} s",
+        )
+    return "ok", ""
+
+
+def run_reproduction(
+    options: ReproduceOptions | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> Reproduction:
+    """Run the study (no files written; see :func:`write_outputs`).
+
+    Parameters
+    ----------
+    options : ReproduceOptions, optional
+        Backend, step and guidance options.
+    progress : callable, optional
+        Called with one line of text per finished stage (the CLI prints them).
+
+    Returns
+    -------
+    Reproduction
+    """
+    from auvcas import lmi
+    from auvcas.controllers import HinfController
+    from auvcas.foftsmc import FOFTSMC
+    from auvcas.guidance import Guidance
+    from auvcas.metrics import mission_metrics
+    from auvcas.paper import load_paper_values, paper_gain
+    from auvcas.paper_audit import audit_paper_results
+    from auvcas.scenarios import scenario
+    from auvcas.simulate import simulate
+
+    opts = options or ReproduceOptions()
+    say = progress or (lambda _msg: None)
+    t_start = time.perf_counter()
+    paper = load_paper_values()
+
+    audit = audit_paper_results()
+    say("checked the paper's printed LMI results")
+
+    scenarios = {
+        name: replace(scenario(name), guidance=Guidance(theta_I=opts.theta_I)) for name in SCENARIOS
+    }
+    plant = scenarios["nominal"].design_plant_or_default()
+    designs = {}
+    for name in SCENARIOS:
+        t0 = time.perf_counter()
+        designs[name] = lmi.design(name, scenarios[name].design_plant_or_default())
+        say(
+            f"designed {name:9s} gain K = {np.round(designs[name].K.ravel(), 4).tolist()} "
+            f"(alpha = {designs[name].alpha:.4g}, {time.perf_counter() - t0:.2f} s)"
+        )
+
+    plan: list[tuple[str, str, str, Any]] = []
+    for name in SCENARIOS:
+        k_paper = paper_gain(name)
+        plan.append((name, "hinf", "paper", k_paper))
+        if name == "nominal":
+            plan.append((name, "hinf", "paper, sign flipped", -k_paper))
+        plan.append((name, "hinf", "ours", np.asarray(designs[name].K).ravel()))
+        plan.append((name, "foftsmc", "-", None))
+
+    runs: list[RunRecord] = []
+    for i, (name, ctrl_name, source, gain) in enumerate(plan, start=1):
+        sc = scenarios[name]
+        controller = HinfController(gain) if ctrl_name == "hinf" else FOFTSMC()
+        t0 = time.perf_counter()
+        rec = RunRecord(
+            scenario=name,
+            controller=ctrl_name,
+            gain_source=source,
+            gain=None if gain is None else [float(g) for g in gain],
+            status="ok",
+        )
+        try:
+            res = simulate(sc, controller=controller, backend=opts.backend, dt=opts.dt)
+        except SimulationError as exc:
+            rec.status, rec.message = "diverged", str(exc)
+        else:
+            rec.result = res
+            rec.status, rec.message = _classify(res)
+            if rec.status == "ok":
+                rec.metrics = mission_metrics(res)
+        rec.seconds = time.perf_counter() - t0
+        runs.append(rec)
+        say(
+            f"[{i}/{len(plan)}] {name:9s} {rec.label:28s} {rec.status:9s} {rec.seconds:6.2f} s"
+            + (f"  ({rec.message})" if rec.message else "")
+        )
+
+    return Reproduction(
+        options=opts,
+        plant=plant,
+        designs=designs,
+        audit=audit,
+        runs=runs,
+        paper_table=paper["table2"],
+        versions=_versions(),
+        stern_limit=scenarios["nominal"].vehicle.stern_limit,
+        seconds=time.perf_counter() - t_start,
+    )
+
+
+# ----------------------------------------------------------------------------- tables
+
+
+TABLE_COLUMNS: tuple[str, ...] = (
+    "scenario",
+    "controller",
+    "gain_source",
+    "status",
+    "settling_time_s",
+    "paper_settling_time_s",
+    "overshoot_pct",
+    "paper_overshoot_pct",
+    "sse_pct",
+    "paper_sse_pct",
+    "iae",
+    "energy",
+    "total_variation",
+)
+
+
+def table_rows(rep: Reproduction) -> list[dict[str, Any]]:
+    """Table 2 rows: ours (worst step, SPEC section 8) beside the paper's printed values."""
+    paper = {(r["scenario"], r["controller"]): r for r in rep.paper_table}
+    rows = []
+    for run in rep.runs:
+        p = paper.get((run.scenario, run.controller), {})
+        m = run.metrics
+        rows.append(
+            {
+                "scenario": run.scenario,
+                "controller": run.controller,
+                "gain_source": run.gain_source,
+                "status": run.status,
+                "settling_time_s": None if m is None else m.worst_settling_time_s,
+                "paper_settling_time_s": p.get("settling_time_s"),
+                "overshoot_pct": None if m is None else m.worst_overshoot_pct,
+                "paper_overshoot_pct": p.get("overshoot_pct"),
+                "sse_pct": None if m is None else m.worst_sse_pct,
+                "paper_sse_pct": p.get("sse_pct"),
+                "iae": None if m is None else m.iae,
+                "energy": None if m is None else m.energy,
+                "total_variation": None if m is None else m.total_variation,
+            }
+        )
+    return rows
+
+
+def _fmt(value: Any, digits: int = 3) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.{digits}g}" if abs(value) >= 1e-3 or value == 0 else f"{value:.2e}"
+    return str(value)
+
+
+def table_csv(rows: list[dict[str, Any]]) -> str:
+    """CSV text of :func:`table_rows` (empty cells for missing values)."""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(TABLE_COLUMNS), lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: ("" if row[k] is None else row[k]) for k in TABLE_COLUMNS})
+    return buf.getvalue()
+
+
+def table_markdown(rows: list[dict[str, Any]]) -> str:
+    """Markdown table of :func:`table_rows`, ours / paper side by side."""
+    head = (
+        "| scenario | controller | gain | status | settling [s] ours / paper "
+        "| overshoot [%] ours / paper | SSE [%] ours / paper | IAE [m s] | energy [rad² s] "
+        "| TV(δ) [rad] |"
+    )
+    lines = [head, "|" + "---|" * 10]
+    for r in rows:
+        lines.append(
+            f"| {r['scenario']} | {r['controller']} | {r['gain_source']} | {r['status']} "
+            f"| {_fmt(r['settling_time_s'])} / {_fmt(r['paper_settling_time_s'])} "
+            f"| {_fmt(r['overshoot_pct'])} / {_fmt(r['paper_overshoot_pct'])} "
+            f"| {_fmt(r['sse_pct'])} / {_fmt(r['paper_sse_pct'])} "
+            f"| {_fmt(r['iae'])} | {_fmt(r['energy'])} | {_fmt(r['total_variation'])} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+# ----------------------------------------------------------------------------- figures
+
+
+def _save_figure(fig: Any, path: Path, dpi: int) -> None:
+    import matplotlib.pyplot as plt
+
+    _io.atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format="png"))
+    plt.close(fig)
+
+
+def write_figures(rep: Reproduction, out: Path) -> list[str]:
+    """Per-scenario four-panel figures (paper Figs. 6-8) and H-inf vs FOFTSMC (Figs. 9-11)."""
+    from auvcas.plotting import plot_comparison
+
+    limit = rep.stern_limit
+    names = []
+    for name in SCENARIOS:
+        runs = [r for r in rep.runs if r.scenario == name and r.status == "ok"]
+        hinf = {r.label: r.result for r in runs if r.controller == "hinf"}
+        if hinf:
+            fig = plot_comparison(
+                hinf,
+                title=f"{name}: H-inf depth control (paper Fig. {6 + SCENARIOS.index(name)})",
+                stern_limit=limit,
+            )
+            fname = f"{name}_hinf.png"
+            _save_figure(fig, out / fname, rep.options.dpi)
+            names.append(fname)
+        comp = {r.label: r.result for r in runs if r.gain_source in ("ours", "-")}
+        if comp:
+            fig = plot_comparison(
+                comp,
+                title=f"{name}: H-inf (ours) vs FOFTSMC (paper Fig. {9 + SCENARIOS.index(name)})",
+                stern_limit=limit,
+            )
+            fname = f"{name}_comparison.png"
+            _save_figure(fig, out / fname, rep.options.dpi)
+            names.append(fname)
+    return names
+
+
+# ----------------------------------------------------------------------------- report
+
+
+def _matrix(M: Any, digits: int = 4) -> str:
+    arr = np.atleast_2d(np.asarray(M, dtype=float))
+    return "[" + "; ".join(" ".join(f"{v:.{digits}f}" for v in row) for row in arr) + "]"
+
+
+def _step_table(rep: Reproduction) -> str:
+    lines = [
+        "| scenario | controller | gain | step | settling [s] | overshoot [%] | SSE [%] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for run in rep.runs:
+        if run.metrics is None:
+            lines.append(
+                f"| {run.scenario} | {run.controller} | {run.gain_source} | - "
+                f"| {run.status}: {run.message} | - | - |"
+            )
+            continue
+        for s in run.metrics.steps:
+            lines.append(
+                f"| {run.scenario} | {run.controller} | {run.gain_source} "
+                f"| {s.from_depth:g} → {s.to_depth:g} m at {s.start:g} s "
+                f"| {_fmt(s.settling_time_s)} | {_fmt(s.overshoot_pct)} | {_fmt(s.sse_pct)} |"
+            )
+    return "\n".join(lines)
+
+
+def _design_section(rep: Reproduction) -> str:
+    out = []
+    for name, d in rep.designs.items():
+        cert = d.certificate
+        beta = "" if d.beta is None else f", beta = {d.beta:.4g}"
+        out.append(
+            f"- **{name}** ({d.theorem}): K = {_matrix(d.K)}, alpha = {d.alpha:.4g}{beta}, "
+            f"||K||₂ = {cert.gain_norm:.3g}; certificate: closed-loop H∞ = "
+            f"{cert.closed_loop_hinf:.4g} ≤ alpha, Hurwitz = {cert.stable}, "
+            f"max Re(eig(A+BK)) = {max(np.real(cert.eigenvalues)):.4g}, "
+            f"LMI margin = {cert.lmi_margin:.3g}"
+        )
+    return "\n".join(out)
+
+
+def _discussion(rep: Reproduction, rows: list[dict[str, Any]]) -> str:
+    lines = []
+    for row in rows:
+        if row["status"] != "ok" or row["settling_time_s"] is None:
+            continue
+        p = row["paper_settling_time_s"]
+        if p is None:
+            continue
+        diff = row["settling_time_s"] - p
+        lines.append(
+            f"- {row['scenario']} / {row['controller']} ({row['gain_source']}): worst settling "
+            f"time {row['settling_time_s']:.1f} s vs the paper's {p} s ({diff:+.1f} s)."
+        )
+    bad = [r for r in rep.runs if r.status != "ok"]
+    for r in bad:
+        lines.append(f"- {r.scenario} / {r.label}: **{r.status}** — {r.message}.")
+    return "\n".join(lines)
+
+
+def report_markdown(rep: Reproduction, rows: list[dict[str, Any]], figures: list[str]) -> str:
+    """The ``report.md`` text: setup, LMI results, the paper audit, Table 2 and figures."""
+    o = rep.options
+    v = rep.versions
+    findings = "\n".join(f"- {f}" for f in rep.audit.findings)
+    figs = "\n\n".join(f"![{f}]({f})" for f in figures)
+    return f"""# auvcas reproduction of the paper's study
+
+Generated by `auvcas reproduce` in {rep.seconds:.1f} s (backend `{o.backend}`, dt = {o.dt} s).
+
+## Setup
+
+- Vehicle: the normalised preset back-solved from the paper's printed A, B at U = 2 m/s
+  (SPEC §1); stern limit ±{np.degrees(rep.stern_limit):.0f}°.
+- Design plant (Jacobian at the origin, U = {rep.plant.surge:g} m/s):
+  A = {_matrix(rep.plant.A)}, B = {_matrix(rep.plant.B)}.
+- Guidance (Theorem 1): theta_I = {o.theta_I} rad (not printed in the paper), K_z = 0.4.
+- Depth command 2 m → 8 m (200 s) → 6 m (400 s); x0 = (0.1, 0.1, 0.1, 0).
+- Disturbance (perturbed, uncertain): omega(t) = sin(t)(1,1,1), D_i from g1 = g2 = 0.01,
+  eps = 0.001; D_o = (0, 0.01, 0) (our defaults; the paper prints none).
+  Uncertainty: M Δ(t) N x with Δ(t) = diag(sin t, cos t, sin 2t), M = I, N as printed.
+- FOFTSMC: our own standard design (the paper's ref. [6] is not available), see
+  `auvcas.foftsmc.FOFTSMC`.
+- Software: python {v["python"]}, casadi {v["casadi"]}, cvxpy {v["cvxpy"]},
+  clarabel {v["clarabel"]}, numpy {v["numpy"]}, scipy {v["scipy"]}.
+
+## LMI gains synthesised here (each certified outside the solver)
+
+{_design_section(rep)}
+
+## The paper's printed LMI results, checked (SPEC §6)
+
+{findings}
+
+## Table 2, ours beside the paper's (worst of the three steps; settling = 2 % band)
+
+{table_markdown(rows)}
+"-" marks a value that does not exist (not settled by the end of a step, or a run that
+left the envelope |theta| ≤ 90°, |z − z_D| ≤ {MAX_DEPTH_ERROR_M:g} m). The paper's Table 2
+settling times cannot be tied to a definition (SPEC §6); ours use the 2 % band of each step.
+
+## Per-step metrics
+
+{_step_table(rep)}
+
+## Discussion
+
+{_discussion(rep, rows)}
+
+## Figures
+
+{figs}
+"""
+
+
+def results_dict(rep: Reproduction, rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Everything in the tables plus gains, certificates, versions and options (results.json)."""
+    runs = []
+    for r in rep.runs:
+        runs.append(
+            {
+                "scenario": r.scenario,
+                "controller": r.controller,
+                "gain_source": r.gain_source,
+                "gain": r.gain,
+                "status": r.status,
+                "message": r.message,
+                "seconds": r.seconds,
+                "metrics": None if r.metrics is None else r.metrics.to_dict(),
+            }
+        )
+    return {
+        "options": {
+            "backend": rep.options.backend,
+            "dt": rep.options.dt,
+            "theta_I": rep.options.theta_I,
+            "envelope": {"max_pitch_rad": MAX_PITCH_RAD, "max_depth_error_m": MAX_DEPTH_ERROR_M},
+        },
+        "versions": rep.versions,
+        "plant": {"A": rep.plant.A, "B": rep.plant.B, "C": rep.plant.C, "surge": rep.plant.surge},
+        "designs": {name: d.to_dict() for name, d in rep.designs.items()},
+        "paper_audit": rep.audit.to_dict(),
+        "table2": rows,
+        "runs": runs,
+        "seconds": rep.seconds,
+    }
+
+
+def prepare_output_dir(out: str | os.PathLike) -> Path:
+    """Create ``out`` if needed and check that files can be written there.
+
+    Raises
+    ------
+    OSError
+        With a message naming the folder, if it is a file, cannot be created or is not
+        writable.  Called before the (long) study starts, so nothing is computed in vain.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(f"output folder {str(out)!r} exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        _io.atomic_write_text(out / ".auvcas-write-test", "")
+        (out / ".auvcas-write-test").unlink()
+    except OSError as exc:
+        raise OSError(
+            f"cannot write into output folder {str(out)!r}: {exc.strerror or exc}"
+        ) from None
+    return out
+
+
+def write_outputs(rep: Reproduction, out: str | os.PathLike) -> list[Path]:
+    """Write all files of a reproduction into ``out`` (created if needed), atomically.
+
+    Raises
+    ------
+    OSError
+        If ``out`` cannot be created or written (the CLI turns it into ``error: ...``).
+    """
+    out = prepare_output_dir(out)
+    rows = table_rows(rep)
+    figures = write_figures(rep, out)
+    written = [out / f for f in figures]
+    for name, text in (
+        ("table2.csv", table_csv(rows)),
+        ("table2.md", table_markdown(rows)),
+        ("report.md", report_markdown(rep, rows, figures)),
+        ("results.json", _io.dumps(results_dict(rep, rows)) + "\n"),
+    ):
+        written.append(_io.atomic_write_text(out / name, text))
+    rep.files = [p.name for p in written]
+    return written
