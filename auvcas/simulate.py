@@ -1,0 +1,509 @@
+"""Closed-loop simulation of a scenario with a controller on three agreeing backends (SPEC §7).
+
+The closed loop is assembled from separate pieces -- the model's dynamics (Eqs. 2-5),
+the scenario's disturbance ``D_i omega(t)`` and uncertainty ``M Delta(t) N x`` (SPEC §4),
+and the controller's CasADi law (which applies guidance and the stern limit) -- into one
+right-hand side ``rhs(t, X, z_ref, pc, pp)`` with ``X = (x, xc)``.  All numbers of a run
+enter as the parameter vectors ``pc`` (controller, see :mod:`auvcas.control_base`) and
+``pp`` (plant: U, on/off flags, D_i, M, N), so the graph depends only on the controller
+type and the vehicle.  Backends: ``"cvodes"`` (CasADi CVODES, rtol 1e-10, reset at each
+depth-command breakpoint: the reference), ``"rk4"`` (one RK4 step as a CasADi Function,
+``mapaccum`` over the horizon) and ``"c"`` (that step as generated, compiled C driven by
+a C loop, :mod:`auvcas.codegen`).  :func:`simulate` returns one :class:`SimulationResult`.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import casadi as ca
+import numpy as np
+
+from auvcas._io import atomic_write_text
+from auvcas._validate import positive_float
+from auvcas.control_base import ControlContext, Controller
+from auvcas.errors import SimulationError
+from auvcas.model import STATE_LABELS, DivingPlaneModel
+from auvcas.scenarios import Scenario
+from auvcas.vehicle import Vehicle
+
+__all__ = [
+    "BACKENDS",
+    "N_PLANT_PARAMS",
+    "ClosedLoop",
+    "SimulationResult",
+    "TimeGrid",
+    "build_closed_loop",
+    "plant_parameters",
+    "simulate",
+    "time_grid",
+]
+
+Backend = Literal["c", "rk4", "cvodes"]
+
+#: Valid backend names of :func:`simulate`.
+BACKENDS: tuple[str, ...] = ("c", "rk4", "cvodes")
+
+#: Length of the plant parameter vector ``pp``:
+#: U, disturbance flag, uncertainty flag, D_i (9, row-major), M (9), N (9).
+N_PLANT_PARAMS = 30
+
+#: Relative tolerance (in units of dt) used to decide that a time lies on a breakpoint.
+_SNAP = 1e-6
+
+#: Magnitude beyond which a state counts as diverged even if still finite.
+_DIVERGED = 1e12
+
+
+def plant_parameters(sc: Scenario) -> np.ndarray:
+    """Plant parameter vector ``pp`` of a scenario (length :data:`N_PLANT_PARAMS`).
+
+    ``[U, d_on, u_on, D_i.ravel(), M.ravel(), N.ravel()]``; absent parts are zero.
+    """
+    pp = np.zeros(N_PLANT_PARAMS)
+    pp[0] = sc.surge
+    if sc.disturbance is not None:
+        pp[1] = 1.0
+        pp[3:12] = sc.disturbance.Di.ravel()
+    if sc.uncertainty is not None:
+        pp[2] = 1.0
+        pp[12:21] = sc.uncertainty.M.ravel()
+        pp[21:30] = sc.uncertainty.N.ravel()
+    return pp
+
+
+@dataclass(frozen=True)
+class _Graph:
+    """CasADi Functions of a closed loop (shared by every run of one structure)."""
+
+    rhs: ca.Function
+    step: ca.Function
+    output: ca.Function
+    n_x: int
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """A controller placed in a scenario: the Functions and the numbers of one run.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    controller : Controller
+    ctx : ControlContext
+    rhs : casadi.Function
+        ``rhs(t, X, z_ref, pc, pp) -> (Xdot, delta, theta_d)``, ``X = (w, q, theta, z, xc)``.
+    step : casadi.Function
+        ``cl_step(X, t, dt, z_ref, pc, pp) -> (X_next, delta, theta_d)``: one classical RK4
+        step with ``z_ref`` held; ``delta``, ``theta_d`` are the law's outputs at ``(t, X)``.
+    output : casadi.Function
+        ``cl_output(t, X, z_ref, pc, pp) -> (delta, theta_d)``: the law at one sample.
+    pc, pp : numpy.ndarray
+        Controller and plant parameter vectors of this run.
+    X0 : numpy.ndarray
+        Initial closed-loop state (plant then controller states).
+    """
+
+    scenario: Scenario
+    controller: Controller
+    ctx: ControlContext
+    rhs: ca.Function
+    step: ca.Function
+    output: ca.Function
+    pc: np.ndarray
+    pp: np.ndarray
+    X0: np.ndarray
+
+    @property
+    def n_x(self) -> int:
+        """Length of the closed-loop state X (4 plant states + controller states)."""
+        return int(self.X0.size)
+
+
+_MODELS: dict[Vehicle, DivingPlaneModel] = {}
+_GRAPHS: dict[tuple, _Graph] = {}
+
+
+def _model(vehicle: Vehicle) -> DivingPlaneModel:
+    if vehicle not in _MODELS:
+        _MODELS[vehicle] = DivingPlaneModel(vehicle)
+    return _MODELS[vehicle]
+
+
+def _build_graph(model: DivingPlaneModel, law: ca.Function, n_c: int) -> _Graph:
+    n_x = 4 + n_c
+    n_p = law.size1_in(4)
+    t = ca.SX.sym("t")
+    dt = ca.SX.sym("dt")
+    X = ca.SX.sym("X", n_x)
+    z_ref = ca.SX.sym("z_ref")
+    pc = ca.SX.sym("pc", n_p)
+    pp = ca.SX.sym("pp", N_PLANT_PARAMS)
+
+    def rhs_expr(tt, XX):
+        x = XX[:4]
+        xc = XX[4:]
+        delta, xc_dot, theta_d = law(tt, x, xc, z_ref, pc)
+        xdot = model.dynamics(x, delta, pp[0])
+        Di = ca.reshape(pp[3:12], 3, 3).T
+        M = ca.reshape(pp[12:21], 3, 3).T
+        N = ca.reshape(pp[21:30], 3, 3).T
+        s, c = ca.sin(tt), ca.cos(tt)
+        omega = s * ca.DM.ones(3)  # SPEC §4: omega(t) = sin(t) (1, 1, 1)
+        Delta = ca.diag(ca.vertcat(s, c, 2 * s * c))  # diag(sin t, cos t, sin 2t)
+        extra = pp[1] * ca.mtimes(Di, omega) + pp[2] * ca.mtimes(
+            M, ca.mtimes(Delta, ca.mtimes(N, x[:3]))
+        )
+        return ca.vertcat(xdot + ca.vertcat(extra, 0), xc_dot), delta, theta_d
+
+    Xdot, delta, theta_d = rhs_expr(t, X)
+    rhs = ca.Function(
+        "cl_rhs",
+        [t, X, z_ref, pc, pp],
+        [Xdot, delta, theta_d],
+        ["t", "X", "z_ref", "pc", "pp"],
+        ["Xdot", "delta", "theta_d"],
+        {"cse": True},
+    )
+    k1 = Xdot
+    k2 = rhs_expr(t + dt / 2, X + dt / 2 * k1)[0]
+    k3 = rhs_expr(t + dt / 2, X + dt / 2 * k2)[0]
+    k4 = rhs_expr(t + dt, X + dt * k3)[0]
+    X_next = X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    step = ca.Function(
+        "cl_step",
+        [X, t, dt, z_ref, pc, pp],
+        [X_next, delta, theta_d],
+        ["X", "t", "dt", "z_ref", "pc", "pp"],
+        ["X_next", "delta", "theta_d"],
+        {"cse": True},  # shares sin/cos of theta and t between model, law and RK4 stages
+    )
+    output = ca.Function(
+        "cl_output",
+        [t, X, z_ref, pc, pp],
+        [delta, theta_d],
+        ["t", "X", "z_ref", "pc", "pp"],
+        ["delta", "theta_d"],
+        {"cse": True},
+    )
+    return _Graph(rhs=rhs, step=step, output=output, n_x=n_x)
+
+
+def build_closed_loop(sc: Scenario, controller: Controller | None = None) -> ClosedLoop:
+    """Assemble the closed loop of ``controller`` (default: H-inf with the scenario's gain).
+
+    The CasADi graph is built once per (law structure, vehicle) and reused for every gain,
+    surge speed and scenario of that structure.
+    """
+    from auvcas.controllers import HinfController
+
+    if not isinstance(sc, Scenario):
+        raise ValueError(f"scenario must be an auvcas.Scenario, got {type(sc).__name__}")
+    if controller is None:
+        controller = HinfController(sc.K)
+    model = _model(sc.vehicle)
+    ctx = ControlContext(
+        model=model,
+        surge=sc.surge,
+        plant=sc.plant,
+        guidance=sc.guidance,
+        stern_limit=sc.vehicle.stern_limit,
+    )
+    n_c = int(controller.n_states())
+    law = controller.law(ctx)
+    key = (law.serialize(), sc.vehicle, n_c)
+    if key not in _GRAPHS:
+        _GRAPHS[key] = _build_graph(model, law, n_c)
+    g = _GRAPHS[key]
+    pc = np.asarray(controller.parameters(ctx), dtype=float).reshape(-1)
+    x0 = np.asarray(sc.x0, dtype=float)
+    xc0 = np.asarray(controller.initial_state(x0, ctx), dtype=float).reshape(-1)
+    if xc0.size != n_c:
+        raise ValueError(f"controller initial state has {xc0.size} entries, expected {n_c}")
+    return ClosedLoop(
+        scenario=sc,
+        controller=controller,
+        ctx=ctx,
+        rhs=g.rhs,
+        step=g.step,
+        output=g.output,
+        pc=pc,
+        pp=plant_parameters(sc),
+        X0=np.concatenate([x0, xc0]),
+    )
+
+
+@dataclass(frozen=True)
+class TimeGrid:
+    """Sample times of a fixed-step run.
+
+    Attributes
+    ----------
+    t : numpy.ndarray, shape (N+1,)
+        Sample times [s]; ``t[k] = k dt`` (the last step is shortened when ``duration`` is
+        not a multiple of ``dt``, so that ``t[-1] = duration``).
+    dt : numpy.ndarray, shape (N,)
+        Length of each step [s].
+    z_step : numpy.ndarray, shape (N,)
+        Depth command held during each step: the schedule's value at the step's start.
+    z_ref : numpy.ndarray, shape (N+1,)
+        Depth command at each sample.
+    """
+
+    t: np.ndarray
+    dt: np.ndarray
+    z_step: np.ndarray
+    z_ref: np.ndarray
+
+
+def time_grid(sc: Scenario, dt: float, duration: float) -> TimeGrid:
+    """Fixed-step grid and held depth command of a run (SPEC §7 'depth schedule exactness').
+
+    Within each step the command is held at the value of the schedule segment containing
+    the step's start; a time within ``1e-6 dt`` below a breakpoint counts as on it (so
+    ``k * 0.01`` round-off never picks the old segment).  With breakpoints on grid points
+    (200 s and 400 s for any dt dividing them) the command is exact; otherwise the switch
+    is delayed to the first sample after the breakpoint (an error of less than one step).
+    """
+    n_float = duration / dt
+    n = round(n_float)
+    if n >= 1 and abs(n - n_float) <= 1e-9 * n_float:
+        t = np.arange(n + 1) * dt
+        steps = np.full(n, dt)
+    else:
+        n = math.ceil(n_float)
+        t = np.append(np.arange(n) * dt, duration)
+        steps = np.diff(t)
+    z_ref = np.asarray(sc.schedule.at(t + _SNAP * dt), dtype=float)
+    return TimeGrid(t=t, dt=steps, z_step=z_ref[:-1].copy(), z_ref=z_ref)
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """One closed-loop run.
+
+    Attributes
+    ----------
+    t : numpy.ndarray, shape (N+1,)
+        Sample times [s].
+    x : numpy.ndarray, shape (N+1, 4)
+        Plant state ``(w [m/s], q [rad/s], theta [rad], z [m])``.
+    delta : numpy.ndarray, shape (N+1,)
+        Saturated stern-plane angle [rad], the law's output at ``(t_k, x_k)``.
+    z_ref : numpy.ndarray, shape (N+1,)
+        Depth command [m].
+    theta_d : numpy.ndarray, shape (N+1,)
+        Desired pitch theta_D of the guidance [rad] (Eq. 15).
+    xc : numpy.ndarray, shape (N+1, n)
+        Controller states (n = 0 for the H-inf controller).
+    backend : str
+        Backend actually used ("c", "rk4" or "cvodes").
+    scenario : Scenario
+    controller : str
+        Controller name.
+    gain : numpy.ndarray or None
+        The H-inf gain K (None for other controllers).
+    dt : float
+        Step (fixed-step backends) or output sampling interval (cvodes) [s].
+    labels : tuple of str
+        Labels with units of ``t, w, q, theta, z, delta, z_ref, theta_d``.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    delta: np.ndarray
+    z_ref: np.ndarray
+    theta_d: np.ndarray
+    xc: np.ndarray
+    backend: str
+    scenario: Scenario
+    controller: str
+    gain: np.ndarray | None
+    dt: float
+    labels: tuple[str, ...] = field(
+        default=("t [s]", *STATE_LABELS, "delta [rad]", "z_ref [m]", "theta_d [rad]")
+    )
+
+    @property
+    def w(self) -> np.ndarray:
+        """Heave velocity w [m/s]."""
+        return self.x[:, 0]
+
+    @property
+    def q(self) -> np.ndarray:
+        """Pitch rate q [rad/s]."""
+        return self.x[:, 1]
+
+    @property
+    def theta(self) -> np.ndarray:
+        """Pitch angle theta [rad]."""
+        return self.x[:, 2]
+
+    @property
+    def z(self) -> np.ndarray:
+        """Depth z [m, positive down]."""
+        return self.x[:, 3]
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write ``t,w,q,theta,z,delta,z_ref,theta_d`` (SI units, header line) atomically."""
+        data = np.column_stack([self.t, self.x, self.delta, self.z_ref, self.theta_d])
+        lines = ["t,w,q,theta,z,delta,z_ref,theta_d"]
+        lines += [",".join(f"{v:.17g}" for v in row) for row in data]
+        return atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+def _check_finite(t: np.ndarray, X: np.ndarray, delta: np.ndarray) -> None:
+    bad = ~np.all(np.isfinite(X) & (np.abs(X) < _DIVERGED), axis=1) | ~np.isfinite(delta)
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        raise SimulationError(
+            f"simulation diverged (non-finite or |x| > {_DIVERGED:g}) at t = {t[k]:.6g} s"
+        )
+
+
+def _run_rk4(cl: ClosedLoop, grid: TimeGrid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    n = grid.dt.size
+    mission = cl.step.mapaccum("cl_mission", n)
+    Xs, d, th = mission(
+        cl.X0, grid.t[:-1].reshape(1, -1), grid.dt.reshape(1, -1),
+        grid.z_step.reshape(1, -1), cl.pc, cl.pp,
+    )  # fmt: skip
+    X = np.vstack([cl.X0, np.asarray(Xs).T])
+    d_last, th_last = cl.output(grid.t[-1], X[-1], grid.z_ref[-1], cl.pc, cl.pp)
+    delta = np.append(np.asarray(d).ravel(), float(d_last))
+    theta_d = np.append(np.asarray(th).ravel(), float(th_last))
+    return X, delta, theta_d
+
+
+def _run_cvodes(
+    cl: ClosedLoop, t: np.ndarray, dt: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    sc = cl.scenario
+    duration = float(t[-1])
+    tt = ca.SX.sym("t")
+    X = ca.SX.sym("X", cl.n_x)
+    p = ca.SX.sym("p", 1 + cl.pc.size + cl.pp.size)
+    ode = cl.rhs(tt, X, p[0], p[1 : 1 + cl.pc.size], p[1 + cl.pc.size :])[0]
+    dae = {"t": tt, "x": X, "p": p, "ode": ode}
+    opts = {"abstol": 1e-12, "reltol": 1e-10, "max_num_steps": 1_000_000}
+    breaks = [b for b in sc.schedule.times if 0.0 < b < duration - _SNAP * dt]
+    edges = [0.0, *breaks, duration]
+    X_out = np.empty((t.size, cl.n_x))
+    X_out[0] = cl.X0
+    x_cur = cl.X0.copy()
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        z_seg = float(sc.schedule.at(a + _SNAP * dt))
+        idx = np.flatnonzero((t > a + _SNAP * dt) & (t <= b + _SNAP * dt))
+        tout = list(t[idx])
+        if idx.size == 0 or abs(t[idx[-1]] - b) > _SNAP * dt:
+            tout.append(b)  # breakpoint between samples: integrate to it, don't record it
+        integ = ca.integrator("cl_cvodes", "cvodes", dae, a, np.array(tout), opts)
+        try:
+            xf = np.asarray(integ(x0=x_cur, p=np.concatenate([[z_seg], cl.pc, cl.pp]))["xf"])
+        except RuntimeError as exc:
+            raise SimulationError(
+                f"CVODES failed on [{a:g}, {b:g}] s (the run probably diverged): "
+                f"{str(exc).splitlines()[0]}"
+            ) from None
+        xf = xf.reshape(cl.n_x, len(tout)).T
+        X_out[idx] = xf[: idx.size]
+        x_cur = xf[-1]
+    z_ref = np.asarray(sc.schedule.at(t + _SNAP * dt), dtype=float)
+    outs = cl.output.map(t.size)(t.reshape(1, -1), X_out.T, z_ref.reshape(1, -1), cl.pc, cl.pp)
+    return X_out, np.asarray(outs[0]).ravel(), np.asarray(outs[1]).ravel(), z_ref
+
+
+def simulate(
+    scenario: Scenario,
+    controller: Controller | None = None,
+    backend: Backend = "c",
+    dt: float = 0.01,
+    duration: float | None = None,
+) -> SimulationResult:
+    """Simulate the closed loop of a scenario (SPEC §3-4, §7).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run (:func:`auvcas.scenario`).
+    controller : Controller, optional
+        Default: :class:`~auvcas.controllers.HinfController` with the scenario's gain.
+    backend : {"c", "rk4", "cvodes"}
+        ``"c"``: generated C (falls back to ``"rk4"`` with a warning when no compiler is
+        found); ``"rk4"``: CasADi RK4 step, ``mapaccum``; ``"cvodes"``: CVODES, rtol 1e-10,
+        one integration per depth-command segment, sampled every ``dt``.
+    dt : float
+        Step [s] (output interval for cvodes), ``0 < dt <= duration``.
+    duration : float, optional
+        Mission length [s], > 0; default ``scenario.duration``.
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ValueError
+        Bad ``dt``, ``duration``, backend or scenario.
+    auvcas.SimulationError
+        The run diverged (the message gives the time) or the integrator failed.
+
+    Examples
+    --------
+    >>> import auvcas
+    >>> sc = auvcas.scenario("perturbed", gain=auvcas.paper.paper_gain("perturbed"))
+    >>> res = auvcas.simulate(sc, backend="rk4", duration=1.0)
+    >>> res.x.shape
+    (101, 4)
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; valid backends: {', '.join(BACKENDS)}")
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"scenario must be an auvcas.Scenario, got {type(scenario).__name__}")
+    duration = scenario.duration if duration is None else positive_float("duration", duration)
+    dt = positive_float("dt", dt)
+    if dt > duration:
+        raise ValueError(f"dt must be <= duration ({duration:g} s), got {dt!r}")
+    cl = build_closed_loop(scenario, controller)
+    grid = time_grid(scenario, dt, duration)
+    used = backend
+    if backend == "c":
+        from auvcas import codegen
+
+        if codegen.find_compiler() is None:
+            warnings.warn(
+                "no C compiler found (gcc/cc, or CC); falling back to the rk4 backend",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+            used = "rk4"
+    if used == "c":
+        from auvcas import codegen
+
+        lib = codegen.compiled_mission(cl)
+        X, delta, theta_d = lib.run(cl, grid)
+        z_ref = grid.z_ref
+    elif used == "rk4":
+        X, delta, theta_d = _run_rk4(cl, grid)
+        z_ref = grid.z_ref
+    else:
+        X, delta, theta_d, z_ref = _run_cvodes(cl, grid.t, dt)
+    _check_finite(grid.t, X, delta)
+    gain = getattr(cl.controller, "K", None)
+    return SimulationResult(
+        t=grid.t,
+        x=X[:, :4].copy(),
+        delta=delta,
+        z_ref=z_ref,
+        theta_d=theta_d,
+        xc=X[:, 4:].copy(),
+        backend=used,
+        scenario=scenario,
+        controller=cl.controller.name,
+        gain=None if gain is None else np.asarray(gain, dtype=float),
+        dt=dt,
+    )
