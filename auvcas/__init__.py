@@ -8,8 +8,17 @@ simulation through CasADi integrators and generated C.
 
 from __future__ import annotations
 
+from auvcas.controllers import HinfController, make_controller
 from auvcas.errors import AuvcasError, CodegenError, SimulationError, SynthesisError
+from auvcas.metrics import (
+    MissionMetrics,
+    StepMetrics,
+    mission_metrics,
+    step_metrics,
+)
 from auvcas.model import STATE_LABELS, DivingPlaneModel, LinearPlant
+from auvcas.scenarios import DepthSchedule, Scenario, scenario
+from auvcas.simulate import SimulationResult, simulate
 from auvcas.vehicle import Vehicle, paper_vehicle
 
 __version__ = "0.1.0"
@@ -24,4 +33,15 @@ __all__ = [
     "SynthesisError",
     "Vehicle",
     "paper_vehicle",
+    "DepthSchedule",
+    "Scenario",
+    "scenario",
+    "HinfController",
+    "make_controller",
+    "SimulationResult",
+    "simulate",
+    "MissionMetrics",
+    "StepMetrics",
+    "mission_metrics",
+    "step_metrics",
 ]

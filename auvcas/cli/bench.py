@@ -1,0 +1,58 @@
+"""``auvcas bench``: median seconds per 600-s mission for each backend and a SciPy reference."""
+
+from __future__ import annotations
+
+import argparse
+
+from auvcas.cli._common import print_json
+
+HELP = "benchmark the simulation backends against a plain scipy solve_ivp implementation"
+
+
+def _count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return n
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``bench`` sub-command to ``sub``."""
+    p = sub.add_parser(
+        "bench",
+        help=HELP,
+        description=(
+            "Time a 600-s perturbed mission (dt = 0.01 s, paper Case-2 gain) on the c, rk4 and "
+            "cvodes backends and with scipy.integrate.solve_ivp (RK45, rtol 1e-6) on a plain "
+            "numpy right-hand side; report medians, speed-ups, the one-off C compile time and "
+            "the time a fresh process needs to load the library from a warm cache."
+        ),
+    )
+    p.add_argument("--repeats", type=_count, default=5, help="runs of rk4/cvodes/scipy (5)")
+    p.add_argument("--c-repeats", type=_count, default=21, help="runs of the c backend (21)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``auvcas bench``."""
+    from auvcas.bench import run_benchmark
+
+    res = run_benchmark(repeats=args.repeats, c_repeats=args.c_repeats)
+    if args.json:
+        print_json(res.to_dict())
+        return 0
+    print("median seconds per 600-s mission (dt = 0.01 s):")
+    for k, v in res.seconds.items():
+        ratio = res.seconds["scipy"] / v
+        print(f"  {k:<7}{v * 1e3:10.2f} ms   scipy/{k} = {ratio:8.1f}x")
+    print(f"one-off C compile: {res.compile_s:.2f} s")
+    print(
+        f"fresh process, warm cache: library ready in {res.cache_hit_s * 1e3:.1f} ms "
+        f"(whole process {res.cache_hit_process_s:.2f} s)"
+    )
+    print(f"max |z_c - z_scipy| = {res.max_depth_diff_scipy_m:.2e} m")
+    return 0

@@ -1,0 +1,52 @@
+"""``auvcas codegen``: write the closed loop as C with a Makefile and a standalone mission."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from auvcas.cli._common import positive, print_json, vector3
+
+HELP = "write C sources of the dynamics and the closed-loop step, a Makefile and mission.c"
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``codegen`` sub-command to ``sub``."""
+    p = sub.add_parser(
+        "codegen",
+        help=HELP,
+        description=(
+            "Generate C (CasADi) of the diving-plane dynamics and of the closed-loop RK4 step, "
+            "a mission loop, mission.c and a Makefile into DIR. 'make -C DIR' builds "
+            "DIR/mission, which runs the nominal mission (same gain, dt and horizon as "
+            "'auvcas simulate --scenario nominal --backend rk4') and prints the final state "
+            "'w q theta z' as its last line."
+        ),
+        epilog="A negative first gain entry is written --gain=-3.04,23.5,15.3.",
+    )
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    p.add_argument(
+        "--gain",
+        type=vector3,
+        default=None,
+        metavar="k1,k2,k3",
+        help="gain K of the mission (default: the nominal scenario's LMI gain)",
+    )
+    p.add_argument("--dt", type=positive, default=0.01, metavar="S", help="time step [s]")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``auvcas codegen``."""
+    from auvcas.codegen import write_mission_project
+    from auvcas.scenarios import scenario
+
+    sc = scenario("nominal") if args.gain is None else scenario("nominal", gain=args.gain)
+    proj = write_mission_project(args.out, sc, dt=args.dt)
+    if args.json:
+        print_json({"out": str(proj.folder), "files": list(proj.files), "n_steps": proj.n_steps})
+        return 0
+    print(f"wrote {len(proj.files)} files to {proj.folder}: {', '.join(proj.files)}")
+    print(f"build and run: make -C {proj.folder} && {proj.folder / 'mission'}")
+    return 0
