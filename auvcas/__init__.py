@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from auvcas.controllers import HinfController, make_controller
 from auvcas.errors import AuvcasError, CodegenError, SimulationError, SynthesisError
+from auvcas.foftsmc import FOFTSMC
+from auvcas.fractional import OustaloupFilter
 from auvcas.metrics import (
     MissionMetrics,
     StepMetrics,
@@ -44,4 +46,6 @@ __all__ = [
     "StepMetrics",
     "mission_metrics",
     "step_metrics",
+    "FOFTSMC",
+    "OustaloupFilter",
 ]
