@@ -102,10 +102,12 @@ class FOFTSMC:
     How the defaults were chosen: the starting point of SPEC section 9 (a throw-away
     Grünwald-Letnikov prototype: ``a = 0.8, g = 0.6, r = 0.5, l1 = 1, l2 = 0.5, k1 = 1.5,
     k2 = 0.5, eta = 0.02, phi = 0.05``, guidance low-pass 2 s, command filter 0.5 s), kept
-    after re-checking with the Oustaloup filters in all three scenarios (rk4, dt = 0.01 s):
-    every depth step settles within the 2 % band well inside its 200 s, without overshoot
-    beyond the band, and the stern plane saturates only during the first seconds.  The
-    pitch loop is then much faster (s-dynamics ~ ``k1``, surface ``e' ~ -l1 D^(-0.2) e``) than
+    after re-checking with the Oustaloup filters in all three scenarios (rk4, dt = 0.01 s,
+    600 s): the 2, 6 and 2 m steps settle (2 % band) in 51, 57 and 47 s with overshoot
+    below 0.08 % and end-of-step error below 0.03 %; the stern plane saturates at 25 deg only
+    during the first 0.8 s; after each step's first 20 s it reverses only with the
+    disturbance (about 57 times in 180 s at omega = 1 rad/s; never for the nominal plant).
+    The pitch loop is much faster (s-dynamics ~ ``k1``, surface ``e' ~ -l1 D^(-0.2) e``) than
     the guidance's depth time constant ``1 / (U theta_I K_z) = 12.5 s``, which sets the
     settling time.  ``band = (1e-3, 1e2)`` rad/s keeps the fastest filter pole at ~53 rad/s
     (order -0.2), so RK4 at dt = 0.01 s is stable (``|lambda| dt < 2.78``).
