@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from auvcas.errors import SimulationError
 from auvcas.paper import paper_gain
 from auvcas.scenarios import Scenario, scenario
 
@@ -151,13 +152,15 @@ class BenchResult:
 _CHILD = """\
 import time
 t0 = time.perf_counter()
-import auvcas
-from auvcas import codegen, paper, scenarios, simulate
-sc = scenarios.scenario("perturbed", gain=paper.paper_gain("perturbed"))
+from auvcas.codegen import compiled_mission
+from auvcas.paper import paper_gain
+from auvcas.scenarios import scenario
+from auvcas.simulate import build_closed_loop, simulate
+sc = scenario("perturbed", gain=paper_gain("perturbed"))
 t1 = time.perf_counter()
-codegen.compiled_mission(simulate.build_closed_loop(sc))
+compiled_mission(build_closed_loop(sc))
 t2 = time.perf_counter()
-simulate.simulate(sc, backend="c")
+simulate(sc, backend="c")
 print(t2 - t1)
 """
 
@@ -209,8 +212,11 @@ def run_benchmark(repeats: int = 5, c_repeats: int = 21, dt: float = 0.01) -> Be
     env = dict(os.environ, AUVCAS_CACHE=str(codegen.cache_dir()))
     t0 = time.perf_counter()
     out = subprocess.run(
-        [sys.executable, "-c", _CHILD], capture_output=True, text=True, env=env, check=True
+        [sys.executable, "-c", _CHILD], capture_output=True, text=True, env=env, check=False
     )
+    if out.returncode != 0:
+        last = (out.stderr.strip().splitlines() or ["no output"])[-1]
+        raise SimulationError(f"cache-hit child process failed: {last}")
     process_s = time.perf_counter() - t0
     cache_hit_s = float(out.stdout.strip().splitlines()[-1])
     ratios = {f"scipy_over_{k}": seconds["scipy"] / seconds[k] for k in ("c", "rk4", "cvodes")}

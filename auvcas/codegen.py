@@ -157,6 +157,16 @@ def cache_dir() -> Path:
     return Path(env) if env else Path.home() / ".cache" / "auvcas"
 
 
+#: Prepended to CasADi's C files: its fixed C API passes ``iw``, ``w`` and ``mem`` to every
+#: function, and some functions use none of them; every other warning stays enabled.
+_PRAGMA = """\
+/* auvcas: CasADi's fixed C API passes iw, w, mem to every function; some leave them unused. */
+#if defined(__GNUC__)
+#pragma GCC diagnostic ignored "-Wunused-parameter"
+#endif
+"""
+
+
 def _generate(functions: list[ca.Function], name: str) -> dict[str, str]:
     """CasADi C source and header of ``functions`` as ``{file name: text}``."""
     with tempfile.TemporaryDirectory(prefix="auvcas-gen-") as tmp:
@@ -164,7 +174,9 @@ def _generate(functions: list[ca.Function], name: str) -> dict[str, str]:
         for f in functions:
             cg.add(f)
         cg.generate(tmp + os.sep)
-        return {p.name: p.read_text() for p in sorted(Path(tmp).iterdir())}
+        out = {p.name: p.read_text() for p in sorted(Path(tmp).iterdir())}
+    out[f"{name}.c"] = _PRAGMA + out[f"{name}.c"]
+    return out
 
 
 def closed_loop_sources(step: ca.Function, output: ca.Function) -> dict[str, str]:

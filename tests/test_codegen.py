@@ -1,0 +1,153 @@
+"""Generated C (SPEC §7, CasADi-style checks): warning-free, equal to the in-process Function,
+cached by content hash, robust to corrupt caches and concurrent builds; the C mission project."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from auvcas import codegen
+from auvcas.errors import CodegenError
+from auvcas.paper import paper_gain
+from auvcas.scenarios import scenario
+from auvcas.simulate import build_closed_loop, simulate
+
+pytestmark = pytest.mark.skipif(codegen.find_compiler() is None, reason="no C compiler")
+
+K2 = paper_gain("perturbed")
+
+
+@pytest.fixture(scope="module")
+def closed_loop():
+    return build_closed_loop(scenario("uncertain", gain=K2))
+
+
+@pytest.fixture(scope="module")
+def files(closed_loop):
+    return codegen.closed_loop_sources(closed_loop.step, closed_loop.output)
+
+
+def test_compiles_warning_free(files, tmp_path):
+    flags = ("-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror")
+    lib = codegen.build_library(files, flags=flags, cache=tmp_path)
+    assert lib.exists()
+
+
+def test_external_matches_in_process(closed_loop, tmp_path):
+    import casadi as ca
+
+    lib = codegen.build_library(
+        codegen.closed_loop_sources(closed_loop.step, closed_loop.output), cache=tmp_path
+    )
+    ext = ca.external("cl_step", str(lib))
+    rng = np.random.default_rng(7)
+    cl = closed_loop
+    for _ in range(20):
+        X = cl.X0 + rng.normal(scale=0.3, size=cl.n_x)
+        args = (X, rng.uniform(0, 600), 0.01, rng.uniform(0, 8), cl.pc, cl.pp)
+        for a, b in zip(ext(*args), cl.step(*args), strict=True):
+            a, b = np.asarray(a), np.asarray(b)
+            # CasADi check_codegen standard: compiled vs VM to ~1e-12 relative
+            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-14)
+
+
+def test_cache_hit_does_not_compile(files, tmp_path, monkeypatch):
+    lib = codegen.build_library(files, cache=tmp_path)
+    mtime = lib.stat().st_mtime_ns
+
+    def no_compile(*args, **kwargs):
+        raise AssertionError("compiler called on a cache hit")
+
+    monkeypatch.setattr(codegen.subprocess, "run", no_compile)
+    assert codegen.build_library(files, cache=tmp_path) == lib
+    assert lib.stat().st_mtime_ns == mtime
+    # a different flag set is a different cache entry
+    monkeypatch.undo()
+    other = codegen.build_library(files, flags=("-O3", "-fPIC", "-shared"), cache=tmp_path)
+    assert other != lib
+
+
+@pytest.mark.parametrize("damage", ["truncate", "garbage", "sidecar", "no_sidecar"])
+def test_corrupt_cache_is_rebuilt(files, tmp_path, damage):
+    lib = codegen.build_library(files, cache=tmp_path)
+    good = lib.read_bytes()
+    meta = lib.with_suffix(".json")
+    if damage == "truncate":
+        lib.write_bytes(good[: len(good) // 3])
+    elif damage == "garbage":
+        lib.write_bytes(b"\0" * len(good))  # same size, wrong content
+    elif damage == "sidecar":
+        meta.write_text("{not json")
+    else:
+        meta.unlink()
+    again = codegen.build_library(files, cache=tmp_path)
+    assert again == lib
+    info = json.loads(meta.read_text())
+    assert info["size"] == again.stat().st_size == len(good)
+    mission = codegen._load(again)  # loads: a valid shared library again
+    assert mission.n_x == 4
+
+
+def test_concurrent_builds(files, tmp_path):
+    """Two processes compiling the same library into one empty cache both succeed."""
+    src = tmp_path / "files.json"
+    src.write_text(json.dumps(files))
+    cache = tmp_path / "cache"
+    child = (
+        "import json, sys; from pathlib import Path; from auvcas import codegen;"
+        "f = json.loads(Path(sys.argv[1]).read_text());"
+        "p = codegen.build_library(f, cache=Path(sys.argv[2])); codegen._load(p); print(p)"
+    )
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", child, str(src), str(cache)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for _ in range(2)
+    ]
+    outs = [p.communicate(timeout=120) for p in procs]
+    assert [p.returncode for p in procs] == [0, 0], outs
+    paths = {o[0].strip() for o in outs}
+    assert len(paths) == 1
+    left = sorted(x.name for x in cache.iterdir())
+    assert len(left) == 2 and all(n.startswith("auvcas_") for n in left), left  # no temp files
+
+
+def test_compile_error_is_codegen_error(tmp_path):
+    with pytest.raises(CodegenError, match="compilation failed"):
+        codegen.build_library({"bad.c": "this is not C"}, cache=tmp_path)
+
+
+def test_cache_dir_env(monkeypatch, tmp_path):
+    monkeypatch.setenv("AUVCAS_CACHE", str(tmp_path / "x"))
+    assert codegen.cache_dir() == tmp_path / "x"
+    monkeypatch.delenv("AUVCAS_CACHE")
+    assert codegen.cache_dir() == Path.home() / ".cache" / "auvcas"
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="no make")
+def test_mission_project_equals_python_rk4(tmp_path):
+    sc = scenario("nominal", gain=K2)
+    proj = codegen.write_mission_project(tmp_path / "c", sc)
+    for name in ("dynamics.c", "dynamics.h", "auvcas_cl.c", "auvcas_cl.h", "mission.c", "Makefile"):
+        assert name in proj.files
+    build = subprocess.run(
+        ["make", "-C", str(proj.folder), "CFLAGS=-O2 -Wall -Wextra -Werror"],
+        capture_output=True,
+        text=True,
+    )
+    assert build.returncode == 0, build.stderr
+    run = subprocess.run([str(proj.folder / "mission")], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    last = np.array([float(v) for v in run.stdout.strip().splitlines()[-1].split()])
+    ref = simulate(sc, backend="rk4").x[-1]
+    # printed with %.17g (exact); the standalone build differs from the VM only by round-off
+    np.testing.assert_allclose(last, ref, rtol=1e-12, atol=1e-12)
