@@ -1,0 +1,126 @@
+"""CLI ``simulate``, ``codegen``, ``bench``: output formats and one-line errors (SPEC §10)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from auvcas.cli import main
+from auvcas.paper import paper_gain
+from auvcas.scenarios import scenario
+from auvcas.simulate import simulate
+
+GAIN = "--gain=-3.0375,23.5101,15.333"  # the paper's Case-2 gain
+
+
+def _run(argv, capsys):
+    """Run the CLI in-process; argparse errors exit via SystemExit."""
+    try:
+        rc = main(argv)
+    except SystemExit as exc:
+        rc = exc.code
+    cap = capsys.readouterr()
+    return rc, cap.out, cap.err
+
+
+def test_simulate_json_matches_python(capsys):
+    rc = main(
+        [
+            "simulate",
+            "--scenario",
+            "perturbed",
+            GAIN,
+            "--backend",
+            "rk4",
+            "--duration",
+            "20",
+            "--json",
+        ]
+    )
+    out = capsys.readouterr().out
+    assert rc == 0
+    data = json.loads(out)  # exactly one JSON object
+    assert {"steps", "iae", "energy", "total_variation", "backend"} <= set(data)
+    assert data["backend"] == "rk4" and len(data["steps"]) == 1
+    assert set(data["steps"][0]) == {"settling_time_s", "overshoot_pct", "sse_pct"}
+    ref = simulate(scenario("perturbed", gain=paper_gain("perturbed")), backend="rk4", duration=20)
+    # same run through the Python API: identical numbers (printed with full precision)
+    np.testing.assert_allclose(data["final_state"], ref.x[-1], rtol=1e-15)
+
+
+def test_simulate_text_and_out(tmp_path, capsys):
+    rc = main(
+        ["simulate", "--scenario", "uncertain", GAIN, "--approach-angle", "0.2", "--surge", "1.5",
+         "--duration", "5", "--dt", "0.05", "--out", str(tmp_path)]
+    )  # fmt: skip
+    out = capsys.readouterr().out
+    assert rc == 0 and "settling" in out and "IAE" in out
+    lines = (tmp_path / "trajectory.csv").read_text().splitlines()
+    assert lines[0] == "t,w,q,theta,z,delta,z_ref,theta_d"
+    assert len(lines) == 1 + 101  # 5 s / 0.05 s + 1 samples
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--scenario", "stormy"],
+        ["--scenario", "nominal", "--backend", "euler"],
+        ["--scenario", "nominal", "--dt", "0"],
+        ["--scenario", "nominal", "--dt", "-1"],
+        ["--scenario", "nominal", "--duration", "0"],
+        ["--scenario", "nominal", "--dt", "10", "--duration", "5"],
+        ["--scenario", "nominal", "--gain", "1,2"],
+        ["--scenario", "nominal", "--gain", "1,2,nan"],
+        ["--scenario", "nominal", "--gain=a,b,c"],
+    ],
+)
+def test_simulate_bad_input_exit_2_one_line(args, capsys):
+    rc, out, err = _run(["simulate", *args], capsys)
+    assert rc == 2
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert out == ""
+
+
+def test_simulate_divergence_exit_1(capsys):
+    rc = main(
+        [
+            "simulate",
+            "--scenario",
+            "uncertain",
+            GAIN,
+            "--backend",
+            "rk4",
+            "--dt",
+            "5",
+            "--duration",
+            "600",
+        ]
+    )
+    err = capsys.readouterr().err
+    assert rc == 1 and err.startswith("error: simulation diverged") and "at t =" in err
+
+
+@pytest.mark.parametrize("cmd", ["simulate", "codegen", "bench"])
+def test_help(cmd, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main([cmd, "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert "usage: auvcas " + cmd in out
+    if cmd == "simulate":
+        assert "--gain=-3.04,23.5,15.3" in out
+
+
+def test_codegen_json(tmp_path, capsys):
+    rc = main(["codegen", "--out", str(tmp_path / "c"), GAIN, "--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert rc == 0 and data["n_steps"] == 60000
+    assert {"Makefile", "mission.c", "dynamics.c", "auvcas_cl.c"} <= set(data["files"])
+    assert (tmp_path / "c" / "mission.c").exists()
+
+
+def test_bench_bad_repeats(capsys):
+    rc, _, err = _run(["bench", "--repeats", "0"], capsys)
+    assert rc == 2 and len(err.strip().splitlines()) == 1
