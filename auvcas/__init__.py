@@ -8,10 +8,13 @@ simulation through CasADi integrators and generated C.
 
 from __future__ import annotations
 
+from auvcas import lmi
+from auvcas.certificate import Certificate, hinf_norm
 from auvcas.controllers import HinfController, make_controller
 from auvcas.errors import AuvcasError, CodegenError, SimulationError, SynthesisError
 from auvcas.foftsmc import FOFTSMC
 from auvcas.fractional import OustaloupFilter
+from auvcas.lmi import AnalysisResult, SynthesisResult
 from auvcas.metrics import (
     MissionMetrics,
     StepMetrics,
@@ -19,6 +22,7 @@ from auvcas.metrics import (
     step_metrics,
 )
 from auvcas.model import STATE_LABELS, DivingPlaneModel, LinearPlant
+from auvcas.paper_audit import PaperAudit, audit_paper_results
 from auvcas.scenarios import DepthSchedule, Scenario, scenario
 from auvcas.simulate import SimulationResult, simulate
 from auvcas.vehicle import Vehicle, paper_vehicle
@@ -26,6 +30,13 @@ from auvcas.vehicle import Vehicle, paper_vehicle
 __version__ = "0.1.0"
 
 __all__ = [
+    "AnalysisResult",
+    "Certificate",
+    "PaperAudit",
+    "SynthesisResult",
+    "audit_paper_results",
+    "hinf_norm",
+    "lmi",
     "STATE_LABELS",
     "AuvcasError",
     "CodegenError",
