@@ -73,28 +73,45 @@ class HinfController:
         return np.concatenate([context_parameters(ctx), self.K])
 
     def law(self, ctx: ControlContext) -> ca.Function:
-        """``law(t, x[4], xc[0], z_ref, p[19]) -> (delta, xc_dot[0], theta_d)`` (Eqs. 9-10, 15)."""
-        t = ca.SX.sym("t")
-        x = ca.SX.sym("x", 4)
-        xc = ca.SX.sym("xc", 0, 1)
-        z_ref = ca.SX.sym("z_ref")
-        p = ca.SX.sym("p", N_CONTEXT_PARAMS + 3)
-        cs = context_symbols(p)
-        K = ca.reshape(p[N_CONTEXT_PARAMS : N_CONTEXT_PARAMS + 3], 1, 3)
-        w, q, theta, z = x[0], x[1], x[2], x[3]
-        x3 = x[:3]
-        theta_d = theta_d_expr(z, z_ref, w, cs.U, cs.theta_I, cs.K_z)
-        e = ca.vertcat(w, q, theta - theta_d)
-        f = ctx.model.drift(x3, cs.U) - ca.mtimes(cs.A, x3)
-        u = ca.mtimes(K, e) - ca.mtimes(cs.B_pinv, f)
-        delta = ca.fmin(ca.fmax(u, -cs.stern_limit), cs.stern_limit)
-        return ca.Function(
-            "hinf_law",
-            [t, x, xc, z_ref, p],
-            [delta, ca.SX(0, 1), theta_d],
-            ["t", "x", "xc", "z_ref", "p"],
-            ["delta", "xc_dot", "theta_d"],
-        )
+        """``law(t, x[4], xc[0], z_ref, p[19]) -> (delta, xc_dot[0], theta_d)`` (Eqs. 9-10, 15).
+
+        The graph depends only on ``ctx.model`` (all numbers are in ``p``), so it is built
+        once per model and shared.
+        """
+        hit = _LAWS.get(id(ctx.model))
+        if hit is not None and hit[0] is ctx.model:
+            return hit[1]
+        law = _hinf_law(ctx)
+        _LAWS[id(ctx.model)] = (ctx.model, law)
+        return law
+
+
+_LAWS: dict[int, tuple[object, ca.Function]] = {}
+
+
+def _hinf_law(ctx: ControlContext) -> ca.Function:
+    """Build the H-inf law Function of :meth:`HinfController.law`."""
+    t = ca.SX.sym("t")
+    x = ca.SX.sym("x", 4)
+    xc = ca.SX.sym("xc", 0, 1)
+    z_ref = ca.SX.sym("z_ref")
+    p = ca.SX.sym("p", N_CONTEXT_PARAMS + 3)
+    cs = context_symbols(p)
+    K = ca.reshape(p[N_CONTEXT_PARAMS : N_CONTEXT_PARAMS + 3], 1, 3)
+    w, q, theta, z = x[0], x[1], x[2], x[3]
+    x3 = x[:3]
+    theta_d = theta_d_expr(z, z_ref, w, cs.U, cs.theta_I, cs.K_z)
+    e = ca.vertcat(w, q, theta - theta_d)
+    f = ctx.model.drift(x3, cs.U) - ca.mtimes(cs.A, x3)
+    u = ca.mtimes(K, e) - ca.mtimes(cs.B_pinv, f)
+    delta = ca.fmin(ca.fmax(u, -cs.stern_limit), cs.stern_limit)
+    return ca.Function(
+        "hinf_law",
+        [t, x, xc, z_ref, p],
+        [delta, ca.SX(0, 1), theta_d],
+        ["t", "x", "xc", "z_ref", "p"],
+        ["delta", "xc_dot", "theta_d"],
+    )
 
 
 def make_controller(name: str, scenario: Scenario, gain: Any = None, **options: Any) -> Controller:

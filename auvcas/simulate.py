@@ -126,6 +126,7 @@ class ClosedLoop:
 
 _MODELS: dict[Vehicle, DivingPlaneModel] = {}
 _GRAPHS: dict[tuple, _Graph] = {}
+_GRAPH_OF_LAW: dict[int, tuple[ca.Function, _Graph]] = {}
 
 
 def _model(vehicle: Vehicle) -> DivingPlaneModel:
@@ -144,7 +145,8 @@ def _build_graph(model: DivingPlaneModel, law: ca.Function, n_c: int) -> _Graph:
     pc = ca.SX.sym("pc", n_p)
     pp = ca.SX.sym("pp", N_PLANT_PARAMS)
 
-    def rhs_expr(tt, XX):
+    def rhs_expr(tt, XX, trig=None):
+        # trig = (sin tt, cos tt); the RK4 step passes them in to share work between stages
         x = XX[:4]
         xc = XX[4:]
         delta, xc_dot, theta_d = law(tt, x, xc, z_ref, pc)
@@ -152,7 +154,7 @@ def _build_graph(model: DivingPlaneModel, law: ca.Function, n_c: int) -> _Graph:
         Di = ca.reshape(pp[3:12], 3, 3).T
         M = ca.reshape(pp[12:21], 3, 3).T
         N = ca.reshape(pp[21:30], 3, 3).T
-        s, c = ca.sin(tt), ca.cos(tt)
+        s, c = (ca.sin(tt), ca.cos(tt)) if trig is None else trig
         omega = s * ca.DM.ones(3)  # SPEC §4: omega(t) = sin(t) (1, 1, 1)
         Delta = ca.diag(ca.vertcat(s, c, 2 * s * c))  # diag(sin t, cos t, sin 2t)
         extra = pp[1] * ca.mtimes(Di, omega) + pp[2] * ca.mtimes(
@@ -169,10 +171,16 @@ def _build_graph(model: DivingPlaneModel, law: ca.Function, n_c: int) -> _Graph:
         ["Xdot", "delta", "theta_d"],
         {"cse": True},
     )
-    k1 = Xdot
-    k2 = rhs_expr(t + dt / 2, X + dt / 2 * k1)[0]
-    k3 = rhs_expr(t + dt / 2, X + dt / 2 * k2)[0]
-    k4 = rhs_expr(t + dt, X + dt * k3)[0]
+    # sin/cos at t + dt/2 and t + dt by the angle-addition theorem: one sincos of dt/2
+    # instead of two more of t (exact identities; round-off ~1e-16)
+    s0, c0 = ca.sin(t), ca.cos(t)
+    sh, ch = ca.sin(dt / 2), ca.cos(dt / 2)
+    s1, c1 = s0 * ch + c0 * sh, c0 * ch - s0 * sh
+    s2, c2 = s1 * ch + c1 * sh, c1 * ch - s1 * sh
+    k1 = rhs_expr(t, X, (s0, c0))[0]
+    k2 = rhs_expr(t + dt / 2, X + dt / 2 * k1, (s1, c1))[0]
+    k3 = rhs_expr(t + dt / 2, X + dt / 2 * k2, (s1, c1))[0]
+    k4 = rhs_expr(t + dt, X + dt * k3, (s2, c2))[0]
     X_next = X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     step = ca.Function(
         "cl_step",
@@ -215,10 +223,15 @@ def build_closed_loop(sc: Scenario, controller: Controller | None = None) -> Clo
     )
     n_c = int(controller.n_states())
     law = controller.law(ctx)
-    key = (law.serialize(), sc.vehicle, n_c)
-    if key not in _GRAPHS:
-        _GRAPHS[key] = _build_graph(model, law, n_c)
-    g = _GRAPHS[key]
+    hit = _GRAPH_OF_LAW.get(id(law))
+    if hit is not None and hit[0] is law:
+        g = hit[1]
+    else:
+        key = (law.serialize(), sc.vehicle, n_c)
+        if key not in _GRAPHS:
+            _GRAPHS[key] = _build_graph(model, law, n_c)
+        g = _GRAPHS[key]
+        _GRAPH_OF_LAW[id(law)] = (law, g)
     pc = np.asarray(controller.parameters(ctx), dtype=float).reshape(-1)
     x0 = np.asarray(sc.x0, dtype=float)
     xc0 = np.asarray(controller.initial_state(x0, ctx), dtype=float).reshape(-1)
@@ -357,7 +370,8 @@ class SimulationResult:
 
 
 def _check_finite(t: np.ndarray, X: np.ndarray, delta: np.ndarray) -> None:
-    bad = ~np.all(np.isfinite(X) & (np.abs(X) < _DIVERGED), axis=1) | ~np.isfinite(delta)
+    # one pass: NaN and inf both fail the comparison
+    bad = ~(np.abs(X) < _DIVERGED).all(axis=1) | ~np.isfinite(delta)
     if np.any(bad):
         k = int(np.argmax(bad))
         raise SimulationError(
