@@ -41,9 +41,8 @@ from __future__ import annotations
 import time
 import warnings
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
-import cvxpy as cp
 import numpy as np
 
 from auvcas._validate import finite_float, positive_float
@@ -55,6 +54,9 @@ from auvcas.certificate import (
     sampled_delta_hinf,
 )
 from auvcas.errors import SynthesisError
+
+if TYPE_CHECKING:  # cvxpy is imported on first use: it costs ~1.4 s at import time
+    import cvxpy as cp
 
 __all__ = [
     "SCENARIOS",
@@ -304,6 +306,8 @@ def _sym(L: cp.Expression) -> cp.Expression:
 
 
 def _build_analysis(n: int, m: int, p: int) -> _Built:
+    import cvxpy as cp
+
     A = cp.Parameter((n, n), name="A")
     B = cp.Parameter((n, m), name="B")
     C = cp.Parameter((p, n), name="C")
@@ -327,6 +331,8 @@ def _build_synthesis(
     n: int, m: int, p: int, nw: int, nq: int, gain_bound: bool, objective: str
 ) -> _Built:
     """Theorem 3 (``nq = 0``) or Theorem 4 (``nq > 0``) with optional gain bound."""
+    import cvxpy as cp
+
     A = cp.Parameter((n, n), name="A")
     B = cp.Parameter((n, m), name="B")
     C = cp.Parameter((p, n), name="C")
@@ -404,6 +410,8 @@ def _get(key: tuple, builder, *args) -> _Built:
 
 
 def _solve(built: _Built, solver: str, theorem: str) -> tuple[str, float]:
+    import cvxpy as cp
+
     t0 = time.perf_counter()
     try:
         with warnings.catch_warnings():  # an inaccurate status is reported by the raise below
