@@ -107,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
         )
         print_json(out)
         return 0
-    gain = "" if res.gain is None else f", K = {finite_list(res.gain)}"
+    gain = "" if res.gain is None else f", K = {_fmt_list(res.gain)}"
     print(f"scenario {sc.name}, controller {res.controller}{gain}, backend {res.backend}")
     print(f"{'step':<14}{'settling [s]':>14}{'overshoot [%]':>15}{'SSE [%]':>10}")
     for s in metrics.steps:
@@ -123,6 +123,6 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def finite_list(values) -> str:
+def _fmt_list(values) -> str:
     """``[a, b, c]`` with 4 significant digits."""
     return "[" + ", ".join(f"{float(v):.4g}" for v in values) + "]"
