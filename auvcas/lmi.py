@@ -17,10 +17,11 @@ bound on the gain drives ``||K||`` to ~1e6 (the infimum sits at ``alpha -> ||D_o
 syntheses accept ``max_gain``, an LMI constraint that guarantees ``||K||_2 <= max_gain``:
 with a scalar ``lam > 0``, ``X >= lam I`` and ``[[max_gain^2 lam I, W], [W^T, X]] >= 0`` give
 ``K K^T = W X^-2 W^T <= W X^-1 W^T / lam <= max_gain^2 I``.  The scenario defaults use
-``max_gain = 20`` (the paper's printed gains have ``||K||_2`` of 3.4 (case 1, whose loop is
-unstable), 28.2 (case 2) and 17.1 (case 3)), together with ``decay_rate = 0.1`` 1/s
-(closed-loop poles left of -0.1), which keeps the gains of realistic size and the pitch loop
-fast compared with the guidance (settling in tens of seconds with ``theta_I = 0.1``).
+``max_gain = 20`` for all three scenarios (the paper's printed gains have ``||K||_2`` of 11.2
+(case 1, whose loop is unstable), 28.2 (case 2) and 17.0 (case 3)), with ``decay_rate = 0.1``
+1/s (closed-loop poles left of -0.1; inactive at U = 2, where the poles already lie left of
+-1.5, but a guard at other speeds).  The minimisation of alpha then puts ``||K||_2`` just below
+the bound (~19-19.8), a realistic size, and the pitch loop is fast compared with the guidance.
 
 Guidance-error coordinates (``guidance_surge``, on in :func:`design`).  The controller
 (Eqs. 9-10) feeds back ``e = (w, q, theta - theta_D)`` and ``theta_D`` contains
@@ -33,7 +34,8 @@ the same LMIs are solved for the plant written in the coordinates ``e = T x``
 (``T A T^-1, T B, C T^-1, T D_i, T M, N T^-1``), so the certificate is about the loop the
 controller really closes; the plain ``A + B K`` (SPEC sign convention) is checked to be
 Hurwitz as well.  At U = 2 the defaults give ``K ~ (9.1, 2.9, 16.6)``, ``||K||_2 ~ 19``,
-and 2 % settling in 48-60 s without overshoot in the nonlinear nominal mission.
+and, in the nonlinear missions of all three scenarios (``auvcas.simulate``, rk4), 2 %
+settling in 48-60 s per depth step with overshoot <= 0.25 %.
 """
 
 from __future__ import annotations
