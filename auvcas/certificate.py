@@ -55,11 +55,13 @@ def _as_matrix(name: str, value: Any, rows: int | None = None, cols: int | None 
     return arr
 
 
-def _sigma_max(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, w: float) -> float:
-    """Largest singular value of ``G(jw) = C (jw I - A)^-1 B + D``."""
+def _sigma_max(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, w: Any) -> float:
+    """Largest singular value of ``G(jw) = C (jw I - A)^-1 B + D``, maximised over ``w``."""
+    w = np.atleast_1d(np.asarray(w, dtype=float))
     n = A.shape[0]
-    G = C @ np.linalg.solve(1j * w * np.eye(n) - A, B) + D
-    return float(np.linalg.norm(G, 2))
+    M = 1j * w[:, None, None] * np.eye(n) - A  # batched over the frequencies
+    G = C @ np.linalg.solve(M, np.broadcast_to(B, (w.size, *B.shape))) + D
+    return float(np.max(np.linalg.svd(G, compute_uv=False)))
 
 
 def hinf_norm(
@@ -133,7 +135,7 @@ def hinf_norm(
 
     # Initial lower bound: D (w = inf), w = 0 and the frequencies of the poles.
     cands = [0.0] + [float(abs(lam)) for lam in poles] + [float(abs(lam.imag)) for lam in poles]
-    lower = max([d_norm] + [_sigma_max(A, B, C, D, w) for w in cands])
+    lower = max(d_norm, _sigma_max(A, B, C, D, cands))
     if lower == 0.0:
         return 0.0
     for _ in range(max_iter):
@@ -155,7 +157,7 @@ def hinf_norm(
         if w.size == 0:
             break
         test = np.concatenate([w, 0.5 * (w[1:] + w[:-1])]) if w.size > 1 else w
-        new = max(_sigma_max(A, B, C, D, float(wi)) for wi in test)
+        new = _sigma_max(A, B, C, D, test)
         if new <= g:  # crossings are spurious or within the tolerance band
             break
         lower = new
