@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["PANELS", "plot_comparison", "plot_mission"]
+__all__ = ["MAX_PLOT_POINTS", "PANELS", "envelope", "plot_comparison", "plot_mission"]
 
 #: The four panels of the paper's Figs. 6-8: (title, y label, how to get the signal).
 PANELS: tuple[tuple[str, str], ...] = (
@@ -20,6 +20,37 @@ PANELS: tuple[tuple[str, str], ...] = (
     ("Heave velocity", "w [m/s]"),
     ("Pitch rate", "q [rad/s]"),
 )
+
+
+#: Lines with more samples than this are drawn from a min/max envelope (see :func:`envelope`).
+MAX_PLOT_POINTS = 4000
+
+
+def envelope(t: np.ndarray, y: np.ndarray, max_points: int = MAX_PLOT_POINTS):
+    """Down-sample a densely sampled line for drawing, keeping its extremes.
+
+    The samples are split into ``max_points // 2`` consecutive buckets; each contributes
+    its minimum and its maximum, in time order.  Peaks (e.g. the stern-plane spikes at
+    each depth step) therefore survive, while a 600-s mission at dt = 0.01 s draws 15x
+    faster.  Lines with at most ``max_points`` samples are returned unchanged.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        Times [s] and values of the drawn points.
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    n = t.size
+    if n <= max_points:
+        return t, y
+    size = -(-n // (max_points // 2))  # samples per bucket (ceil), so at most max_points drawn
+    full = n // size * size
+    blocks = y[:full].reshape(-1, size)
+    start = np.arange(0, full, size)
+    lo, hi = start + blocks.argmin(axis=1), start + blocks.argmax(axis=1)
+    idx = np.sort(np.concatenate([lo, hi, np.arange(full, n)]))
+    return t[idx], y[idx]
 
 
 def _signals(result: Any) -> tuple[np.ndarray, ...]:
@@ -113,9 +144,9 @@ def plot_comparison(
         raise ValueError("results must hold at least one mission")
     fig, axes = _axes(axes, title or "Comparison")
     first = next(iter(results.values()))
-    axes[0].plot(first.t, first.z_ref, "k--", lw=1.2, label="reference z_D")
+    axes[0].plot(*envelope(first.t, first.z_ref), "k--", lw=1.2, label="reference z_D")
     for label, res in results.items():
         for ax, sig in zip(axes, _signals(res), strict=True):
-            ax.plot(res.t, sig, lw=1.1, label=label)
+            ax.plot(*envelope(res.t, sig), lw=1.1, label=label)
     _finish(axes, None if stern_limit is None else float(np.degrees(stern_limit)))
     return fig

@@ -36,6 +36,10 @@ __all__ = [
 
 SCENARIOS: tuple[str, ...] = ("nominal", "perturbed", "uncertain")
 
+#: Gain source of the runs whose gain solves the paper's LMIs exactly as printed, i.e. for
+#: u = K x, although the controller applies K to e = (w, q, theta - theta_D) (see lmi.design).
+PLAIN = "ours, LMI as printed"
+
 #: A run is reported as unbounded (and given no metrics) when it leaves this envelope.
 MAX_PITCH_RAD = np.pi / 2
 MAX_DEPTH_ERROR_M = 50.0
@@ -92,6 +96,7 @@ class Reproduction:
     options: ReproduceOptions
     plant: Any
     designs: dict[str, Any]
+    plain_designs: dict[str, Any]
     audit: Any
     runs: list[RunRecord]
     paper_table: list[dict[str, Any]]
@@ -119,7 +124,7 @@ def _classify(result: Any) -> tuple[str, str]:
     err = np.abs(result.x[:, 3] - result.z_ref)
     if theta.max() > MAX_PITCH_RAD:
         k = int(np.argmax(theta > MAX_PITCH_RAD))
-        return "unbounded", f"|theta| exceeds 90 deg at t = {result.t[k]:.2f} s"
+        return "unbounded", f"pitch exceeds 90 deg in magnitude at t = {result.t[k]:.2f} s"
     if err.max() > MAX_DEPTH_ERROR_M:
         k = int(np.argmax(err > MAX_DEPTH_ERROR_M))
         return (
@@ -167,11 +172,12 @@ def run_reproduction(
     scenarios = {
         name: replace(scenario(name), guidance=Guidance(theta_I=opts.theta_I)) for name in SCENARIOS
     }
-    plant = scenarios["nominal"].design_plant_or_default()
-    designs = {}
+    plant = scenarios["nominal"].plant
+    designs, plain_designs = {}, {}
     for name in SCENARIOS:
         t0 = time.perf_counter()
-        designs[name] = lmi.design(name, scenarios[name].design_plant_or_default())
+        designs[name] = lmi.design(name, scenarios[name].plant)
+        plain_designs[name] = lmi.design(name, scenarios[name].plant, guidance=False)
         say(
             f"designed {name:9s} gain K = {np.round(designs[name].K.ravel(), 4).tolist()} "
             f"(alpha = {designs[name].alpha:.4g}, {time.perf_counter() - t0:.2f} s)"
@@ -184,6 +190,7 @@ def run_reproduction(
         if name == "nominal":
             plan.append((name, "hinf", "paper, sign flipped", -k_paper))
         plan.append((name, "hinf", "ours", np.asarray(designs[name].K).ravel()))
+        plan.append((name, "hinf", PLAIN, np.asarray(plain_designs[name].K).ravel()))
         plan.append((name, "foftsmc", "-", None))
 
     runs: list[RunRecord] = []
@@ -218,6 +225,7 @@ def run_reproduction(
         options=opts,
         plant=plant,
         designs=designs,
+        plain_designs=plain_designs,
         audit=audit,
         runs=runs,
         paper_table=paper["table2"],
@@ -381,37 +389,90 @@ def _step_table(rep: Reproduction) -> str:
     return "\n".join(lines)
 
 
+def _loop_eigs(rep: Reproduction, K: Any) -> np.ndarray:
+    """Eigenvalues of the loop the controller really closes, A + B K T (e = T x, Eq. 15)."""
+    from auvcas.lmi import guidance_transform
+
+    T = guidance_transform(3, rep.plant.surge)
+    return np.linalg.eigvals(rep.plant.A + rep.plant.B @ np.atleast_2d(K) @ T)
+
+
+def _eigs(ev: Any) -> str:
+    return ", ".join(
+        f"{complex(e).real:.3g}{complex(e).imag:+.3g}j"
+        if abs(complex(e).imag) > 1e-12
+        else f"{complex(e).real:.3g}"
+        for e in ev
+    )
+
+
+def _design_line(rep: Reproduction, name: str, d: Any) -> str:
+    cert = d.certificate
+    beta = "" if d.beta is None else f", beta = {d.beta:.4g}"
+    return (
+        f"- **{name}** ({d.theorem}): K = {_matrix(d.K)}, alpha = {d.alpha:.4g}{beta}, "
+        f"||K||₂ = {cert.gain_norm:.3g} (max_gain {d.max_gain:g}, "
+        f"decay rate {d.decay_rate:g} 1/s); "
+        f"certificate {'passed' if cert.passed else 'FAILED'}: independent closed-loop H∞ "
+        f"= {cert.closed_loop_hinf:.4g} ≤ alpha, LMI margin = {cert.lmi_margin:.3g}; "
+        f"eig(A + B K T) = ({_eigs(_loop_eigs(rep, d.K))})"
+    )
+
+
 def _design_section(rep: Reproduction) -> str:
-    out = []
-    for name, d in rep.designs.items():
-        cert = d.certificate
-        beta = "" if d.beta is None else f", beta = {d.beta:.4g}"
-        out.append(
-            f"- **{name}** ({d.theorem}): K = {_matrix(d.K)}, alpha = {d.alpha:.4g}{beta}, "
-            f"||K||₂ = {cert.gain_norm:.3g}; certificate: closed-loop H∞ = "
-            f"{cert.closed_loop_hinf:.4g} ≤ alpha, Hurwitz = {cert.stable}, "
-            f"max Re(eig(A+BK)) = {max(np.real(cert.eigenvalues)):.4g}, "
-            f"LMI margin = {cert.lmi_margin:.3g}"
-        )
-    return "\n".join(out)
+    ours = "\n".join(_design_line(rep, n, d) for n, d in rep.designs.items())
+    plain = "\n".join(_design_line(rep, n, d) for n, d in rep.plain_designs.items())
+    return f"""The controller applies K to the error e = (w, q, theta − theta_D), and theta_D
+contains atan(w/U) ≈ w/U (Eq. 15), so the loop it closes near the origin is A + B K T with
+T = [[1, 0, 0], [0, 1, 0], [−1/U, 0, 1]], not the A + B K of Eqs. 19–22. Our default design
+(`auvcas.lmi.design`) therefore solves Eqs. 21/24 for the plant in e-coordinates, so that the
+certificate is about the loop that runs (**ours**). For comparison we also solve the LMIs exactly
+as printed, for u = K x (**{PLAIN}**), and run those gains in the same closed loop.
+
+Ours (certified on A + B K T):
+
+{ours}
+
+The paper's LMIs as printed (certified on A + B K; the eigenvalues shown are those of the loop
+that actually runs, A + B K T):
+
+{plain}"""
 
 
 def _discussion(rep: Reproduction, rows: list[dict[str, Any]]) -> str:
     lines = []
     for row in rows:
-        if row["status"] != "ok" or row["settling_time_s"] is None:
+        who = f"{row['scenario']} / {row['controller']} ({row['gain_source']})"
+        if row["status"] != "ok":
+            continue
+        if row["settling_time_s"] is None:
+            lines.append(
+                f"- {who}: stays bounded but does not settle into the 2 % band within every "
+                f"step (worst overshoot {_fmt(row['overshoot_pct'])} %, worst SSE "
+                f"{_fmt(row['sse_pct'])} %)."
+            )
             continue
         p = row["paper_settling_time_s"]
-        if p is None:
-            continue
-        diff = row["settling_time_s"] - p
+        if p is not None:
+            diff = row["settling_time_s"] - p
+            lines.append(
+                f"- {who}: worst settling time {row['settling_time_s']:.1f} s vs the paper's "
+                f"{p} s ({diff:+.1f} s); overshoot {_fmt(row['overshoot_pct'])} % vs "
+                f"{row['paper_overshoot_pct']} %, SSE {_fmt(row['sse_pct'])} % vs "
+                f"{row['paper_sse_pct']} %."
+            )
+    for r in rep.runs:
+        if r.status != "ok":
+            lines.append(f"- {r.scenario} / {r.label}: **{r.status}** — {r.message}.")
+    settled = [r["settling_time_s"] for r in rows if r["settling_time_s"] is not None]
+    if settled:
         lines.append(
-            f"- {row['scenario']} / {row['controller']} ({row['gain_source']}): worst settling "
-            f"time {row['settling_time_s']:.1f} s vs the paper's {p} s ({diff:+.1f} s)."
+            f"- Every run that settles does so in {min(settled):.1f}–{max(settled):.1f} s "
+            f"(worst step), whatever the controller: with theta_I = {rep.options.theta_I} rad "
+            "the guidance law (Eq. 15), not the inner pitch loop, sets the settling time. The "
+            "paper's spread (37–69 s) and its ordering (uncertain fastest) are not reproduced; "
+            "its settling-time definition is unknown (SPEC §6)."
         )
-    bad = [r for r in rep.runs if r.status != "ok"]
-    for r in bad:
-        lines.append(f"- {r.scenario} / {r.label}: **{r.status}** — {r.message}.")
     return "\n".join(lines)
 
 
@@ -453,7 +514,7 @@ Generated by `auvcas reproduce` in {rep.seconds:.1f} s (backend `{o.backend}`, d
 
 {table_markdown(rows)}
 "-" marks a value that does not exist (not settled by the end of a step, or a run that
-left the envelope |theta| ≤ 90°, |z − z_D| ≤ {MAX_DEPTH_ERROR_M:g} m). The paper's Table 2
+left the envelope of pitch within ±90° and depth error within ±{MAX_DEPTH_ERROR_M:g} m). The paper's Table 2
 settling times cannot be tied to a definition (SPEC §6); ours use the 2 % band of each step.
 
 ## Per-step metrics

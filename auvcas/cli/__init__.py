@@ -16,7 +16,14 @@ from collections.abc import Sequence
 from auvcas.cli._common import ArgumentParser
 
 #: Sub-command modules, in the order ``--help`` lists them.
-COMMANDS: tuple[str, ...] = ("linearize", "design", "simulate", "codegen", "bench")
+COMMANDS: tuple[str, ...] = (
+    "reproduce",
+    "linearize",
+    "design",
+    "simulate",
+    "codegen",
+    "bench",
+)
 
 
 def build_parser() -> ArgumentParser:
