@@ -32,7 +32,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="k1,k2,k3",
         help="gain K of the mission (default: the nominal scenario's LMI gain)",
     )
-    p.add_argument("--dt", type=positive, default=0.01, metavar="S", help="time step [s]")
+    p.add_argument(
+        "--dt", type=positive, default=0.01, metavar="S", help="time step [s] (default 0.01)"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.set_defaults(func=run)
 

@@ -18,7 +18,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description=(
             "Simulate the depth mission of a scenario (2 m, 8 m, 6 m steps at 0, 200, 400 s) "
             "with the backstepping guidance and a depth controller, and print per-step "
-            "settling time (2 %% band), overshoot and steady-state error, plus IAE, control "
+            "settling time (2 % band), overshoot and steady-state error, plus IAE, control "
             "energy and total variation of the stern angle."
         ),
         epilog=(
@@ -53,16 +53,24 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="RAD",
         help="maximum approach angle theta_I of the guidance [rad] (default 0.1)",
     )
-    p.add_argument("--surge", type=positive, default=2.0, metavar="U", help="surge speed [m/s]")
+    p.add_argument(
+        "--surge", type=positive, default=2.0, metavar="U", help="surge speed [m/s] (default 2)"
+    )
     p.add_argument(
         "--backend",
         choices=("c", "rk4", "cvodes"),
         default="c",
         help="c (generated C, default), rk4 (CasADi) or cvodes (reference)",
     )
-    p.add_argument("--dt", type=positive, default=0.01, metavar="S", help="time step [s]")
     p.add_argument(
-        "--duration", type=positive, default=600.0, metavar="S", help="mission length [s]"
+        "--dt", type=positive, default=0.01, metavar="S", help="time step [s] (default 0.01)"
+    )
+    p.add_argument(
+        "--duration",
+        type=positive,
+        default=600.0,
+        metavar="S",
+        help="mission length [s] (default 600)",
     )
     p.add_argument("--out", type=Path, default=None, metavar="DIR", help="write DIR/trajectory.csv")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
