@@ -5,7 +5,7 @@ the scenario's disturbance ``D_i omega(t)`` and uncertainty ``M Delta(t) N x`` (
 and the controller's CasADi law (which applies guidance and the stern limit) -- into one
 right-hand side ``rhs(t, X, z_ref, pc, pp)`` with ``X = (x, xc)``.  All numbers of a run
 enter as the parameter vectors ``pc`` (controller, see :mod:`auvcas.control_base`) and
-``pp`` (plant: U, on/off flags, D_i, M, N), so the graph depends only on the controller
+``pp`` (plant: U, D_i (1,1,1), M, N), so the graph depends only on the controller
 type and the vehicle.  Backends: ``"cvodes"`` (CasADi CVODES, rtol 1e-10, reset at each
 depth-command breakpoint: the reference), ``"rk4"`` (one RK4 step as a CasADi Function,
 ``mapaccum`` over the horizon) and ``"c"`` (that step as generated, compiled C driven by
@@ -49,8 +49,8 @@ Backend = Literal["c", "rk4", "cvodes"]
 BACKENDS: tuple[str, ...] = ("c", "rk4", "cvodes")
 
 #: Length of the plant parameter vector ``pp``:
-#: U, disturbance flag, uncertainty flag, D_i (9, row-major), M (9), N (9).
-N_PLANT_PARAMS = 30
+#: U, d = D_i (1, 1, 1) (3), M (9, row-major), N (9, row-major).
+N_PLANT_PARAMS = 22
 
 #: Relative tolerance (in units of dt) used to decide that a time lies on a breakpoint.
 _SNAP = 1e-6
@@ -62,17 +62,17 @@ _DIVERGED = 1e12
 def plant_parameters(sc: Scenario) -> np.ndarray:
     """Plant parameter vector ``pp`` of a scenario (length :data:`N_PLANT_PARAMS`).
 
-    ``[U, d_on, u_on, D_i.ravel(), M.ravel(), N.ravel()]``; absent parts are zero.
+    ``[U, d, M.ravel(), N.ravel()]`` with ``d = D_i (1, 1, 1)``: since
+    ``omega(t) = sin(t) (1, 1, 1)`` (SPEC §4), ``D_i omega(t) = sin(t) d``.  Absent parts are
+    zero, so a scenario without disturbance or uncertainty needs no on/off flag.
     """
     pp = np.zeros(N_PLANT_PARAMS)
     pp[0] = sc.surge
     if sc.disturbance is not None:
-        pp[1] = 1.0
-        pp[3:12] = sc.disturbance.Di.ravel()
+        pp[1:4] = sc.disturbance.Di @ np.ones(3)
     if sc.uncertainty is not None:
-        pp[2] = 1.0
-        pp[12:21] = sc.uncertainty.M.ravel()
-        pp[21:30] = sc.uncertainty.N.ravel()
+        pp[4:13] = sc.uncertainty.M.ravel()
+        pp[13:22] = sc.uncertainty.N.ravel()
     return pp
 
 
@@ -151,15 +151,13 @@ def _build_graph(model: DivingPlaneModel, law: ca.Function, n_c: int) -> _Graph:
         xc = XX[4:]
         delta, xc_dot, theta_d = law(tt, x, xc, z_ref, pc)
         xdot = model.dynamics(x, delta, pp[0])
-        Di = ca.reshape(pp[3:12], 3, 3).T
-        M = ca.reshape(pp[12:21], 3, 3).T
-        N = ca.reshape(pp[21:30], 3, 3).T
+        d = pp[1:4]  # D_i (1, 1, 1)
+        M = ca.reshape(pp[4:13], 3, 3).T
+        N = ca.reshape(pp[13:22], 3, 3).T
         s, c = (ca.sin(tt), ca.cos(tt)) if trig is None else trig
-        omega = s * ca.DM.ones(3)  # SPEC §4: omega(t) = sin(t) (1, 1, 1)
-        Delta = ca.diag(ca.vertcat(s, c, 2 * s * c))  # diag(sin t, cos t, sin 2t)
-        extra = pp[1] * ca.mtimes(Di, omega) + pp[2] * ca.mtimes(
-            M, ca.mtimes(Delta, ca.mtimes(N, x[:3]))
-        )
+        # SPEC §4: D_i omega(t) = sin(t) D_i (1, 1, 1); Delta(t) = diag(sin t, cos t, sin 2t)
+        Delta_Nx = ca.vertcat(s, c, 2 * s * c) * ca.mtimes(N, x[:3])
+        extra = s * d + ca.mtimes(M, Delta_Nx)
         return ca.vertcat(xdot + ca.vertcat(extra, 0), xc_dot), delta, theta_d
 
     Xdot, delta, theta_d = rhs_expr(t, X)
