@@ -30,6 +30,7 @@ import numpy as np
 
 from auvcas._io import atomic_write_bytes, atomic_write_text
 from auvcas.errors import CodegenError
+from auvcas.simulate import DIVERGED_LIMIT, divergence_error
 
 if TYPE_CHECKING:
     from auvcas.control_base import Controller
@@ -62,10 +63,13 @@ _LOOP_H = """\
 /* Run n RK4 steps of cl_step from X0.  t, dt, z_step: n entries (step start [s], step
  * length [s], held depth command [m]); t_end, z_end: time and command of the last sample.
  * X receives (n+1) x nx states row-major, delta and theta_d n+1 samples.
- * Returns 0 on success, 1 if a generated function failed, 2 if out of memory. */
+ * Returns 0 on success, 1 if a generated function failed, 2 if out of memory, 3 if the run
+ * diverged: then *bad is the first sample k with a state entry not below AUVCAS_DIVERGED in
+ * magnitude (or NaN) or a non-finite delta[k], and the samples after it are not written. */
 int auvcas_mission(const double *X0, const double *t, const double *dt, const double *z_step,
                    double t_end, double z_end, long long n, const double *pc,
-                   const double *pp, double *X, double *delta, double *theta_d);
+                   const double *pp, double *X, double *delta, double *theta_d,
+                   long long *bad);
 
 /* Number of closed-loop states nx (plant + controller). */
 long long auvcas_nx(void);
@@ -75,18 +79,31 @@ long long auvcas_nx(void);
 
 _LOOP_C = """\
 /* auvcas_loop.c: fixed-step closed-loop mission around the generated cl_step (auvcas). */
+#include <math.h>
 #include <stdlib.h>
 
 #include "auvcas_cl.h"
 #include "auvcas_loop.h"
 
-long long auvcas_nx(void) { return (long long)cl_step_sparsity_in(0)[0]; }
+/* Magnitude from which a state counts as diverged (auvcas.simulate). */
+#define AUVCAS_DIVERGED {diverged!r}
 
-static casadi_int imax(casadi_int a, casadi_int b) { return a > b ? a : b; }
+long long auvcas_nx(void) {{ return (long long)cl_step_sparsity_in(0)[0]; }}
+
+static casadi_int imax(casadi_int a, casadi_int b) {{ return a > b ? a : b; }}
+
+/* 1 if some entry of x[0..nx) is NaN or has magnitude >= AUVCAS_DIVERGED. */
+static int diverged(const double *x, long long nx) {{
+  long long i;
+  for (i = 0; i < nx; ++i)
+    if (!(fabs(x[i]) < AUVCAS_DIVERGED)) return 1;
+  return 0;
+}}
 
 int auvcas_mission(const double *X0, const double *t, const double *dt, const double *z_step,
                    double t_end, double z_end, long long n, const double *pc,
-                   const double *pp, double *X, double *delta, double *theta_d) {
+                   const double *pp, double *X, double *delta, double *theta_d,
+                   long long *bad) {{
   casadi_int sz_arg, sz_res, sz_iw, sz_w, a2, r2, i2, w2;
   const casadi_real **arg;
   casadi_real **res;
@@ -94,6 +111,7 @@ int auvcas_mission(const double *X0, const double *t, const double *dt, const do
   casadi_real *w;
   long long k, i, nx = auvcas_nx();
   int rc = 0;
+  *bad = -1;
   cl_step_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
   cl_output_work(&a2, &r2, &i2, &w2);
   sz_arg = imax(imax(sz_arg, a2), 6);
@@ -104,12 +122,17 @@ int auvcas_mission(const double *X0, const double *t, const double *dt, const do
   res = malloc(sizeof(*res) * (size_t)sz_res);
   iw = malloc(sizeof(*iw) * (size_t)sz_iw);
   w = malloc(sizeof(*w) * (size_t)sz_w);
-  if (!arg || !res || !iw || !w) {
+  if (!arg || !res || !iw || !w) {{
     rc = 2;
     goto done;
-  }
+  }}
   for (i = 0; i < nx; ++i) X[i] = X0[i];
-  for (k = 0; k < n; ++k) {
+  if (diverged(X, nx)) {{
+    *bad = 0;
+    rc = 3;
+    goto done;
+  }}
+  for (k = 0; k < n; ++k) {{
     arg[0] = X + k * nx;
     arg[1] = t + k;
     arg[2] = dt + k;
@@ -119,11 +142,17 @@ int auvcas_mission(const double *X0, const double *t, const double *dt, const do
     res[0] = X + (k + 1) * nx;
     res[1] = delta + k;
     res[2] = theta_d + k;
-    if (cl_step(arg, res, iw, w, 0)) {
+    if (cl_step(arg, res, iw, w, 0)) {{
       rc = 1;
       goto done;
-    }
-  }
+    }}
+    /* checked here, in the loop, so that no second pass over the result is needed */
+    if (!isfinite(delta[k]) || diverged(X + (k + 1) * nx, nx)) {{
+      *bad = isfinite(delta[k]) ? k + 1 : k;
+      rc = 3;
+      goto done;
+    }}
+  }}
   arg[0] = &t_end;
   arg[1] = X + n * nx;
   arg[2] = &z_end;
@@ -131,14 +160,19 @@ int auvcas_mission(const double *X0, const double *t, const double *dt, const do
   arg[4] = pp;
   res[0] = delta + n;
   res[1] = theta_d + n;
-  if (cl_output(arg, res, iw, w, 0)) rc = 1;
+  if (cl_output(arg, res, iw, w, 0)) {{
+    rc = 1;
+  }} else if (!isfinite(delta[n])) {{
+    *bad = n;
+    rc = 3;
+  }}
 done:
   free(arg);
   free(res);
   free(iw);
   free(w);
   return rc;
-}
+}}
 """
 
 
@@ -190,7 +224,7 @@ def closed_loop_sources(step: ca.Function, output: ca.Function) -> dict[str, str
             f"expected Functions cl_step, cl_output, got {step.name()}, {output.name()}"
         )
     files = _generate([step, output], CL_NAME)
-    files["auvcas_loop.c"] = _LOOP_C
+    files["auvcas_loop.c"] = _LOOP_C.format(diverged=DIVERGED_LIMIT)
     files["auvcas_loop.h"] = _LOOP_H
     return files
 
@@ -306,21 +340,33 @@ class CompiledMission:
         return ca.external("cl_step", str(self.path))
 
     def run(self, cl: ClosedLoop, grid: TimeGrid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Run the mission of ``cl`` on ``grid``; returns ``X (N+1, n_x)``, delta, theta_d."""
+        """Run the mission of ``cl`` on ``grid``; returns ``X (N+1, n_x)``, delta, theta_d.
+
+        Raises
+        ------
+        auvcas.SimulationError
+            The run diverged (checked in the C loop after every step; the message gives the
+            time of the first bad sample, as :func:`auvcas.simulate.simulate` does).
+        auvcas.CodegenError
+            A generated function failed or the loop ran out of memory.
+        """
         n = grid.dt.size
         if cl.n_x != self.n_x:
             raise ValueError(f"closed loop has {cl.n_x} states, library expects {self.n_x}")
         X = np.empty((n + 1, self.n_x))
         delta = np.empty(n + 1)
         theta_d = np.empty(n + 1)
+        bad = ctypes.c_longlong(-1)
         c = np.ascontiguousarray
         t, dt, zs = c(grid.t[:-1], float), c(grid.dt, float), c(grid.z_step, float)
         pc, pp, X0 = c(cl.pc, float), c(cl.pp, float), c(cl.X0, float)
         rc = self._lib.auvcas_mission(
             _dptr(X0), _dptr(t), _dptr(dt), _dptr(zs),
             ctypes.c_double(grid.t[-1]), ctypes.c_double(grid.z_ref[-1]), ctypes.c_longlong(n),
-            _dptr(pc), _dptr(pp), _dptr(X), _dptr(delta), _dptr(theta_d),
+            _dptr(pc), _dptr(pp), _dptr(X), _dptr(delta), _dptr(theta_d), ctypes.byref(bad),
         )  # fmt: skip
+        if rc == 3:
+            raise divergence_error(float(grid.t[bad.value]))
         if rc != 0:
             raise CodegenError(f"compiled mission failed with status {rc}")
         return X, delta, theta_d
@@ -340,6 +386,7 @@ def _load(path: Path) -> CompiledMission:
             ctypes.c_longlong,
         ]
         + [ctypes.POINTER(ctypes.c_double)] * 5
+        + [ctypes.POINTER(ctypes.c_longlong)]
     )
     lib.auvcas_nx.restype = ctypes.c_longlong
     return CompiledMission(path=path, n_x=int(lib.auvcas_nx()), _lib=lib)
@@ -436,6 +483,7 @@ int main(void) {{
   double *delta = malloc(sizeof(double) * (size_t)(N_STEPS + 1));
   double *theta_d = malloc(sizeof(double) * (size_t)(N_STEPS + 1));
   double t_end = (double)N_STEPS * DT;
+  long long bad;
   int rc;
   if (!t || !dt || !zs || !X || !delta || !theta_d) return 2;
   for (k = 0; k < N_STEPS; ++k) {{
@@ -444,9 +492,9 @@ int main(void) {{
     zs[k] = depth_at(t[k] + SNAP * DT);
   }}
   rc = auvcas_mission(X0, t, dt, zs, t_end, depth_at(t_end + SNAP * DT), N_STEPS, PC, PP, X,
-                      delta, theta_d);
+                      delta, theta_d, &bad);
   if (rc) {{
-    fprintf(stderr, "mission failed (%d)\\n", rc);
+    fprintf(stderr, "mission failed (%d, sample %lld)\\n", rc, bad);
     return 1;
   }}
   printf("auvcas {sc.name} mission: %lld steps, t_end = %.17g s, final delta = %.17g rad\\n",

@@ -14,6 +14,7 @@ a C loop, :mod:`auvcas.codegen`).  :func:`simulate` returns one :class:`Simulati
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -28,16 +29,18 @@ from auvcas._validate import positive_float
 from auvcas.control_base import ControlContext, Controller
 from auvcas.errors import SimulationError
 from auvcas.model import STATE_LABELS, DivingPlaneModel
-from auvcas.scenarios import Scenario
+from auvcas.scenarios import DepthSchedule, Scenario
 from auvcas.vehicle import Vehicle
 
 __all__ = [
     "BACKENDS",
+    "DIVERGED_LIMIT",
     "N_PLANT_PARAMS",
     "ClosedLoop",
     "SimulationResult",
     "TimeGrid",
     "build_closed_loop",
+    "divergence_error",
     "plant_parameters",
     "simulate",
     "time_grid",
@@ -55,8 +58,8 @@ N_PLANT_PARAMS = 22
 #: Relative tolerance (in units of dt) used to decide that a time lies on a breakpoint.
 _SNAP = 1e-6
 
-#: Magnitude beyond which a state counts as diverged even if still finite.
-_DIVERGED = 1e12
+#: Magnitude from which a state entry counts as diverged even if still finite.
+DIVERGED_LIMIT = 1e12
 
 
 def plant_parameters(sc: Scenario) -> np.ndarray:
@@ -279,7 +282,16 @@ def time_grid(sc: Scenario, dt: float, duration: float) -> TimeGrid:
     ``k * 0.01`` round-off never picks the old segment).  With breakpoints on grid points
     (200 s and 400 s for any dt dividing them) the command is exact; otherwise the switch
     is delayed to the first sample after the breakpoint (an error of less than one step).
+
+    Grids are memoised per (schedule, dt, duration) and their arrays are read-only: the
+    results of runs on the same grid share them (a 600-s grid costs ~0.7 ms and ~2 MB of
+    fresh pages to build).
     """
+    return _grid(sc.schedule, float(dt), float(duration))
+
+
+@functools.lru_cache(maxsize=16)
+def _grid(schedule: DepthSchedule, dt: float, duration: float) -> TimeGrid:
     n_float = duration / dt
     n = round(n_float)
     if n >= 1 and abs(n - n_float) <= 1e-9 * n_float:
@@ -289,8 +301,11 @@ def time_grid(sc: Scenario, dt: float, duration: float) -> TimeGrid:
         n = math.ceil(n_float)
         t = np.append(np.arange(n) * dt, duration)
         steps = np.diff(t)
-    z_ref = np.asarray(sc.schedule.at(t + _SNAP * dt), dtype=float)
-    return TimeGrid(t=t, dt=steps, z_step=z_ref[:-1].copy(), z_ref=z_ref)
+    z_ref = np.asarray(schedule.at(t + _SNAP * dt), dtype=float)
+    z_step = z_ref[:-1]
+    for a in (t, steps, z_ref, z_step):
+        a.setflags(write=False)
+    return TimeGrid(t=t, dt=steps, z_step=z_step, z_ref=z_ref)
 
 
 @dataclass(frozen=True)
@@ -300,13 +315,13 @@ class SimulationResult:
     Attributes
     ----------
     t : numpy.ndarray, shape (N+1,)
-        Sample times [s].
+        Sample times [s] (read-only: shared by the runs on one grid, see :func:`time_grid`).
     x : numpy.ndarray, shape (N+1, 4)
         Plant state ``(w [m/s], q [rad/s], theta [rad], z [m])``.
     delta : numpy.ndarray, shape (N+1,)
         Saturated stern-plane angle [rad], the law's output at ``(t_k, x_k)``.
     z_ref : numpy.ndarray, shape (N+1,)
-        Depth command [m].
+        Depth command [m] (read-only for the fixed-step backends, like ``t``).
     theta_d : numpy.ndarray, shape (N+1,)
         Desired pitch theta_D of the guidance [rad] (Eq. 15).
     xc : numpy.ndarray, shape (N+1, n)
@@ -367,14 +382,18 @@ class SimulationResult:
         return atomic_write_text(path, "\n".join(lines) + "\n")
 
 
+def divergence_error(t: float) -> SimulationError:
+    """The error of a run that diverged at time ``t`` [s] (also raised by the C loop)."""
+    return SimulationError(
+        f"simulation diverged (non-finite or |x| > {DIVERGED_LIMIT:g}) at t = {t:.6g} s"
+    )
+
+
 def _check_finite(t: np.ndarray, X: np.ndarray, delta: np.ndarray) -> None:
     # one pass: NaN and inf both fail the comparison
-    bad = ~(np.abs(X) < _DIVERGED).all(axis=1) | ~np.isfinite(delta)
+    bad = ~(np.abs(X) < DIVERGED_LIMIT).all(axis=1) | ~np.isfinite(delta)
     if np.any(bad):
-        k = int(np.argmax(bad))
-        raise SimulationError(
-            f"simulation diverged (non-finite or |x| > {_DIVERGED:g}) at t = {t[k]:.6g} s"
-        )
+        raise divergence_error(float(t[int(np.argmax(bad))]))
 
 
 def _run_rk4(cl: ClosedLoop, grid: TimeGrid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -497,22 +516,25 @@ def simulate(
         from auvcas import codegen
 
         lib = codegen.compiled_mission(cl)
-        X, delta, theta_d = lib.run(cl, grid)
+        X, delta, theta_d = lib.run(cl, grid)  # checks divergence step by step
         z_ref = grid.z_ref
     elif used == "rk4":
         X, delta, theta_d = _run_rk4(cl, grid)
         z_ref = grid.z_ref
+        _check_finite(grid.t, X, delta)
     else:
         X, delta, theta_d, z_ref = _run_cvodes(cl, grid.t, dt)
-    _check_finite(grid.t, X, delta)
+        _check_finite(grid.t, X, delta)
     gain = getattr(cl.controller, "K", None)
+    # without controller states X is x: no copy (a 600-s copy is ~2 MB of fresh pages)
+    x, xc = (X, X[:, 4:]) if X.shape[1] == 4 else (X[:, :4].copy(), X[:, 4:].copy())
     return SimulationResult(
         t=grid.t,
-        x=X[:, :4].copy(),
+        x=x,
         delta=delta,
         z_ref=z_ref,
         theta_d=theta_d,
-        xc=X[:, 4:].copy(),
+        xc=xc,
         backend=used,
         scenario=scenario,
         controller=cl.controller.name,

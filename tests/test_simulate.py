@@ -117,6 +117,18 @@ def test_divergence_reports_time():
         simulate(scenario("uncertain", gain=K2), backend="rk4", dt=5.0)
 
 
+@pytest.mark.parametrize("dt", [5.0, 1.5])
+def test_c_loop_divergence_check_matches_numpy_check(dt):
+    """The C loop checks each step itself; the rk4 backend's numpy pass over the whole
+    result is the independent truth for the first bad sample (same step, same numbers)."""
+    sc = scenario("uncertain", gain=K2)
+    with pytest.raises(SimulationError) as ref:
+        simulate(sc, backend="rk4", dt=dt)
+    with pytest.raises(SimulationError) as got:
+        simulate(sc, backend="c", dt=dt)
+    assert str(got.value) == str(ref.value)
+
+
 @pytest.mark.parametrize(
     "kwargs",
     [
