@@ -1,0 +1,57 @@
+"""Run one mission on every simulation backend: largest differences and wall-clock times.
+
+Usage: ``python scripts/compare_backends.py [--out DIR] [--scenario perturbed]
+[--surge U] [--duration S] [--dt S] [--repeats N]``.  Calls
+:func:`auvcas.explore.compare_backends` (no logic here), prints its table and writes
+``compare_backends.json`` (timings, differences, final states) and ``compare_backends.png``
+(depth, stern angle and pitch of each backend) into DIR (default ``auvcas-explore``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import auvcas
+from auvcas import _io, explore
+from auvcas.cli._common import ArgumentParser
+from auvcas.scenarios import SCENARIO_NAMES
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse arguments, run the comparison, print the table and write the files."""
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--out", type=Path, default=Path("auvcas-explore"), metavar="DIR", help="output folder"
+    )
+    parser.add_argument("--scenario", choices=SCENARIO_NAMES, default="perturbed")
+    parser.add_argument("--surge", type=float, default=2.0, help="surge speed U [m/s]")
+    parser.add_argument(
+        "--duration", type=float, default=600.0, help="mission length [s] (default 600)"
+    )
+    parser.add_argument("--dt", type=float, default=0.01, help="time step [s] (default 0.01)")
+    parser.add_argument("--repeats", type=int, default=3, help="timed runs after the first")
+    args = parser.parse_args(argv)
+    try:
+        sc = auvcas.scenario(args.scenario, surge=args.surge)
+        comparison = explore.compare_backends(
+            sc, dt=args.dt, duration=args.duration, repeats=args.repeats
+        )
+    except ValueError as exc:
+        parser.error(str(exc))
+    args.out.mkdir(parents=True, exist_ok=True)
+    _io.atomic_write_text(
+        args.out / "compare_backends.json", _io.dumps(comparison.to_dict()) + "\n"
+    )
+    fig = explore.plot_depth_stern_pitch(comparison.results, stern_limit=sc.vehicle.stern_limit)
+    explore.save_figure(fig, args.out / "compare_backends.png")
+    print(
+        f"{comparison.scenario} mission, U = {comparison.surge:g} m/s, "
+        f"{comparison.duration:g} s, dt = {comparison.dt:g} s, gain K = {sc.K}"
+    )
+    print(comparison.table())
+    print(f"wrote compare_backends.json, compare_backends.png to {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,171 @@
+"""auvcas.explore: surge sweeps (plant scaling, failed designs as data, certificates checked
+by independent norms), the frequency-grid peak, the backend comparison and the C mission."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+import auvcas
+from auvcas import _io, explore
+from auvcas.codegen import find_compiler
+from auvcas.errors import CodegenError
+
+
+@pytest.fixture(scope="module")
+def sweep():
+    return explore.surge_sweep([0.05, 1.0, 2.0], "perturbed")
+
+
+def test_plant_entries_scale_with_surge(vehicle):
+    # Truth: Eqs. 2 and 4 differentiated by hand at the origin (hydrodynamic terms ~ U,
+    # stern lift ~ U^2, gravity/buoyancy independent of U); 1e-12: floating-point rounding.
+    speeds = [0.3, 0.5, 1.0, 1.7, 3.0]
+    sw = explore.surge_sweep(speeds, "nominal")
+    U = np.array(speeds)
+    mh, ip = vehicle.heave_mass, vehicle.pitch_inertia
+    np.testing.assert_allclose(sw.surges, U)
+    np.testing.assert_allclose(sw.A[:, 0, 0], vehicle.Z_w * U / mh, rtol=1e-12)
+    np.testing.assert_allclose(sw.A[:, 0, 1], (vehicle.mass + vehicle.Z_q) * U / mh, rtol=1e-12)
+    np.testing.assert_allclose(sw.A[:, 1, 0], vehicle.M_w * U / ip, rtol=1e-12)
+    np.testing.assert_allclose(sw.A[:, 1, 1], vehicle.M_q * U / ip, rtol=1e-12)
+    np.testing.assert_allclose(sw.A[:, 1, 2], vehicle.z_B * vehicle.buoyancy / ip, rtol=1e-12)
+    np.testing.assert_allclose(sw.B[:, 0], vehicle.Z_ds * U**2 / mh, rtol=1e-12)
+    np.testing.assert_allclose(sw.B[:, 1], vehicle.M_ds * U**2 / ip, rtol=1e-12)
+    np.testing.assert_array_equal(sw.B[:, 2], 0.0)
+    for row in sw.rows:  # eigenvalues of A recomputed by numpy (same matrix, sorted)
+        np.testing.assert_allclose(
+            np.sort_complex(row.open_loop_eigenvalues),
+            np.sort_complex(np.linalg.eigvals(row.plant.A)),
+            rtol=1e-12,
+        )
+
+
+def test_failed_design_is_a_row_not_an_exception(sweep):
+    slow, fast = sweep.rows[0], sweep.rows[2]
+    assert slow.surge == 0.05
+    # U = 0.05: the default design (||K|| <= 20, decay 0.1 1/s) has no solution; the row
+    # carries the solver's own status, named in the SynthesisError message.
+    assert not slow.ok and slow.status != "optimal"
+    assert slow.K is None and slow.alpha is None
+    assert f"status '{slow.status}'" in slow.error
+    # all open-loop poles are slower than the required decay rate: the gain must move them
+    assert np.all(slow.open_loop_eigenvalues.real > -sweep.decay_rate)
+    assert fast.ok and fast.status == "optimal" and fast.error is None
+    np.testing.assert_array_equal(sweep.ok, [False, True, True])
+    assert np.isnan(sweep.alpha[0]) and np.all(np.isnan(sweep.K[0]))
+    assert "U = 0.05 m/s" in sweep.failure_report()
+    with pytest.raises(ValueError, match="no gain"):
+        slow.closed_loop_matrix()
+
+
+def test_paper_speed_gain_matches_lmi_design(sweep, model):
+    # Truth: a direct call of auvcas.lmi.design at U = 2 (deterministic solver) -> identical.
+    direct = auvcas.lmi.design("perturbed", model.linearize(surge=2.0))
+    np.testing.assert_allclose(sweep.rows[2].K, direct.K.ravel(), rtol=1e-9)
+    assert sweep.max_gain == 20.0 and sweep.decay_rate == 0.1  # documented scenario defaults
+    assert sweep.rows[2].gain_norm <= sweep.max_gain * (1 + 1e-6)
+
+
+def test_certified_alpha_bounds_independent_norms(sweep):
+    for row in sweep.rows[1:]:
+        cl = row.closed_loop()  # x coordinates, A + B K T: not the certificate's e coordinates
+        # Truth 1: eigenvalues are invariant under the similarity e = T x (1e-9: rounding)
+        cert_eigs = np.sort_complex(row.result.certificate.eigenvalues)
+        np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(cl.A)), cert_eigs, atol=1e-9)
+        # Truth 2: the transfer function is invariant too -> same norm (1e-8: bisection rtol)
+        norm_x = auvcas.hinf_norm(cl.A, cl.B, cl.C, cl.D)
+        assert norm_x == pytest.approx(row.certified_hinf, rel=1e-8)
+        assert norm_x <= row.alpha * (1 + 1e-6)  # the LMI's bound (certificate tolerance)
+        # Truth 3: python-control frequency grid: a lower bound, close on 4000 points/7 decades
+        peak = explore.frequency_peak(cl).peak
+        assert peak <= norm_x * (1 + 1e-9)
+        assert peak >= norm_x * (1 - 1e-3)
+    assert "False" not in sweep.certificate_table()
+
+
+def test_frequency_peak_of_resonance_closed_form():
+    import control
+
+    zeta = 0.1
+    sys = control.tf([1.0], [1.0, 2 * zeta, 1.0])
+    fp = explore.frequency_peak(sys)
+    exact = 1 / (2 * zeta * np.sqrt(1 - zeta**2))  # resonance peak of a 2nd-order system
+    w_r = np.sqrt(1 - 2 * zeta**2)
+    # grid step 0.4 % in frequency: the quadratic top of the peak loses < 1e-3 relative
+    assert exact * (1 - 1e-3) <= fp.peak <= exact * (1 + 1e-12)
+    assert fp.omega_peak == pytest.approx(w_r, rel=5e-3)
+
+
+def test_to_dict_is_strict_json(sweep):
+    data = json.loads(_io.dumps(sweep.to_dict()))
+    assert [r["status"] for r in data["rows"]][1:] == ["optimal", "optimal"]
+    assert data["rows"][0]["K"] is None and data["rows"][0]["alpha"] is None
+    np.testing.assert_allclose(data["rows"][2]["K"], sweep.rows[2].K, rtol=1e-15)
+
+
+def test_sweep_bad_input():
+    with pytest.raises(ValueError, match="surges"):
+        explore.surge_sweep([])
+    with pytest.raises(ValueError, match="surge"):
+        explore.surge_sweep([1.0, -2.0])
+    with pytest.raises(ValueError, match="scenario"):
+        explore.surge_sweep([1.0], "bogus")
+    with pytest.raises(ValueError, match="max_gain"):
+        explore.surge_sweep([1.0], max_gain=0.0)
+    with pytest.raises(ValueError, match="omega"):
+        explore.frequency_peak(None, omega=[-1.0, 1.0])
+
+
+@pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
+def test_compare_backends_agree():
+    sc = auvcas.scenario("perturbed", gain=auvcas.paper.paper_gain("perturbed"))
+    cmp = explore.compare_backends(sc, duration=20.0, repeats=1)
+    assert set(cmp.max_abs_diff) == {"c-rk4", "c-cvodes", "rk4-cvodes"}
+    assert cmp.max_abs_diff["c-rk4"] <= 1e-9  # SPEC §7: same RK4 step, compiled vs VM
+    assert cmp.max_depth_diff["rk4-cvodes"] <= 1e-4  # SPEC §7: RK4 dt=0.01 vs CVODES 1e-10
+    assert cmp.runs["c"].used == "c" and len(cmp.runs["rk4"].times_s) == 1
+    # Truth: an independent simulate call reproduces the reported run (deterministic)
+    ref = auvcas.simulate(sc, backend="rk4", duration=20.0)
+    np.testing.assert_array_equal(cmp.results["rk4"].x, ref.x)
+    assert "c-rk4" in cmp.table()
+    with pytest.raises(ValueError, match="backends"):
+        explore.compare_backends(sc, backends=("c", "c"))
+    with pytest.raises(ValueError, match="repeats"):
+        explore.compare_backends(sc, repeats=-1)
+
+
+@pytest.mark.skipif(
+    find_compiler() is None or shutil.which("make") is None, reason="no C compiler or make"
+)
+def test_standalone_mission_equals_python_rk4(tmp_path):
+    sc = auvcas.scenario("nominal", gain=auvcas.paper.paper_gain("perturbed"), duration=20.0)
+    m = explore.build_standalone_mission(tmp_path / "c", sc)
+    assert "mission.c" in m.files and (tmp_path / "c" / "mission").exists()
+    # printed with %.17g; the standalone build differs from the CasADi VM by round-off only
+    assert m.max_abs_diff <= 1e-12
+    assert m.final_state_c[3] > 0.5  # it dived towards the 2-m command (z0 = 0)
+    assert "max |difference|" in m.summary()
+    with pytest.raises(CodegenError, match="Makefile"):
+        explore.build_standalone_mission(tmp_path / "empty", sc, write=False)
+
+
+def test_plots_return_figures(sweep):
+    import matplotlib.pyplot as plt
+
+    figs = [
+        explore.plot_plant_vs_surge(sweep),
+        explore.plot_design_vs_surge(sweep),
+        explore.plot_bode(sweep.closed_loops()),
+    ]
+    assert [len(f.axes) for f in figs[:2]] == [4, 2]
+    assert len(figs[2].axes) == 6  # magnitude and phase for each of the 3 inputs omega
+    with pytest.raises(ValueError, match="at least one"):
+        explore.plot_bode({})
+    with pytest.raises(ValueError, match="at least one"):
+        explore.plot_depth_stern_pitch({})
+    for f in figs:
+        plt.close(f)
