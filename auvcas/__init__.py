@@ -8,7 +8,7 @@ simulation through CasADi integrators and generated C.
 
 from __future__ import annotations
 
-from auvcas import lmi
+from auvcas import explore, lmi
 from auvcas.certificate import Certificate, hinf_norm
 from auvcas.controllers import HinfController, make_controller
 from auvcas.errors import AuvcasError, CodegenError, SimulationError, SynthesisError
@@ -37,6 +37,7 @@ __all__ = [
     "audit_paper_results",
     "hinf_norm",
     "lmi",
+    "explore",
     "STATE_LABELS",
     "AuvcasError",
     "CodegenError",
