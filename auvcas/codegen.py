@@ -4,7 +4,8 @@ CasADi generates C for the closed-loop RK4 step ``cl_step`` and the sample outpu
 ``cl_output`` (:mod:`auvcas.simulate`); a small hand-written C loop (``auvcas_mission``)
 runs the step over the horizon with numpy buffers handed in through :mod:`ctypes`, so a
 600-s mission makes no ``casadi.DM`` round trips (SPEC §7).  Libraries are compiled with
-``-O2 -fPIC -shared`` once per sha256 of (sources, compiler, flags) into
+:data:`CFLAGS` (``-O2 -march=native ...``, falling back to ``-O2``) once per sha256 of
+(sources, compiler, flags, and the CPU kind for native flags) into
 ``$AUVCAS_CACHE`` (default ``~/.cache/auvcas``): built under a temporary name and
 ``os.replace``-d into place, with a sidecar recording the library's size and sha256 so a
 truncated or corrupt file is detected and rebuilt.  :func:`write_mission_project` writes a
@@ -14,9 +15,11 @@ standalone C project (``make`` builds ``mission``, the nominal mission).
 from __future__ import annotations
 
 import ctypes
+import functools
 import hashlib
 import json
 import os
+import platform
 import shlex
 import shutil
 import subprocess
@@ -39,6 +42,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CFLAGS",
+    "PORTABLE_CFLAGS",
     "CompiledMission",
     "MissionProject",
     "build_library",
@@ -46,11 +50,27 @@ __all__ = [
     "closed_loop_sources",
     "compiled_mission",
     "find_compiler",
+    "machine_id",
     "write_mission_project",
 ]
 
-#: Flags of the shared library build (SPEC §7: -O2 or better).
-CFLAGS: tuple[str, ...] = ("-O2", "-fPIC", "-shared")
+#: Default flags of the shared library build (SPEC §7: -O2 or better).  ``-march=native``
+#: lets the compiler use the machine's AVX/FMA instructions and
+#: ``-fno-semantic-interposition`` lets it call the generated helpers directly (measured on
+#: the 2-core AMD EPYC dev machine, 600-s perturbed mission: C loop 23.8 -> 21.0 ms; FMA
+#: contraction changes results by round-off only, ~1e-15).  Because the library then only
+#: runs on this kind of CPU, the cache key of these flags includes :func:`machine_id`; a
+#: compiler that rejects them gets :data:`PORTABLE_CFLAGS` instead (see :func:`build_library`).
+CFLAGS: tuple[str, ...] = (
+    "-O2",
+    "-march=native",
+    "-fno-semantic-interposition",
+    "-fPIC",
+    "-shared",
+)
+
+#: Fallback flags, accepted by any gcc/clang/cc that builds shared libraries.
+PORTABLE_CFLAGS: tuple[str, ...] = ("-O2", "-fPIC", "-shared")
 
 #: Base name of the generated closed-loop C file (``auvcas_cl.c`` / ``auvcas_cl.h``).
 CL_NAME = "auvcas_cl"
@@ -229,11 +249,35 @@ def closed_loop_sources(step: ca.Function, output: ca.Function) -> dict[str, str
     return files
 
 
+@functools.cache
+def machine_id() -> str:
+    """Text that identifies the CPU kind: machine type plus, on Linux, the first CPU's
+    vendor, family, model and feature flags from ``/proc/cpuinfo``.
+
+    Part of the cache key of flags that tune for the building machine (``-march=native``):
+    two machines share such a library only if this text is equal.
+    """
+    parts = [platform.machine(), platform.processor()]
+    keep = {"vendor_id", "cpu family", "model", "model name", "flags", "features", "cpu part"}
+    try:
+        first = Path("/proc/cpuinfo").read_text().split("\n\n")[0]
+    except OSError:
+        first = ""
+    parts += [ln for ln in first.splitlines() if ln.split(":")[0].strip().lower() in keep]
+    return "\n".join(parts)
+
+
+def _native(flags: tuple[str, ...]) -> bool:
+    return any(f.endswith("=native") for f in flags)
+
+
 def _digest(files: dict[str, str], compiler: str, flags: tuple[str, ...]) -> str:
     h = hashlib.sha256()
     for name in sorted(files):
         h.update(name.encode() + b"\0" + files[name].encode() + b"\0")
     h.update(compiler.encode() + b"\0" + " ".join(flags).encode())
+    if _native(flags):
+        h.update(b"\0" + machine_id().encode())
     return h.hexdigest()
 
 
@@ -253,7 +297,7 @@ def build_library(
     files: dict[str, str],
     *,
     compiler: str | None = None,
-    flags: tuple[str, ...] = CFLAGS,
+    flags: tuple[str, ...] | None = None,
     cache: Path | None = None,
 ) -> Path:
     """Compile C ``files`` into a shared library, once per content hash.
@@ -265,8 +309,11 @@ def build_library(
         folder.
     compiler : str, optional
         Compiler path (default :func:`find_compiler`).
-    flags : tuple of str
-        Compiler flags (default :data:`CFLAGS`); part of the cache key.
+    flags : tuple of str, optional
+        Compiler flags, part of the cache key (with :func:`machine_id` when a flag ends in
+        ``=native``).  Default :data:`CFLAGS`; if the compiler rejects those but accepts
+        :data:`PORTABLE_CFLAGS`, the portable library is returned and the rejection is
+        remembered in the cache (``auvcas_<key>.rejected``) so later calls go straight to it.
     cache : pathlib.Path, optional
         Cache folder (default :func:`cache_dir`).
 
@@ -289,6 +336,22 @@ def build_library(
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise CodegenError(f"cannot create cache folder {folder}: {exc}") from None
+    if flags is not None:
+        return _build(files, cc, tuple(flags), folder)
+    rejected = folder / f"auvcas_{_digest(files, cc, CFLAGS)[:20]}.rejected"
+    if not rejected.exists():
+        try:
+            return _build(files, cc, CFLAGS, folder)
+        except CodegenError as exc:
+            reason = str(exc)
+        lib = _build(files, cc, PORTABLE_CFLAGS, folder)  # raises if the sources are at fault
+        atomic_write_text(rejected, reason + "\n")
+        return lib
+    return _build(files, cc, PORTABLE_CFLAGS, folder)
+
+
+def _build(files: dict[str, str], cc: str, flags: tuple[str, ...], folder: Path) -> Path:
+    """:func:`build_library` with fixed flags: cache lookup, else compile and publish."""
     key = _digest(files, cc, flags)
     lib = folder / f"auvcas_{key[:20]}.so"
     meta = folder / f"auvcas_{key[:20]}.json"

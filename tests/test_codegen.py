@@ -33,8 +33,9 @@ def files(closed_loop):
     return codegen.closed_loop_sources(closed_loop.step, closed_loop.output)
 
 
-def test_compiles_warning_free(files, tmp_path):
-    flags = ("-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror")
+@pytest.mark.parametrize("base", [codegen.CFLAGS, codegen.PORTABLE_CFLAGS])
+def test_compiles_warning_free(files, tmp_path, base):
+    flags = (*base, "-Wall", "-Wextra", "-Werror")
     lib = codegen.build_library(files, flags=flags, cache=tmp_path)
     assert lib.exists()
 
@@ -71,6 +72,41 @@ def test_cache_hit_does_not_compile(files, tmp_path, monkeypatch):
     monkeypatch.undo()
     other = codegen.build_library(files, flags=("-O3", "-fPIC", "-shared"), cache=tmp_path)
     assert other != lib
+
+
+def test_native_flags_key_on_the_machine(files, tmp_path, monkeypatch):
+    """-march=native libraries only run on their CPU kind: another machine id, another file;
+    portable flags do not depend on it."""
+    native = codegen.build_library(files, cache=tmp_path)
+    portable = codegen.build_library(files, flags=codegen.PORTABLE_CFLAGS, cache=tmp_path)
+    monkeypatch.setattr(codegen, "machine_id", lambda: "another cpu")
+    assert codegen.build_library(files, cache=tmp_path) != native
+    assert codegen.build_library(files, flags=codegen.PORTABLE_CFLAGS, cache=tmp_path) == portable
+
+
+def test_rejected_native_flags_fall_back_once(files, tmp_path, monkeypatch):
+    """A compiler that rejects -march=native gets the portable flags; the rejection is
+    remembered, so the next call is a cache hit that runs no compiler at all."""
+    cc = codegen.find_compiler()
+    fussy = tmp_path / "fussy-cc"
+    fussy.write_text(
+        "#!/bin/sh\n"
+        'for a in "$@"; do [ "$a" = -march=native ] && echo "bad flag $a" >&2 && exit 1; done\n'
+        f'exec {cc} "$@"\n'
+    )
+    fussy.chmod(0o755)
+    cache = tmp_path / "cache"
+    lib = codegen.build_library(files, compiler=str(fussy), cache=cache)
+    info = json.loads(lib.with_suffix(".json").read_text())
+    assert info["flags"] == list(codegen.PORTABLE_CFLAGS)
+    assert len(list(cache.glob("*.rejected"))) == 1
+    assert codegen._load(lib).n_x == 4
+
+    def no_compile(*args, **kwargs):
+        raise AssertionError("compiler called after the rejection was recorded")
+
+    monkeypatch.setattr(codegen.subprocess, "run", no_compile)
+    assert codegen.build_library(files, compiler=str(fussy), cache=cache) == lib
 
 
 @pytest.mark.parametrize("damage", ["truncate", "garbage", "sidecar", "no_sidecar"])
