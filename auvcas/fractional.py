@@ -17,7 +17,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy import signal
 
 from auvcas._validate import finite_float
 
@@ -242,6 +241,8 @@ class OustaloupFilter:
         u = np.asarray(u, dtype=float)
         if t.ndim != 1 or u.shape != t.shape:
             raise ValueError(f"t and u must be 1-D of equal length, got {t.shape} and {u.shape}")
+        from scipy import signal  # imported here: scipy.signal costs ~1 s at import
+
         _, y, _ = signal.lsim(self.state_space(), u, t)
         return np.asarray(y, dtype=float)
 

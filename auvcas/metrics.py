@@ -13,7 +13,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.integrate import trapezoid
 
 from auvcas.scenarios import DepthSchedule, DepthStep
 
@@ -198,8 +197,8 @@ def mission_metrics_arrays(
     settle = [s.settling_time_s for s in steps]
     return MissionMetrics(
         steps=steps,
-        iae=float(trapezoid(np.abs(z - z_ref), t)),
-        energy=float(trapezoid(delta**2, t)),
+        iae=float(np.trapezoid(np.abs(z - z_ref), t)),
+        energy=float(np.trapezoid(delta**2, t)),
         total_variation=float(np.sum(np.abs(np.diff(delta)))),
         worst_settling_time_s=None if any(v is None for v in settle) else max(settle),  # type: ignore[type-var]
         worst_overshoot_pct=max(s.overshoot_pct for s in steps),
