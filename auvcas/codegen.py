@@ -130,11 +130,14 @@ int auvcas_mission(const double *X0, const double *t, const double *dt, const do
   casadi_int *iw;
   casadi_real *w;
   long long k, i, nx = auvcas_nx();
+  /* cl_step's trig input: sin t, cos t, sin(dt/2), cos(dt/2); the dt part is recomputed
+   * only when the step length changes (every step but possibly the last has the same) */
+  double trig[4], dt_trig = NAN;
   int rc = 0;
   *bad = -1;
   cl_step_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
   cl_output_work(&a2, &r2, &i2, &w2);
-  sz_arg = imax(imax(sz_arg, a2), 6);
+  sz_arg = imax(imax(sz_arg, a2), 7);
   sz_res = imax(imax(sz_res, r2), 3);
   sz_iw = imax(imax(sz_iw, i2), 1);
   sz_w = imax(imax(sz_w, w2), 1);
@@ -153,12 +156,20 @@ int auvcas_mission(const double *X0, const double *t, const double *dt, const do
     goto done;
   }}
   for (k = 0; k < n; ++k) {{
+    trig[0] = sin(t[k]);
+    trig[1] = cos(t[k]);
+    if (!(dt[k] == dt_trig)) {{
+      dt_trig = dt[k];
+      trig[2] = sin(dt_trig / 2);
+      trig[3] = cos(dt_trig / 2);
+    }}
     arg[0] = X + k * nx;
     arg[1] = t + k;
     arg[2] = dt + k;
     arg[3] = z_step + k;
     arg[4] = pc;
     arg[5] = pp;
+    arg[6] = trig;
     res[0] = X + (k + 1) * nx;
     res[1] = delta + k;
     res[2] = theta_d + k;
@@ -197,12 +208,19 @@ done:
 
 
 def find_compiler() -> str | None:
-    """Path of the C compiler: ``$CC`` if set (None if it names nothing), else gcc or cc."""
-    cc = os.environ.get("CC")
+    """Path of the C compiler: ``$CC`` if set (None if it names nothing), else gcc or cc.
+
+    Memoised per (``$CC``, ``$PATH``): the PATH search costs ~0.2 ms, 1 % of a C mission.
+    """
+    return _find_compiler(os.environ.get("CC"), os.environ.get("PATH"))
+
+
+@functools.lru_cache(maxsize=8)
+def _find_compiler(cc: str | None, path: str | None) -> str | None:
     if cc is not None:
         parts = shlex.split(cc)
-        return shutil.which(parts[0]) if parts else None
-    return shutil.which("gcc") or shutil.which("cc")
+        return shutil.which(parts[0], path=path) if parts else None
+    return shutil.which("gcc", path=path) or shutil.which("cc", path=path)
 
 
 def cache_dir() -> Path:

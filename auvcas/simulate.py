@@ -43,6 +43,7 @@ __all__ = [
     "divergence_error",
     "plant_parameters",
     "simulate",
+    "step_trig",
     "time_grid",
 ]
 
@@ -101,8 +102,9 @@ class ClosedLoop:
     rhs : casadi.Function
         ``rhs(t, X, z_ref, pc, pp) -> (Xdot, delta, theta_d)``, ``X = (w, q, theta, z, xc)``.
     step : casadi.Function
-        ``cl_step(X, t, dt, z_ref, pc, pp) -> (X_next, delta, theta_d)``: one classical RK4
-        step with ``z_ref`` held; ``delta``, ``theta_d`` are the law's outputs at ``(t, X)``.
+        ``cl_step(X, t, dt, z_ref, pc, pp, trig) -> (X_next, delta, theta_d)``: one classical
+        RK4 step with ``z_ref`` held; ``trig = (sin t, cos t, sin(dt/2), cos(dt/2))``
+        (:func:`step_trig`); ``delta``, ``theta_d`` are the law's outputs at ``(t, X)``.
     output : casadi.Function
         ``cl_output(t, X, z_ref, pc, pp) -> (delta, theta_d)``: the law at one sample.
     pc, pp : numpy.ndarray
@@ -172,10 +174,11 @@ def _build_graph(model: DivingPlaneModel, law: ca.Function, n_c: int) -> _Graph:
         ["Xdot", "delta", "theta_d"],
         {"cse": True},
     )
-    # sin/cos at t + dt/2 and t + dt by the angle-addition theorem: one sincos of dt/2
-    # instead of two more of t (exact identities; round-off ~1e-16)
-    s0, c0 = ca.sin(t), ca.cos(t)
-    sh, ch = ca.sin(dt / 2), ca.cos(dt / 2)
+    # sin/cos of t and of dt/2 come in (step_trig): the C loop computes sin(dt/2), cos(dt/2)
+    # only when dt changes.  At t + dt/2 and t + dt they follow by the angle-addition
+    # theorem (exact identities; round-off ~1e-16) instead of two more sincos of t.
+    trig = ca.SX.sym("trig", 4)
+    s0, c0, sh, ch = trig[0], trig[1], trig[2], trig[3]
     s1, c1 = s0 * ch + c0 * sh, c0 * ch - s0 * sh
     s2, c2 = s1 * ch + c1 * sh, c1 * ch - s1 * sh
     k1 = rhs_expr(t, X, (s0, c0))[0]
@@ -185,9 +188,9 @@ def _build_graph(model: DivingPlaneModel, law: ca.Function, n_c: int) -> _Graph:
     X_next = X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     step = ca.Function(
         "cl_step",
-        [X, t, dt, z_ref, pc, pp],
+        [X, t, dt, z_ref, pc, pp, trig],
         [X_next, delta, theta_d],
-        ["X", "t", "dt", "z_ref", "pc", "pp"],
+        ["X", "t", "dt", "z_ref", "pc", "pp", "trig"],
         ["X_next", "delta", "theta_d"],
         {"cse": True},  # shares sin/cos of theta and t between model, law and RK4 stages
     )
@@ -396,12 +399,28 @@ def _check_finite(t: np.ndarray, X: np.ndarray, delta: np.ndarray) -> None:
         raise divergence_error(float(t[int(np.argmax(bad))]))
 
 
+def step_trig(t: np.ndarray | float, dt: np.ndarray | float) -> np.ndarray:
+    """The ``trig`` input of ``cl_step``: rows ``sin t, cos t, sin(dt/2), cos(dt/2)``.
+
+    Parameters
+    ----------
+    t, dt : array_like
+        Step start times [s] and step lengths [s] (broadcast together).
+
+    Returns
+    -------
+    numpy.ndarray, shape (4,) or (4, N)
+    """
+    t, dt = np.broadcast_arrays(np.asarray(t, dtype=float), np.asarray(dt, dtype=float))
+    return np.stack([np.sin(t), np.cos(t), np.sin(dt / 2), np.cos(dt / 2)])
+
+
 def _run_rk4(cl: ClosedLoop, grid: TimeGrid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     n = grid.dt.size
     mission = cl.step.mapaccum("cl_mission", n)
     Xs, d, th = mission(
         cl.X0, grid.t[:-1].reshape(1, -1), grid.dt.reshape(1, -1),
-        grid.z_step.reshape(1, -1), cl.pc, cl.pp,
+        grid.z_step.reshape(1, -1), cl.pc, cl.pp, step_trig(grid.t[:-1], grid.dt),
     )  # fmt: skip
     X = np.vstack([cl.X0, np.asarray(Xs).T])
     d_last, th_last = cl.output(grid.t[-1], X[-1], grid.z_ref[-1], cl.pc, cl.pp)

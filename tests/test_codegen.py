@@ -16,7 +16,7 @@ from auvcas import codegen
 from auvcas.errors import CodegenError
 from auvcas.paper import paper_gain
 from auvcas.scenarios import scenario
-from auvcas.simulate import build_closed_loop, simulate
+from auvcas.simulate import build_closed_loop, simulate, step_trig
 
 pytestmark = pytest.mark.skipif(codegen.find_compiler() is None, reason="no C compiler")
 
@@ -51,7 +51,8 @@ def test_external_matches_in_process(closed_loop, tmp_path):
     cl = closed_loop
     for _ in range(20):
         X = cl.X0 + rng.normal(scale=0.3, size=cl.n_x)
-        args = (X, rng.uniform(0, 600), 0.01, rng.uniform(0, 8), cl.pc, cl.pp)
+        t = rng.uniform(0, 600)
+        args = (X, t, 0.01, rng.uniform(0, 8), cl.pc, cl.pp, step_trig(t, 0.01))
         for a, b in zip(ext(*args), cl.step(*args), strict=True):
             a, b = np.asarray(a), np.asarray(b)
             # CasADi check_codegen standard: compiled vs VM to ~1e-12 relative

@@ -9,7 +9,7 @@ from auvcas.bench import scipy_mission
 from auvcas.errors import SimulationError
 from auvcas.paper import paper_gain
 from auvcas.scenarios import DepthSchedule, scenario
-from auvcas.simulate import build_closed_loop, simulate, time_grid
+from auvcas.simulate import build_closed_loop, simulate, step_trig, time_grid
 
 K2 = paper_gain("perturbed")  # stabilising with u = K x (SPEC §6), usable before auvcas.lmi
 #: A short schedule with breakpoints inside a short horizon, so the tests cross them.
@@ -64,6 +64,29 @@ def test_c_matches_rk4():
     assert np.max(np.abs(rc.x - r.x)) <= 1e-9
     assert np.max(np.abs(rc.delta - r.delta)) <= 1e-9
     assert np.max(np.abs(rc.theta_d - r.theta_d)) <= 1e-9
+
+
+@pytest.mark.parametrize("dt", [0.01, 0.7])
+def test_step_is_classical_rk4_of_rhs(dt):
+    """cl_step (stage sin/cos by angle addition from its trig input) vs the textbook RK4
+    formula on cl_rhs, which evaluates sin(t), cos(t) itself at every stage time."""
+    cl = build_closed_loop(_sc("uncertain"))
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        X = cl.X0 + rng.normal(scale=0.3, size=cl.n_x)
+        t, z = rng.uniform(0, 600), rng.uniform(0, 8)
+
+        def f(tt, XX, t=t, z=z):
+            return np.asarray(cl.rhs(tt, XX, z, cl.pc, cl.pp)[0]).ravel()
+
+        k1 = f(t, X)
+        k2 = f(t + dt / 2, X + dt / 2 * k1)
+        k3 = f(t + dt / 2, X + dt / 2 * k2)
+        k4 = f(t + dt, X + dt * k3)
+        ref = X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        got = np.asarray(cl.step(X, t, dt, z, cl.pc, cl.pp, step_trig(t, dt))[0]).ravel()
+        # same arithmetic up to the angle-addition round-off (~1e-16 in sin, cos)
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13)
 
 
 def test_one_library_serves_other_numbers():
