@@ -402,6 +402,10 @@ def _check_finite(t: np.ndarray, X: np.ndarray, delta: np.ndarray) -> None:
 def step_trig(t: np.ndarray | float, dt: np.ndarray | float) -> np.ndarray:
     """The ``trig`` input of ``cl_step``: rows ``sin t, cos t, sin(dt/2), cos(dt/2)``.
 
+    The rk4 backend evaluates them here for every step; the C loop computes the same values
+    itself (sin t, cos t by rotation between exact anchors, to ~1e-13; see
+    :mod:`auvcas.codegen`).
+
     Parameters
     ----------
     t, dt : array_like

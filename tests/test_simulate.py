@@ -55,10 +55,14 @@ def test_rk4_matches_independent_numpy_scipy(name):
     assert np.max(np.abs(x - r.x)) <= 1e-4
 
 
-def test_c_matches_rk4():
+@pytest.mark.parametrize(
+    ("dt", "duration"),
+    [(0.01, 9.0), (0.01, 9.005), (0.7, 9.0)],  # uniform; short last step; off-grid switch
+)
+def test_c_matches_rk4(dt, duration):
     sc = _sc("uncertain")
-    rc = simulate(sc, backend="c")
-    r = simulate(sc, backend="rk4")
+    rc = simulate(sc, backend="c", dt=dt, duration=duration)
+    r = simulate(sc, backend="rk4", dt=dt, duration=duration)
     assert rc.backend == "c"
     # SPEC §7: same step, compiled vs CasADi VM: <= 1e-9 everywhere
     assert np.max(np.abs(rc.x - r.x)) <= 1e-9
@@ -87,6 +91,15 @@ def test_step_is_classical_rk4_of_rhs(dt):
         got = np.asarray(cl.step(X, t, dt, z, cl.pc, cl.pp, step_trig(t, dt))[0]).ravel()
         # same arithmetic up to the angle-addition round-off (~1e-16 in sin, cos)
         np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13)
+
+
+def test_c_matches_rk4_over_a_full_mission():
+    """600 s: the C loop rotates sin t, cos t by dt between exact anchors (every 64 steps);
+    the rk4 backend takes numpy's sin, cos of every grid time.  Truth: rk4."""
+    sc = scenario("uncertain", gain=K2)
+    rc = simulate(sc, backend="c")
+    r = simulate(sc, backend="rk4")
+    assert np.max(np.abs(rc.x - r.x)) <= 1e-9  # SPEC §7 bound (measured 3e-15)
 
 
 def test_one_library_serves_other_numbers():
