@@ -33,6 +33,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--repeats", type=_count, default=5, help="runs of rk4/cvodes/scipy (5)")
     p.add_argument("--c-repeats", type=_count, default=21, help="runs of the c backend (21)")
+    p.add_argument(
+        "--no-lmi", action="store_true", help="skip the LMI solve timings (Theorems 2-4)"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.set_defaults(func=run)
 
@@ -42,17 +45,31 @@ def run(args: argparse.Namespace) -> int:
     from auvcas.bench import run_benchmark
 
     res = run_benchmark(repeats=args.repeats, c_repeats=args.c_repeats)
+    lmi = [] if args.no_lmi else _lmi_timings()
     if args.json:
-        print_json(res.to_dict())
+        print_json({**res.to_dict(), "lmi": [t.to_dict() for t in lmi]})
         return 0
     print("median seconds per 600-s mission (dt = 0.01 s):")
     for k, v in res.seconds.items():
-        ratio = res.seconds["scipy"] / v
-        print(f"  {k:<7}{v * 1e3:10.2f} ms   scipy/{k} = {ratio:8.1f}x")
+        ratio = "" if k == "scipy" else f"   scipy/{k} = {res.seconds['scipy'] / v:8.1f}x"
+        print(f"  {k:<7}{v * 1e3:10.2f} ms{ratio}")
     print(f"one-off C compile: {res.compile_s:.2f} s")
     print(
         f"fresh process, warm cache: library ready in {res.cache_hit_s * 1e3:.1f} ms "
         f"(whole process {res.cache_hit_process_s:.2f} s)"
     )
     print(f"max |z_c - z_scipy| = {res.max_depth_diff_scipy_m:.2e} m")
+    if lmi:
+        print("LMI solves (first solve builds the cvxpy problem; re-solves at other surge speeds):")
+        for t in lmi:
+            print(
+                f"  {t.name:<28} first {t.first_solve_s * 1e3:7.1f} ms   "
+                f"median re-solve {t.median_resolve_s * 1e3:6.1f} ms"
+            )
     return 0
+
+
+def _lmi_timings() -> list:
+    from auvcas.lmi_bench import time_solves
+
+    return time_solves()
