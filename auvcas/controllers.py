@@ -44,7 +44,10 @@ class HinfController:
     ``theta_D = theta_I tanh(K_z (z - z_D)) + atan(w / U)`` (Eq. 15),
     ``f(x) = F(x) - A x`` with ``F`` the model's (w, q, theta) drift and ``A`` the design
     matrix, ``B+`` the pseudo-inverse of the design ``B`` (Remark 5), ``sat`` the stern
-    limit.  Convention ``u = K x``: ``A + B K`` must be Hurwitz.
+    limit.  The gain multiplies the error ``e``, not ``x``: since ``theta_D`` contains
+    ``atan(w/U) ~ w/U``, the loop closed near the origin is ``A + B K T`` with
+    ``e = T x`` (see :func:`auvcas.lmi.guidance_transform`); :func:`auvcas.lmi.design`
+    certifies exactly that loop.
 
     Parameters
     ----------

@@ -124,3 +124,22 @@ def test_codegen_json(tmp_path, capsys):
 def test_bench_bad_repeats(capsys):
     rc, _, err = _run(["bench", "--repeats", "0"], capsys)
     assert rc == 2 and len(err.strip().splitlines()) == 1
+
+
+def test_gain_with_foftsmc_is_rejected(capsys):
+    rc, _, err = _run(
+        [
+            "simulate",
+            "--scenario",
+            "nominal",
+            "--controller",
+            "foftsmc",
+            "--gain",
+            "1,2,3",
+            "--duration",
+            "1",
+        ],
+        capsys,
+    )
+    assert rc == 2
+    assert "--gain applies to --controller hinf only" in err

@@ -87,6 +87,8 @@ def run(args: argparse.Namespace) -> int:
     from auvcas.scenarios import scenario
     from auvcas.simulate import simulate
 
+    if args.gain is not None and args.controller != "hinf":
+        raise ValueError(f"--gain applies to --controller hinf only, not {args.controller!r}")
     if args.dt > args.duration:
         raise ValueError(f"--dt ({args.dt:g} s) must not exceed --duration ({args.duration:g} s)")
     overrides: dict = {"surge": args.surge, "duration": args.duration}
