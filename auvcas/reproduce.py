@@ -464,11 +464,16 @@ def _discussion(rep: Reproduction, rows: list[dict[str, Any]]) -> str:
     for r in rep.runs:
         if r.status != "ok":
             lines.append(f"- {r.scenario} / {r.label}: **{r.status}** — {r.message}.")
-    settled = [r["settling_time_s"] for r in rows if r["settling_time_s"] is not None]
-    if settled:
+    damped = [
+        r["settling_time_s"]
+        for r in rows
+        if r["settling_time_s"] is not None and r["overshoot_pct"] <= 2.0
+    ]
+    if damped:
         lines.append(
-            f"- Every run that settles does so in {min(settled):.1f}–{max(settled):.1f} s "
-            f"(worst step), whatever the controller: with theta_I = {rep.options.theta_I} rad "
+            f"- Every well-damped run (settled, overshoot within the 2 % band) settles in "
+            f"{min(damped):.1f}–{max(damped):.1f} s (worst step), whatever the controller and "
+            f"gain: with theta_I = {rep.options.theta_I} rad "
             "the guidance law (Eq. 15), not the inner pitch loop, sets the settling time. The "
             "paper's spread (37–69 s) and its ordering (uncertain fastest) are not reproduced; "
             "its settling-time definition is unknown (SPEC §6)."
