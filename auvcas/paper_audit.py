@@ -322,9 +322,6 @@ def audit_paper_results(disturbance: DisturbanceModel | None = None) -> PaperAud
         "Eq. 24 but -alpha I in Algorithm 3 and Eq. C.5; Young's inequality plus the Schur "
         "complement (Appendix C) give -beta I, which auvcas uses."
     )
-    u = cases["uncertain"]
-    vals = ", ".join(f"{ch.name}: max eigenvalue {ch.max_eigenvalue:.4g}" for ch in u.lmi_checks)
-    findings.append(f"Case 3 (uncertain): printed point in both variants -> {vals}.")
     findings.append(
         "Cases 2-3 LMI checks use our D_i, D_o defaults (g1 = g2 = 0.01, eps = 0.001, "
         "W_u = 0.01), because the paper prints no g1, g2, eps, W_u."
