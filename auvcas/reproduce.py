@@ -330,33 +330,37 @@ def _save_figure(fig: Any, path: Path, dpi: int) -> None:
 
 
 def write_figures(rep: Reproduction, out: Path) -> list[str]:
-    """Per-scenario four-panel figures (paper Figs. 6-8) and H-inf vs FOFTSMC (Figs. 9-11)."""
+    """Write the study's figures into ``out``; return their file names.
+
+    Per scenario: ``<scenario>_hinf.png``, the H-inf runs with the paper's gain and ours
+    (paper Figs. 6-8), and ``<scenario>_comparison.png``, ours vs FOFTSMC (Figs. 9-11).
+    ``lmi_as_printed.png`` shows the runs whose gains solve the LMIs as printed: their limit
+    cycles would hide everything else in the per-scenario figures.
+    """
     from auvcas.plotting import plot_comparison
 
+    def save(fig: Any, fname: str) -> None:
+        _save_figure(fig, out / fname, rep.options.dpi)
+        names.append(fname)
+
     limit = rep.stern_limit
-    names = []
-    for name in SCENARIOS:
+    names: list[str] = []
+    for i, name in enumerate(SCENARIOS):
         runs = [r for r in rep.runs if r.scenario == name and r.status == "ok"]
-        hinf = {r.label: r.result for r in runs if r.controller == "hinf"}
+        hinf = {
+            r.label: r.result for r in runs if r.controller == "hinf" and r.gain_source != PLAIN
+        }
         if hinf:
-            fig = plot_comparison(
-                hinf,
-                title=f"{name}: H-inf depth control (paper Fig. {6 + SCENARIOS.index(name)})",
-                stern_limit=limit,
-            )
-            fname = f"{name}_hinf.png"
-            _save_figure(fig, out / fname, rep.options.dpi)
-            names.append(fname)
+            title = f"{name}: H-inf depth control (paper Fig. {6 + i})"
+            save(plot_comparison(hinf, title=title, stern_limit=limit), f"{name}_hinf.png")
         comp = {r.label: r.result for r in runs if r.gain_source in ("ours", "-")}
         if comp:
-            fig = plot_comparison(
-                comp,
-                title=f"{name}: H-inf (ours) vs FOFTSMC (paper Fig. {9 + SCENARIOS.index(name)})",
-                stern_limit=limit,
-            )
-            fname = f"{name}_comparison.png"
-            _save_figure(fig, out / fname, rep.options.dpi)
-            names.append(fname)
+            title = f"{name}: H-inf (ours) vs FOFTSMC (paper Fig. {9 + i})"
+            save(plot_comparison(comp, title=title, stern_limit=limit), f"{name}_comparison.png")
+    plain = {r.scenario: r.result for r in rep.runs if r.gain_source == PLAIN and r.status == "ok"}
+    if plain:
+        title = "Gains from the LMIs as printed (u = K x), run in the loop u = K e"
+        save(plot_comparison(plain, title=title, stern_limit=limit), "lmi_as_printed.png")
     return names
 
 

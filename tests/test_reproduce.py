@@ -23,6 +23,7 @@ EXPECTED_FILES = {
     "report.md",
     "results.json",
     *(f"{s}_{kind}.png" for s in SCENARIOS for kind in ("hinf", "comparison")),
+    "lmi_as_printed.png",
 }
 
 
