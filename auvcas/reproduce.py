@@ -40,6 +40,9 @@ SCENARIOS: tuple[str, ...] = ("nominal", "perturbed", "uncertain")
 #: u = K x, although the controller applies K to e = (w, q, theta - theta_D) (see lmi.design).
 PLAIN = "ours, LMI as printed"
 
+#: Statuses of runs that stayed inside the envelope (and therefore have metrics).
+BOUNDED: tuple[str, ...] = ("settled", "not settled")
+
 #: A run is reported as unbounded (and given no metrics) when it leaves this envelope.
 MAX_PITCH_RAD = np.pi / 2
 MAX_DEPTH_ERROR_M = 50.0
@@ -75,11 +78,16 @@ class RunRecord:
     controller: str  # "hinf" or "foftsmc"
     gain_source: str  # "paper", "paper, sign flipped", "ours" or "-" (FOFTSMC)
     gain: list[float] | None
-    status: str  # "ok", "unbounded" or "diverged"
+    status: str  # "settled", "not settled", "unbounded" or "diverged"
     message: str = ""
-    metrics: Any = None  # MissionMetrics when status == "ok"
+    metrics: Any = None  # MissionMetrics when the run stayed bounded
     result: Any = None  # SimulationResult (None when diverged)
     seconds: float = 0.0
+
+    @property
+    def bounded(self) -> bool:
+        """True when the run stayed inside the envelope (it then has metrics)."""
+        return self.status in BOUNDED
 
     @property
     def label(self) -> str:
@@ -198,26 +206,31 @@ def run_reproduction(
         sc = scenarios[name]
         controller = HinfController(gain) if ctrl_name == "hinf" else FOFTSMC()
         t0 = time.perf_counter()
+        res, metrics = None, None
+        try:
+            res = simulate(sc, controller=controller, backend=opts.backend, dt=opts.dt)
+        except SimulationError as exc:
+            status, message = "diverged", str(exc)
+        else:
+            status, message = _classify(res)
+            if status == "ok":
+                metrics = mission_metrics(res)
+                settled = metrics.worst_settling_time_s is not None
+                status = "settled" if settled else "not settled"
         rec = RunRecord(
             scenario=name,
             controller=ctrl_name,
             gain_source=source,
             gain=None if gain is None else [float(g) for g in gain],
-            status="ok",
+            status=status,
+            message=message,
+            metrics=metrics,
+            result=res,
+            seconds=time.perf_counter() - t0,
         )
-        try:
-            res = simulate(sc, controller=controller, backend=opts.backend, dt=opts.dt)
-        except SimulationError as exc:
-            rec.status, rec.message = "diverged", str(exc)
-        else:
-            rec.result = res
-            rec.status, rec.message = _classify(res)
-            if rec.status == "ok":
-                rec.metrics = mission_metrics(res)
-        rec.seconds = time.perf_counter() - t0
         runs.append(rec)
         say(
-            f"[{i}/{len(plan)}] {name:9s} {rec.label:28s} {rec.status:9s} {rec.seconds:6.2f} s"
+            f"[{i}/{len(plan)}] {name:9s} {rec.label:28s} {rec.status:11s} {rec.seconds:6.2f} s"
             + (f"  ({rec.message})" if rec.message else "")
         )
 
@@ -346,7 +359,7 @@ def write_figures(rep: Reproduction, out: Path) -> list[str]:
     limit = rep.stern_limit
     names: list[str] = []
     for i, name in enumerate(SCENARIOS):
-        runs = [r for r in rep.runs if r.scenario == name and r.status == "ok"]
+        runs = [r for r in rep.runs if r.scenario == name and r.bounded]
         hinf = {
             r.label: r.result for r in runs if r.controller == "hinf" and r.gain_source != PLAIN
         }
@@ -357,7 +370,7 @@ def write_figures(rep: Reproduction, out: Path) -> list[str]:
         if comp:
             title = f"{name}: H-inf (ours) vs FOFTSMC (paper Fig. {9 + i})"
             save(plot_comparison(comp, title=title, stern_limit=limit), f"{name}_comparison.png")
-    plain = {r.scenario: r.result for r in rep.runs if r.gain_source == PLAIN and r.status == "ok"}
+    plain = {r.scenario: r.result for r in rep.runs if r.gain_source == PLAIN and r.bounded}
     if plain:
         title = "Gains from the LMIs as printed (u = K x), run in the loop u = K e"
         save(plot_comparison(plain, title=title, stern_limit=limit), "lmi_as_printed.png")
@@ -447,7 +460,7 @@ def _discussion(rep: Reproduction, rows: list[dict[str, Any]]) -> str:
     lines = []
     for row in rows:
         who = f"{row['scenario']} / {row['controller']} ({row['gain_source']})"
-        if row["status"] != "ok":
+        if row["status"] not in BOUNDED:
             continue
         if row["settling_time_s"] is None:
             lines.append(
@@ -466,7 +479,7 @@ def _discussion(rep: Reproduction, rows: list[dict[str, Any]]) -> str:
                 f"{row['paper_sse_pct']} %."
             )
     for r in rep.runs:
-        if r.status != "ok":
+        if not r.bounded:
             lines.append(f"- {r.scenario} / {r.label}: **{r.status}** — {r.message}.")
     damped = [
         r["settling_time_s"]

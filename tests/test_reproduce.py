@@ -86,6 +86,10 @@ def test_table_rows_and_paper_columns(reproduced, paper_values):
     # SPEC 6: the nominal gain as printed is unstable with u = K x; it must not get metrics.
     bad = next(r for r in rows if r["scenario"] == "nominal" and r["gain_source"] == "paper")
     assert bad["status"] in {"unbounded", "diverged"} and bad["settling_time_s"] == ""
+    # Status "settled" exactly when every step has a settling time (SPEC 8).
+    for r in rows:
+        if r["status"] in {"settled", "not settled"}:
+            assert (r["status"] == "settled") == (r["settling_time_s"] != "")
     md = (out / "table2.md").read_text(encoding="utf-8")
     body = [ln for ln in md.splitlines() if ln.startswith("| ")]
     assert len(body) == 13 + 1  # header + one line per row (the separator starts with "|-")
