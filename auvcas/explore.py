@@ -31,10 +31,10 @@ from typing import Any
 
 import numpy as np
 
-from auvcas._io import atomic_write
 from auvcas._validate import finite_float, positive_float
 from auvcas.errors import CodegenError, SynthesisError
 from auvcas.model import DivingPlaneModel, LinearizationMethod, LinearPlant
+from auvcas.plotting import save_figure
 from auvcas.vehicle import Vehicle, paper_vehicle
 
 __all__ = [
@@ -781,11 +781,6 @@ def build_standalone_mission(
 
 
 # --------------------------------------------------------------------------- plots
-
-
-def save_figure(fig: Any, path: str | Path, *, dpi: int = 110) -> Path:
-    """Save a matplotlib figure as PNG atomically (:func:`auvcas._io.atomic_write`)."""
-    return atomic_write(path, lambda p: fig.savefig(p, format="png", dpi=dpi))
 
 
 def _failed_marks(ax: Any, sweep: SurgeSweep) -> None:

@@ -23,7 +23,7 @@ from auvcas.certificate import hinf_norm
 from auvcas.disturbance import DisturbanceModel, UncertaintyModel
 from auvcas.paper import load_paper_values, paper_plant_matrices
 
-__all__ = ["CaseAudit", "LMICheck", "PaperAudit", "audit_paper_results"]
+__all__ = ["CaseAudit", "LMICheck", "PaperAudit", "audit_paper_results", "format_values"]
 
 #: ``K = W X^-1`` "holds to the printed digits" when the relative error is below this: X and
 #: W are printed to 4 decimals, which perturbs W X^-1 by ~cond(X) * 1e-4 / ||X||.
@@ -212,12 +212,16 @@ def _eq24(A, B, C, Di, Do, M, N, X, W, alpha, last) -> np.ndarray:
     )
 
 
-def _fmt(ev: np.ndarray) -> str:
-    ev = np.asarray(ev)
+def format_values(values: Any, digits: int = 4) -> str:
+    """``(a, b+cj, ...)``: real or complex numbers (eigenvalues, gains) for report sentences.
+
+    An imaginary part below 1e-12 in magnitude is dropped; ``digits`` significant digits.
+    """
     parts = []
-    for e in ev:
-        e = complex(e)
-        parts.append(f"{e.real:.4g}" if abs(e.imag) < 1e-12 else f"{e.real:.4g}{e.imag:+.4g}j")
+    for v in np.asarray(values).ravel():
+        v = complex(v)
+        re_ = f"{v.real:.{digits}g}"
+        parts.append(re_ if abs(v.imag) < 1e-12 else f"{re_}{v.imag:+.{digits}g}j")
     return "(" + ", ".join(parts) + ")"
 
 
@@ -335,7 +339,8 @@ def _case_findings(label: str, a: CaseAudit) -> list[str]:
         out.append(f"{label}: printed alpha = {a.alpha:.4f} violates alpha > 0.")
     if not a.X_positive_definite:
         out.append(
-            f"{label}: printed X is not positive definite, eigenvalues {_fmt(a.X_eigenvalues)}."
+            f"{label}: printed X is not positive definite, "
+            f"eigenvalues {format_values(a.X_eigenvalues)}."
         )
     if a.K_consistent:
         out.append(
@@ -343,19 +348,19 @@ def _case_findings(label: str, a: CaseAudit) -> list[str]:
         )
     else:
         out.append(
-            f"{label}: K = W X^-1 does not hold: W X^-1 = {_fmt(a.K_from_W_X.ravel())} vs "
-            f"printed K = {_fmt(a.K_printed.ravel())} (relative error {a.K_rel_error:.3g})."
+            f"{label}: K = W X^-1 does not hold: W X^-1 = {format_values(a.K_from_W_X)} vs "
+            f"printed K = {format_values(a.K_printed)} (relative error {a.K_rel_error:.3g})."
         )
     if a.A_plus_BK_hurwitz:
         out.append(
-            f"{label}: A + B K is Hurwitz, eigenvalues {_fmt(a.eig_A_plus_BK)}; "
+            f"{label}: A + B K is Hurwitz, eigenvalues {format_values(a.eig_A_plus_BK)}; "
             f"closed-loop H-inf norm {a.closed_loop_hinf:.4g} vs printed alpha {a.alpha:.4g}."
         )
     else:
         out.append(
-            f"{label}: A + B K is unstable (u = K x), eigenvalues {_fmt(a.eig_A_plus_BK)}"
+            f"{label}: A + B K is unstable (u = K x), eigenvalues {format_values(a.eig_A_plus_BK)}"
             + ("; A - B K is Hurwitz" if a.A_minus_BK_hurwitz else "; A - B K is unstable too")
-            + f", eigenvalues {_fmt(a.eig_A_minus_BK)}."
+            + f", eigenvalues {format_values(a.eig_A_minus_BK)}."
         )
     for ch in a.lmi_checks:
         verdict = "holds" if ch.satisfied else "is violated"

@@ -7,11 +7,21 @@ nothing here calls ``plt.show()``.  Only the reporting layers import this module
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["MAX_PLOT_POINTS", "PANELS", "envelope", "plot_comparison", "plot_mission"]
+from auvcas._io import atomic_write
+
+__all__ = [
+    "MAX_PLOT_POINTS",
+    "PANELS",
+    "envelope",
+    "plot_comparison",
+    "plot_mission",
+    "save_figure",
+]
 
 #: The four panels of the paper's Figs. 6-8: (title, y label, how to get the signal).
 PANELS: tuple[tuple[str, str], ...] = (
@@ -150,3 +160,30 @@ def plot_comparison(
             ax.plot(*envelope(res.t, sig), lw=1.1, label=label)
     _finish(axes, None if stern_limit is None else float(np.degrees(stern_limit)))
     return fig
+
+
+def save_figure(fig: Any, path: str | Path, *, dpi: int = 110, close: bool = False) -> Path:
+    """Save a matplotlib figure as PNG atomically (:func:`auvcas._io.atomic_write`).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : path-like
+        Destination file; its folder must exist.
+    dpi : int
+        Resolution [dots per inch].
+    close : bool
+        Close the figure afterwards (batch reports; notebooks keep theirs open).
+
+    Returns
+    -------
+    pathlib.Path
+        The written file.
+    """
+    out = atomic_write(path, lambda p: fig.savefig(p, format="png", dpi=dpi))
+    if close:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+    return out

@@ -335,13 +335,6 @@ def table_markdown(rows: list[dict[str, Any]]) -> str:
 # ----------------------------------------------------------------------------- figures
 
 
-def _save_figure(fig: Any, path: Path, dpi: int) -> None:
-    import matplotlib.pyplot as plt
-
-    _io.atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format="png"))
-    plt.close(fig)
-
-
 def write_figures(rep: Reproduction, out: Path) -> list[str]:
     """Write the study's figures into ``out``; return their file names.
 
@@ -350,10 +343,10 @@ def write_figures(rep: Reproduction, out: Path) -> list[str]:
     ``lmi_as_printed.png`` shows the runs whose gains solve the LMIs as printed: their limit
     cycles would hide everything else in the per-scenario figures.
     """
-    from auvcas.plotting import plot_comparison
+    from auvcas.plotting import plot_comparison, save_figure
 
     def save(fig: Any, fname: str) -> None:
-        _save_figure(fig, out / fname, rep.options.dpi)
+        save_figure(fig, out / fname, dpi=rep.options.dpi, close=True)
         names.append(fname)
 
     limit = rep.stern_limit
@@ -414,16 +407,9 @@ def _loop_eigs(rep: Reproduction, K: Any) -> np.ndarray:
     return np.linalg.eigvals(rep.plant.A + rep.plant.B @ np.atleast_2d(K) @ T)
 
 
-def _eigs(ev: Any) -> str:
-    return ", ".join(
-        f"{complex(e).real:.3g}{complex(e).imag:+.3g}j"
-        if abs(complex(e).imag) > 1e-12
-        else f"{complex(e).real:.3g}"
-        for e in ev
-    )
-
-
 def _design_line(rep: Reproduction, name: str, d: Any) -> str:
+    from auvcas.paper_audit import format_values
+
     cert = d.certificate
     beta = "" if d.beta is None else f", beta = {d.beta:.4g}"
     return (
@@ -432,7 +418,7 @@ def _design_line(rep: Reproduction, name: str, d: Any) -> str:
         f"decay rate {d.decay_rate:g} 1/s); "
         f"certificate {'passed' if cert.passed else 'FAILED'}: independent closed-loop H∞ "
         f"= {cert.closed_loop_hinf:.4g} ≤ alpha, LMI margin = {cert.lmi_margin:.3g}; "
-        f"eig(A + B K T) = ({_eigs(_loop_eigs(rep, d.K))})"
+        f"eig(A + B K T) = {format_values(_loop_eigs(rep, d.K), digits=3)}"
     )
 
 
