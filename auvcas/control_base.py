@@ -4,12 +4,13 @@ A controller is a description, not a running object: it returns a CasADi Functio
 the simulation backends (CVODES, RK4, generated C) compose with the plant.  Controller
 states (e.g. fractional-order filter states) are integrated together with the plant.
 
-So that one compiled C library serves every gain, surge speed and guidance setting, the
-numbers of a run enter the law through a parameter vector ``p`` rather than as
-constants: the Function graph depends only on the controller's *type* and structural
-options (e.g. a filter order).  ``p`` starts with the context block of
-:func:`context_parameters` (surge, guidance, stern limit, design plant) and continues with
-the controller's own numbers (gains).
+So that one compiled C library serves every vehicle, gain, surge speed and guidance
+setting, the numbers of a run enter the law through a parameter vector ``p`` rather than
+as constants: the Function graph depends only on the controller's *type* and structural
+options (e.g. a filter order).  ``p`` is a :class:`~auvcas.layout.Layout` that starts with
+the context block :data:`CONTEXT_LAYOUT` (guidance, stern limit, the controller's model of
+the vehicle and its design point) and continues with the controller's own numbers.  The
+measured surge speed ``U`` is a separate input of the law, evaluated at every instant.
 """
 
 from __future__ import annotations
@@ -21,15 +22,17 @@ import casadi as ca
 import numpy as np
 
 from auvcas.guidance import Guidance
-from auvcas.model import DivingPlaneModel, LinearPlant
+from auvcas.layout import Layout, Unpacked
+from auvcas.model import DivingPlaneModel, model_family
+from auvcas.vehicle import VEHICLE_LAYOUT
 
 __all__ = [
-    "N_CONTEXT_PARAMS",
-    "ContextSymbols",
+    "CONTEXT_LAYOUT",
     "ControlContext",
     "Controller",
-    "context_parameters",
     "context_symbols",
+    "controller_layout",
+    "saturate",
 ]
 
 
@@ -40,62 +43,84 @@ class ControlContext:
     Attributes
     ----------
     model : DivingPlaneModel
-        The nonlinear model (its Functions: ``dynamics``, ``drift``, ``input_matrix``).
+        The controller's model of the vehicle (its design vehicle; the simulated plant may
+        differ, e.g. in a Monte Carlo campaign).
     surge : float
-        Surge speed U of the run [m/s].
-    plant : LinearPlant
-        Design plant (A, B, C); by default the Jacobian at the origin at ``surge``.
+        Surge speed at the start of the run [m/s] (initial controller states); the law
+        itself reads the measured ``U(t)``.
     guidance : Guidance
         Theorem-1 guidance (theta_I, K_z).
     stern_limit : float
         Stern-plane saturation [rad].
+    point : tuple of 3 floats
+        Design operating point ``(w0 [m/s], q0 [rad/s], theta0 [rad])`` of the design
+        plant (default the origin, the paper's choice).
     """
 
     model: DivingPlaneModel
     surge: float
-    plant: LinearPlant
     guidance: Guidance
     stern_limit: float
+    point: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def context(self) -> dict[str, Any]:
+        """Values of the :data:`CONTEXT_LAYOUT` fields."""
+        return {
+            "theta_I": self.guidance.theta_I,
+            "K_z": self.guidance.K_z,
+            "stern_limit": self.stern_limit,
+            "vehicle": self.model.coefficients,
+            "point": self.point,
+        }
 
 
-#: Length of the context block at the start of every controller parameter vector:
-#: U, theta_I, K_z, stern_limit, A (9, row-major), B_pinv (3).
-N_CONTEXT_PARAMS = 16
+#: Context block at the start of every controller parameter vector.
+CONTEXT_LAYOUT = Layout(
+    "context",
+    [
+        ("theta_I", 1),  # maximum approach angle [rad]
+        ("K_z", 1),  # guidance gain [1/m]
+        ("stern_limit", 1),  # [rad]
+        ("vehicle", VEHICLE_LAYOUT),  # the controller's model of the vehicle
+        ("point", 3),  # design operating point (w0, q0, theta0)
+    ],
+)
 
 
-def context_parameters(ctx: ControlContext) -> np.ndarray:
-    """Numeric context block ``[U, theta_I, K_z, stern_limit, A.ravel(), B_pinv.ravel()]``."""
-    return np.concatenate(
-        [
-            [ctx.surge, ctx.guidance.theta_I, ctx.guidance.K_z, ctx.stern_limit],
-            np.asarray(ctx.plant.A, float).ravel(),
-            np.asarray(ctx.plant.B_pinv, float).ravel(),
-        ]
-    )
+def controller_layout(name: str, own: list[tuple[str, Any]]) -> Layout:
+    """Layout of a controller's ``p``: :data:`CONTEXT_LAYOUT` then its own fields."""
+    return Layout(name, [("ctx", CONTEXT_LAYOUT), *own])
 
 
-@dataclass(frozen=True)
-class ContextSymbols:
-    """Symbolic views of the context block (see :func:`context_symbols`)."""
+def context_symbols(ctx_sym: Unpacked, U: Any) -> Unpacked:
+    """The unpacked context plus its design plant at the current speed ``U`` (symbolic).
 
-    U: Any
-    theta_I: Any
-    K_z: Any
-    stern_limit: Any
-    A: Any  # 3x3
-    B_pinv: Any  # 1x3
+    Adds ``A`` (3x3) and ``B`` (3x1), the exact Jacobians (Eq. 12) of the controller's
+    model at the design point and speed ``U``; ``B_pinv = B^T / (B^T B)``, the
+    Moore-Penrose pseudo-inverse of a column (Remark 5); and the Functions of ``x3`` of
+    the model's drift ``F(x3, U)`` and input column ``G(U)``.
+    """
+    fam = model_family()
+    v = ctx_sym.vehicle.vector
+    out = Unpacked(ctx_sym)
+    out.vector = ctx_sym.vector
+    A, B = fam.jacobians(ctx_sym.point, 0, U, v)
+    out["A"] = A
+    out["B"] = B
+    out["B_pinv"] = B.T / ca.dot(B, B)
+    out["drift"] = lambda x3: fam.drift(x3, U, v)
+    out["G"] = fam.input_matrix(U, v)
+    return out
 
 
-def context_symbols(p: Any) -> ContextSymbols:
-    """Split the first :data:`N_CONTEXT_PARAMS` entries of a symbolic ``p`` into named parts."""
-    return ContextSymbols(
-        U=p[0],
-        theta_I=p[1],
-        K_z=p[2],
-        stern_limit=p[3],
-        A=ca.reshape(p[4:13], 3, 3).T,  # row-major in p, CasADi reshapes column-major
-        B_pinv=ca.reshape(p[13:16], 1, 3),
-    )
+def saturate(u: Any, limit: Any) -> Any:
+    """``sat(u)`` to ``[-limit, limit]``; NaN when ``u`` is not finite (symbolic).
+
+    ``fmin(fmax(NaN, -l), l)`` would return a limit and hide a broken loop: a non-finite
+    command is kept non-finite so that the run is reported as diverged.
+    """
+    sat = ca.fmin(ca.fmax(u, -limit), limit)
+    return ca.if_else(ca.fabs(u) < ca.inf, sat, float("nan"))
 
 
 @runtime_checkable
@@ -118,20 +143,23 @@ class Controller(Protocol):
         """Initial controller state, shape ``(n_states,)``, given plant state ``x0`` (4,)."""
         ...
 
-    def parameters(self, ctx: ControlContext) -> np.ndarray:
-        """Numeric parameter vector ``p``: :func:`context_parameters` then own numbers."""
+    def layout(self) -> Layout:
+        """Layout of the parameter vector ``p`` (see :func:`controller_layout`)."""
         ...
 
-    def law(self, ctx: ControlContext) -> ca.Function:
+    def parameters(self, ctx: ControlContext) -> np.ndarray:
+        """Numeric parameter vector ``p`` packed by :meth:`layout`."""
+        ...
+
+    def law(self) -> ca.Function:
         """The control law as a CasADi Function.
 
-        Signature ``law(t, x[4], xc[n], z_ref, p[n_p]) -> (delta, xc_dot[n], theta_d)``
-        with ``delta`` the *saturated* stern angle [rad], ``xc_dot`` the controller-state
-        derivative and ``theta_d`` the desired pitch [rad] (for recording).  Inputs named
-        ``t, x, xc, z_ref, p``; outputs ``delta, xc_dot, theta_d``.  With ``n = 0`` use a
-        0-by-1 ``xc``.  Numbers of the run come from ``p`` (use :func:`context_symbols`),
-        never baked in, so that the graph -- and the generated C -- depends only on the
-        controller type and ``ctx.model``'s vehicle.  No callbacks or external calls: it
-        must be code-generatable.
+        Signature ``law(t, x[4], xc[n], z_ref, U, p) -> (delta, xc_dot[n], theta_d)``
+        with ``delta`` the *saturated* stern angle [rad] (NaN if the unsaturated command is
+        not finite, so that a broken loop is reported, not clipped), ``xc_dot`` the
+        controller-state derivative and ``theta_d`` the desired pitch [rad].  ``U`` is the
+        measured surge speed [m/s] at ``t``.  Numbers of the run come from ``p``, never
+        baked in, so that the graph -- and the generated C -- depends only on the
+        controller type.  No callbacks or external calls: it must be code-generatable.
         """
         ...

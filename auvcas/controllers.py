@@ -4,36 +4,49 @@
 ``e = (w, q, theta - theta_D)``, ``theta_D`` from the Theorem-1 guidance and
 ``f(x) = F(x) - A x`` the drift that the design matrix A does not capture.  It implements
 :class:`auvcas.control_base.Controller`: its CasADi law takes every number of the run
-(surge, guidance, stern limit, design plant, gain) from the parameter vector ``p``, so one
-compiled C library serves every gain and speed.  :func:`make_controller` builds a
+(guidance, stern limit, the controller's vehicle model, gain) from the parameter vector
+``p`` and the surge speed from its input ``U``, so one compiled C library serves every
+vehicle, gain and speed.  :func:`make_controller` builds a
 controller by name ("hinf", "foftsmc").
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from auvcas._validate import finite_vector
 from auvcas.control_base import (
-    N_CONTEXT_PARAMS,
     ControlContext,
     Controller,
-    context_parameters,
     context_symbols,
+    controller_layout,
+    saturate,
 )
 from auvcas.guidance import theta_d_expr
+from auvcas.layout import Layout
+from auvcas.scenarios import Scenario, resolve_gain
 
-if TYPE_CHECKING:
-    from auvcas.scenarios import Scenario
 
-__all__ = ["CONTROLLER_NAMES", "HinfController", "make_controller"]
+__all__ = [
+    "CONTROLLER_NAMES",
+    "HINF_LAYOUT",
+    "HinfController",
+    "hinf_law",
+    "make_controller",
+    "saturate",
+]
 
 #: Names accepted by :func:`make_controller`.
 CONTROLLER_NAMES: tuple[str, ...] = ("hinf", "foftsmc")
+
+
+#: Layout of :class:`HinfController`'s parameter vector: the context, then the gain.
+HINF_LAYOUT = controller_layout("hinf", [("K", 3)])
 
 
 @dataclass(frozen=True)
@@ -42,12 +55,12 @@ class HinfController:
 
     ``delta = sat(K e - B+ f(x))``, ``e = (w, q, theta - theta_D)``,
     ``theta_D = theta_I tanh(K_z (z - z_D)) + atan(w / U)`` (Eq. 15),
-    ``f(x) = F(x) - A x`` with ``F`` the model's (w, q, theta) drift and ``A`` the design
-    matrix, ``B+`` the pseudo-inverse of the design ``B`` (Remark 5), ``sat`` the stern
-    limit.  The gain multiplies the error ``e``, not ``x``: since ``theta_D`` contains
-    ``atan(w/U) ~ w/U``, the loop closed near the origin is ``A + B K T`` with
-    ``e = T x`` (see :func:`auvcas.lmi.guidance_transform`); :func:`auvcas.lmi.design`
-    certifies exactly that loop.
+    ``f(x) = F(x) - A x`` with ``F`` the controller model's (w, q, theta) drift and ``A``
+    the design matrix, ``B+`` the pseudo-inverse of the design ``B`` (Remark 5), ``sat`` the
+    stern limit.  ``A``, ``B``, ``F`` and ``atan(w / U)`` are evaluated at the measured
+    surge speed ``U(t)``; the gain is fixed.  The gain multiplies the error ``e``, not
+    ``x``: since ``theta_D`` contains ``atan(w/U) ~ w/U``, the loop closed near the origin
+    is ``A + B K T`` with ``e = T x``, the loop the default design certifies.
 
     Parameters
     ----------
@@ -71,48 +84,46 @@ class HinfController:
         """Empty controller state, shape (0,)."""
         return np.zeros(0)
 
+    def layout(self) -> Layout:
+        """:data:`HINF_LAYOUT`."""
+        return HINF_LAYOUT
+
     def parameters(self, ctx: ControlContext) -> np.ndarray:
-        """``p = [context_parameters(ctx), K]``, length ``N_CONTEXT_PARAMS + 3``."""
-        return np.concatenate([context_parameters(ctx), self.K])
+        """``p`` packed by :data:`HINF_LAYOUT` (context, then ``K``)."""
+        return HINF_LAYOUT.pack(ctx=ctx.context(), K=self.K)
 
-    def law(self, ctx: ControlContext) -> ca.Function:
-        """``law(t, x[4], xc[0], z_ref, p[19]) -> (delta, xc_dot[0], theta_d)`` (Eqs. 9-10, 15).
+    def law(self) -> ca.Function:
+        """``law(t, x[4], xc[0], z_ref, U, p) -> (delta, xc_dot[0], theta_d)`` (Eqs. 9-10, 15).
 
-        The graph depends only on ``ctx.model`` (all numbers are in ``p``), so it is built
-        once per model and shared.
+        The graph holds no numbers (all are in ``p`` and ``U``): one per process.
         """
-        hit = _LAWS.get(id(ctx.model))
-        if hit is not None and hit[0] is ctx.model:
-            return hit[1]
-        law = _hinf_law(ctx)
-        _LAWS[id(ctx.model)] = (ctx.model, law)
-        return law
+        return hinf_law()
 
 
-_LAWS: dict[int, tuple[object, ca.Function]] = {}
-
-
-def _hinf_law(ctx: ControlContext) -> ca.Function:
-    """Build the H-inf law Function of :meth:`HinfController.law`."""
+@functools.cache
+def hinf_law() -> ca.Function:
+    """The H-inf law Function of :meth:`HinfController.law` (built once)."""
     t = ca.SX.sym("t")
     x = ca.SX.sym("x", 4)
     xc = ca.SX.sym("xc", 0, 1)
     z_ref = ca.SX.sym("z_ref")
-    p = ca.SX.sym("p", N_CONTEXT_PARAMS + 3)
-    cs = context_symbols(p)
-    K = ca.reshape(p[N_CONTEXT_PARAMS : N_CONTEXT_PARAMS + 3], 1, 3)
+    U = ca.SX.sym("U")
+    p = ca.SX.sym("p", HINF_LAYOUT.size)
+    pu = HINF_LAYOUT.unpack(p)
+    cs = context_symbols(pu.ctx, U)
+    K = pu.K.T
     w, q, theta, z = x[0], x[1], x[2], x[3]
     x3 = x[:3]
-    theta_d = theta_d_expr(z, z_ref, w, cs.U, cs.theta_I, cs.K_z)
+    theta_d = theta_d_expr(z, z_ref, w, U, cs.theta_I, cs.K_z)
     e = ca.vertcat(w, q, theta - theta_d)
-    f = ctx.model.drift(x3, cs.U) - ca.mtimes(cs.A, x3)
+    f = cs.drift(x3) - ca.mtimes(cs.A, x3)
     u = ca.mtimes(K, e) - ca.mtimes(cs.B_pinv, f)
-    delta = ca.fmin(ca.fmax(u, -cs.stern_limit), cs.stern_limit)
+    delta = saturate(u, cs.stern_limit)
     return ca.Function(
         "hinf_law",
-        [t, x, xc, z_ref, p],
+        [t, x, xc, z_ref, U, p],
         [delta, ca.SX(0, 1), theta_d],
-        ["t", "x", "xc", "z_ref", "p"],
+        ["t", "x", "xc", "z_ref", "U", "p"],
         ["delta", "xc_dot", "theta_d"],
     )
 
@@ -140,7 +151,7 @@ def make_controller(name: str, scenario: Scenario, gain: Any = None, **options: 
     if name == "hinf":
         if options:
             raise ValueError(f"controller 'hinf' takes no options, got {sorted(options)}")
-        K = scenario.K if gain is None else gain
+        K = resolve_gain(scenario) if gain is None else gain
         return HinfController(K)
     if name == "foftsmc":
         try:

@@ -13,6 +13,7 @@ parameter vector ``p``; only the Oustaloup section count ``N`` shapes the graph.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar
 
@@ -21,10 +22,10 @@ import numpy as np
 
 from auvcas._validate import finite_float, positive_float
 from auvcas.control_base import (
-    N_CONTEXT_PARAMS,
     ControlContext,
-    context_parameters,
     context_symbols,
+    controller_layout,
+    saturate,
 )
 from auvcas.fractional import (
     cascade_output,
@@ -34,8 +35,15 @@ from auvcas.fractional import (
     validate_order,
 )
 from auvcas.guidance import depth_term, flow_angle
+from auvcas.layout import Layout
 
-__all__ = ["FOFTSMC", "GAIN_FIELDS", "smooth_sig", "smooth_sig_derivative"]
+__all__ = [
+    "FOFTSMC",
+    "FOFTSMC_LAYOUT",
+    "GAIN_FIELDS",
+    "smooth_sig",
+    "smooth_sig_derivative",
+]
 
 #: Fields of :class:`FOFTSMC` that follow the context block in ``p``, in this order
 #: (``band`` contributes two entries, ``w_b`` then ``w_h``).
@@ -53,6 +61,11 @@ GAIN_FIELDS: tuple[str, ...] = (
     "tau_guidance",
     "tau_command",
     "band",
+)
+
+#: Layout of :class:`FOFTSMC`'s parameter vector: the context, then :data:`GAIN_FIELDS`.
+FOFTSMC_LAYOUT = controller_layout(
+    "foftsmc", [(name, 2 if name == "band" else 1) for name in GAIN_FIELDS]
 )
 
 
@@ -219,116 +232,125 @@ class FOFTSMC:
         xc[2 * nf + 2] = x0[1]
         return xc
 
-    def gain_vector(self) -> np.ndarray:
-        """The controller's own numbers, in :data:`GAIN_FIELDS` order (14 entries)."""
-        values: list[float] = []
-        for name in GAIN_FIELDS:
-            value = getattr(self, name)
-            values.extend(value if name == "band" else [value])
-        return np.asarray(values, dtype=float)
+    def gains(self) -> dict[str, Any]:
+        """The controller's own numbers by :data:`GAIN_FIELDS` name."""
+        return {name: getattr(self, name) for name in GAIN_FIELDS}
+
+    def layout(self) -> Layout:
+        """:data:`FOFTSMC_LAYOUT`."""
+        return FOFTSMC_LAYOUT
 
     def parameters(self, ctx: ControlContext) -> np.ndarray:
-        """``p = [context_parameters(ctx), gain_vector()]`` (30 entries)."""
-        return np.concatenate([context_parameters(ctx), self.gain_vector()])
+        """``p`` packed by :data:`FOFTSMC_LAYOUT` (context, then the gains)."""
+        return FOFTSMC_LAYOUT.pack(ctx=ctx.context(), **self.gains())
 
-    def law(self, ctx: ControlContext) -> ca.Function:
-        """Control law ``law(t, x[4], xc[n], z_ref, p) -> (delta, xc_dot, theta_d)`` (SX).
+    def law(self) -> ca.Function:
+        """Control law ``law(t, x[4], xc[n], z_ref, U, p) -> (delta, xc_dot, theta_d)`` (SX).
 
         ``delta`` is the saturated stern angle [rad]; ``theta_d`` is the command-filtered
-        desired pitch ``theta_D`` [rad] that the sliding surface tracks.
+        desired pitch ``theta_D`` [rad] that the sliding surface tracks.  One graph per
+        section count ``N`` (memoised).
         """
-        sym = self._symbolic(ctx)
-        return ca.Function(
-            "foftsmc_law",
-            [sym["t"], sym["x"], sym["xc"], sym["z_ref"], sym["p"]],
-            [sym["delta"], sym["xc_dot"], sym["theta_d"]],
-            ["t", "x", "xc", "z_ref", "p"],
-            ["delta", "xc_dot", "theta_d"],
-        )
+        return _law(self.N)
 
-    def diagnostics(self, ctx: ControlContext) -> ca.Function:
+    def diagnostics(self) -> ca.Function:
         """Internal signals of the law, for analysis and plots.
 
-        ``diagnostics(t, x, xc, z_ref, p) -> (s, delta_eq, e, e_dot, theta_d, theta_d_dot,
+        ``diagnostics(t, x, xc, z_ref, U, p) -> (s, delta_eq, e, e_dot, theta_d, theta_d_dot,
         theta_d_ddot, I1, I2)``: sliding variable [rad/s], unsaturated stern angle [rad],
         pitch error [rad] and its rate [rad/s], the command-filter outputs, and the
         fractional integrals ``D^(a-1) e`` and ``D^(a-1) sig^g(e)``.
         """
-        sym = self._symbolic(ctx)
+        sym = _symbolic(self.N)
         names = ["s", "delta_eq", "e", "e_dot", "theta_d", "theta_d_dot", "theta_d_ddot"]
         names += ["I1", "I2"]
         return ca.Function(
             "foftsmc_diagnostics",
-            [sym["t"], sym["x"], sym["xc"], sym["z_ref"], sym["p"]],
+            [sym["t"], sym["x"], sym["xc"], sym["z_ref"], sym["U"], sym["p"]],
             [sym[n] for n in names],
-            ["t", "x", "xc", "z_ref", "p"],
+            ["t", "x", "xc", "z_ref", "U", "p"],
             names,
         )
 
-    # ----------------------------------------------------------------- graph
-    def _symbolic(self, ctx: ControlContext) -> dict[str, Any]:
-        nf = self.filter_order
-        n = self.n_states()
-        t = ca.SX.sym("t")
-        x = ca.SX.sym("x", 4)
-        xc = ca.SX.sym("xc", n)
-        z_ref = ca.SX.sym("z_ref")
-        p = ca.SX.sym("p", N_CONTEXT_PARAMS + len(GAIN_FIELDS) + 1)
-        c = context_symbols(p)
-        k = {name: p[N_CONTEXT_PARAMS + i] for i, name in enumerate(GAIN_FIELDS[:-1])}
-        w_b = p[N_CONTEXT_PARAMS + len(GAIN_FIELDS) - 1]
-        w_h = p[N_CONTEXT_PARAMS + len(GAIN_FIELDS)]
 
-        w, q, theta, z = x[0], x[1], x[2], x[3]
-        xf1 = [xc[i] for i in range(nf)]
-        xf2 = [xc[nf + i] for i in range(nf)]
-        sigma_f, th_d, th_d_dot = xc[2 * nf], xc[2 * nf + 1], xc[2 * nf + 2]
 
-        # Guidance (Eq. 15) with the flow angle low-passed, then the command filter.
-        sigma_f_dot = (flow_angle(w, c.U) - sigma_f) / k["tau_guidance"]
-        theta_r = depth_term(z, z_ref, c.theta_I, c.K_z) + sigma_f
-        wn = 1.0 / k["tau_command"]
-        th_d_ddot = wn**2 * (theta_r - th_d) - 2.0 * wn * th_d_dot
+@functools.cache
+def _law(N: int) -> ca.Function:
+    sym = _symbolic(N)
+    return ca.Function(
+        f"foftsmc_law_n{N}",
+        [sym["t"], sym["x"], sym["xc"], sym["z_ref"], sym["U"], sym["p"]],
+        [sym["delta"], sym["xc_dot"], sym["theta_d"]],
+        ["t", "x", "xc", "z_ref", "U", "p"],
+        ["delta", "xc_dot", "theta_d"],
+    )
 
-        # Pitch error and the fractional integrals D^(a-1) of e and sig^g(e).
-        e = theta - th_d
-        e_dot = q - th_d_dot
-        zpk = oustaloup_zpk(k["a"] - 1.0, w_b, w_h, self.N)
-        sg = smooth_sig(e, k["g"], k["sig_eps"])
-        sg_dot = smooth_sig_derivative(e, k["g"], k["sig_eps"]) * e_dot
-        xf1_dot, I1 = cascade_step(xf1, e, zpk)
-        xf2_dot, I2 = cascade_step(xf2, sg, zpk)
-        dI1 = cascade_output(xf1_dot, e_dot, zpk)  # ~ D^a e
-        dI2 = cascade_output(xf2_dot, sg_dot, zpk)  # ~ D^a sig^g(e)
 
-        # Sliding variable and reaching law solved for delta with q' = F_q + G_q delta (Eq. 4).
-        s = e_dot + k["l1"] * I1 + k["l2"] * I2
-        s_dot_target = (
-            -k["k1"] * s
-            - k["k2"] * smooth_sig(s, k["r"], k["sig_eps"])
-            - k["eta"] * ca.tanh(s / k["phi"])
-        )
-        F_q = ctx.model.drift(x[:3], c.U)[1]
-        G_q = ctx.model.input_matrix(c.U)[1]
-        delta_eq = (s_dot_target - F_q + th_d_ddot - k["l1"] * dI1 - k["l2"] * dI2) / G_q
-        delta = ca.fmin(ca.fmax(delta_eq, -c.stern_limit), c.stern_limit)
+def _symbolic(N: int) -> dict[str, Any]:
+    """The FOFTSMC graph for ``N`` Oustaloup sections either side (all numbers in ``p``)."""
+    nf = 2 * N + 1
+    n = 2 * nf + 3
+    t = ca.SX.sym("t")
+    x = ca.SX.sym("x", 4)
+    xc = ca.SX.sym("xc", n)
+    z_ref = ca.SX.sym("z_ref")
+    U = ca.SX.sym("U")
+    p = ca.SX.sym("p", FOFTSMC_LAYOUT.size)
+    pu = FOFTSMC_LAYOUT.unpack(p)
+    c = context_symbols(pu.ctx, U)
+    k = pu
+    w_b, w_h = pu.band[0], pu.band[1]
+    w, q, theta, z = x[0], x[1], x[2], x[3]
+    xf1 = [xc[i] for i in range(nf)]
+    xf2 = [xc[nf + i] for i in range(nf)]
+    sigma_f, th_d, th_d_dot = xc[2 * nf], xc[2 * nf + 1], xc[2 * nf + 2]
 
-        xc_dot = ca.vertcat(*xf1_dot, *xf2_dot, sigma_f_dot, th_d_dot, th_d_ddot)
-        return {
-            "t": t,
-            "x": x,
-            "xc": xc,
-            "z_ref": z_ref,
-            "p": p,
-            "delta": delta,
-            "xc_dot": xc_dot,
-            "theta_d": th_d,
-            "s": s,
-            "delta_eq": delta_eq,
-            "e": e,
-            "e_dot": e_dot,
-            "theta_d_dot": th_d_dot,
-            "theta_d_ddot": th_d_ddot,
-            "I1": I1,
-            "I2": I2,
-        }
+    # Guidance (Eq. 15) with the flow angle low-passed, then the command filter.
+    sigma_f_dot = (flow_angle(w, U) - sigma_f) / k["tau_guidance"]
+    theta_r = depth_term(z, z_ref, c.theta_I, c.K_z) + sigma_f
+    wn = 1.0 / k["tau_command"]
+    th_d_ddot = wn**2 * (theta_r - th_d) - 2.0 * wn * th_d_dot
+
+    # Pitch error and the fractional integrals D^(a-1) of e and sig^g(e).
+    e = theta - th_d
+    e_dot = q - th_d_dot
+    zpk = oustaloup_zpk(k["a"] - 1.0, w_b, w_h, N)
+    sg = smooth_sig(e, k["g"], k["sig_eps"])
+    sg_dot = smooth_sig_derivative(e, k["g"], k["sig_eps"]) * e_dot
+    xf1_dot, I1 = cascade_step(xf1, e, zpk)
+    xf2_dot, I2 = cascade_step(xf2, sg, zpk)
+    dI1 = cascade_output(xf1_dot, e_dot, zpk)  # ~ D^a e
+    dI2 = cascade_output(xf2_dot, sg_dot, zpk)  # ~ D^a sig^g(e)
+
+    # Sliding variable and reaching law solved for delta with q' = F_q + G_q delta (Eq. 4).
+    s = e_dot + k["l1"] * I1 + k["l2"] * I2
+    s_dot_target = (
+        -k["k1"] * s
+        - k["k2"] * smooth_sig(s, k["r"], k["sig_eps"])
+        - k["eta"] * ca.tanh(s / k["phi"])
+    )
+    F_q = c.drift(x[:3])[1]
+    G_q = c.G[1]
+    delta_eq = (s_dot_target - F_q + th_d_ddot - k["l1"] * dI1 - k["l2"] * dI2) / G_q
+    delta = saturate(delta_eq, c.stern_limit)
+
+    xc_dot = ca.vertcat(*xf1_dot, *xf2_dot, sigma_f_dot, th_d_dot, th_d_ddot)
+    return {
+        "t": t,
+        "x": x,
+        "xc": xc,
+        "z_ref": z_ref,
+        "U": U,
+        "p": p,
+        "delta": delta,
+        "xc_dot": xc_dot,
+        "theta_d": th_d,
+        "s": s,
+        "delta_eq": delta_eq,
+        "e": e,
+        "e_dot": e_dot,
+        "theta_d_dot": th_d_dot,
+        "theta_d_ddot": th_d_ddot,
+        "I1": I1,
+        "I2": I2,
+    }

@@ -8,16 +8,24 @@ symbolic parameter, the drift, and the Jacobians of the (w, q, theta) dynamics.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import functools
+from dataclasses import dataclass
 from typing import Literal
 
 import casadi as ca
 import numpy as np
 
 from auvcas._validate import finite_vector, positive_float
-from auvcas.vehicle import Vehicle
+from auvcas.vehicle import VEHICLE_LAYOUT, Vehicle, vehicle_coefficients
 
-__all__ = ["STATE_LABELS", "DivingPlaneModel", "LinearPlant", "LinearizationMethod"]
+__all__ = [
+    "STATE_LABELS",
+    "DivingPlaneModel",
+    "LinearPlant",
+    "LinearizationMethod",
+    "ModelFamily",
+    "model_family",
+]
 
 LinearizationMethod = Literal["jacobian", "paper"]
 
@@ -51,7 +59,6 @@ class LinearPlant:
     surge: float
     point: tuple[float, float, float]
     method: str
-    labels: tuple[str, ...] = field(default=STATE_LABELS[:3])
 
     def __post_init__(self) -> None:
         for name, shape in (("A", (3, 3)), ("B", (3, 1)), ("C", (1, 3))):
@@ -91,12 +98,106 @@ class LinearPlant:
         )
 
 
+class ModelFamily:
+    """The diving-plane equations with every vehicle coefficient symbolic (built once).
+
+    Functions take the runtime coefficient vector ``v`` of
+    :data:`auvcas.vehicle.VEHICLE_LAYOUT` (:func:`auvcas.vehicle.vehicle_coefficients`), so
+    one graph -- and one compiled library -- serves every vehicle and speed.
+
+    Attributes
+    ----------
+    dynamics : casadi.Function
+        ``dynamics(x[4], delta, U, v) -> xdot[4]`` (the equations of
+        :class:`~auvcas.vehicle.Vehicle`; the paper's Eqs. 2-5 as a special case).
+    drift : casadi.Function
+        ``drift(x3[3], U, v) -> F[3]``: the (w, q, theta) dynamics at ``delta = 0``.
+    input_matrix : casadi.Function
+        ``input_matrix(U, v) -> G[3]``: ``x3' = F(x3, U) + G(U) delta``.
+    jacobians : casadi.Function
+        ``jacobians(x3[3], delta, U, v) -> (A[3x3], B[3x1])``, exact symbolic Jacobians.
+    quasi_linear : casadi.Function
+        ``quasi_linear(U, v) -> (A[3x3], B[3x1])``, the paper's Eq. 12 form (hydrostatics
+        kept as the coefficients of cos/sin theta).
+    """
+
+    def __init__(self) -> None:
+        x = ca.SX.sym("x", 4)
+        delta = ca.SX.sym("delta")
+        U = ca.SX.sym("U")
+        vs = ca.SX.sym("v", VEHICLE_LAYOUT.size)
+        c = VEHICLE_LAYOUT.unpack(vs)
+        w, q, theta = x[0], x[1], x[2]
+        # right-hand sides of the heave and pitch rows; the paper's terms come first, in
+        # the paper's order, so that its preset gives the same floating-point result
+        f_w = (
+            c.hs_w * ca.cos(theta)
+            + c.Z_uw * U * w
+            + c.Z_uq_m * U * q
+            + c.Z_uuds * U**2 * delta
+            + c.Z_ww * w * ca.fabs(w)
+            + c.Z_qq * q * ca.fabs(q)
+            + c.Z_q2 * q * q
+        )  # Eq. 2 generalised
+        f_q = (
+            c.hs_q_sin * ca.sin(theta)
+            + c.M_uw * U * w
+            + c.M_uq_m * U * q
+            + c.M_uuds * U**2 * delta
+            + c.hs_q_cos * ca.cos(theta)
+            + c.M_ww * w * ca.fabs(w)
+            + c.M_qq * q * ca.fabs(q)
+            + c.M_wq * w * q
+        )  # Eq. 4 generalised
+        Minv = c.Minv
+        w_dot = Minv[0, 0] * f_w + Minv[0, 1] * f_q
+        q_dot = Minv[1, 0] * f_w + Minv[1, 1] * f_q
+        theta_dot = q  # Eq. 5
+        z_dot = -U * ca.sin(theta) + w * ca.cos(theta)  # Eq. 3
+        xdot = ca.vertcat(w_dot, q_dot, theta_dot, z_dot)
+        self.dynamics = ca.Function(
+            "dynamics", [x, delta, U, vs], [xdot], ["x", "delta", "U", "v"], ["xdot"]
+        )
+        x3 = ca.SX.sym("x3", 3)
+        f3 = self.dynamics(ca.vertcat(x3, 0), delta, U, vs)[:3]
+        self.drift = ca.Function(
+            "drift", [x3, U, vs], [ca.substitute(f3, delta, 0)], ["x3", "U", "v"], ["F"]
+        )
+        G = ca.substitute(ca.jacobian(f3, delta), delta, 0)
+        self.input_matrix = ca.Function("input_matrix", [U, vs], [G], ["U", "v"], ["G"])
+        self.jacobians = ca.Function(
+            "jacobians",
+            [x3, delta, U, vs],
+            [ca.jacobian(f3, x3), ca.jacobian(f3, delta)],
+            ["x3", "delta", "U", "v"],
+            ["A", "B"],
+        )
+        # Eq. 12: quasi-linear form, hydrostatics kept as coefficients (paper-reading.md)
+        rows = ca.vertcat(
+            ca.horzcat(c.Z_uw * U, c.Z_uq_m * U, c.hs_w),
+            ca.horzcat(c.M_uw * U, c.M_uq_m * U, c.hs_q_sin),
+        )
+        A2 = ca.mtimes(Minv, rows)
+        A_paper = ca.vertcat(A2, ca.horzcat(0, 1, 0))
+        B_paper = ca.vertcat(ca.mtimes(Minv, ca.vertcat(c.Z_uuds, c.M_uuds)) * U**2, 0)
+        self.quasi_linear = ca.Function(
+            "quasi_linear", [U, vs], [A_paper, B_paper], ["U", "v"], ["A", "B"]
+        )
+
+
+@functools.cache
+def model_family() -> ModelFamily:
+    """The one :class:`ModelFamily` of the process (built on first use, ~5 ms)."""
+    return ModelFamily()
+
+
 class DivingPlaneModel:
-    """Nonlinear diving-plane model of paper Eqs. 2-5 as CasADi Functions, U symbolic.
+    """Nonlinear diving-plane model of one vehicle as CasADi Functions, U symbolic.
 
     State ``x = (w, q, theta, z)`` (heave velocity [m/s], pitch rate [rad/s], pitch [rad],
     depth [m, positive down]); input ``delta`` (stern-plane angle [rad]); parameter ``U``
-    (surge speed [m/s]).  All Functions are built once in the constructor.
+    (surge speed [m/s]).  The Functions are those of :func:`model_family` with this
+    vehicle's coefficients (:func:`auvcas.vehicle.vehicle_coefficients`) bound in.
 
     Parameters
     ----------
@@ -105,8 +206,10 @@ class DivingPlaneModel:
 
     Attributes
     ----------
+    coefficients : numpy.ndarray
+        The vehicle's runtime coefficient vector (``VEHICLE_LAYOUT``).
     dynamics : casadi.Function
-        ``dynamics(x[4], delta, U) -> xdot[4]``, Eqs. 2-5 (no saturation: the model knows
+        ``dynamics(x[4], delta, U) -> xdot[4]`` (no saturation: the model knows
         nothing of actuators' limits; controllers apply them).
     drift : casadi.Function
         ``drift(x3[3], U) -> F[3]``: the (w, q, theta) dynamics at ``delta = 0``.
@@ -131,54 +234,29 @@ class DivingPlaneModel:
         if not isinstance(vehicle, Vehicle):
             raise ValueError(f"vehicle must be an auvcas.Vehicle, got {type(vehicle).__name__}")
         self.vehicle = vehicle
-        v = vehicle
+        fam = model_family()
+        v = vehicle_coefficients(vehicle)
+        v.setflags(write=False)
+        self.coefficients = v
         x = ca.SX.sym("x", 4)
+        x3 = ca.SX.sym("x3", 3)
         delta = ca.SX.sym("delta")
         U = ca.SX.sym("U")
-        w, q, theta = x[0], x[1], x[2]
-        mh, ip = v.heave_mass, v.pitch_inertia
-        w_dot = (
-            (v.weight - v.buoyancy) * ca.cos(theta)
-            + v.Z_w * U * w
-            + (v.mass + v.Z_q) * U * q
-            + v.Z_ds * U**2 * delta
-        ) / mh  # Eq. 2
-        q_dot = (
-            v.z_B * v.buoyancy * ca.sin(theta)
-            + v.M_w * U * w
-            + v.M_q * U * q
-            + v.M_ds * U**2 * delta
-        ) / ip  # Eq. 4
-        theta_dot = q  # Eq. 5
-        z_dot = -U * ca.sin(theta) + w * ca.cos(theta)  # Eq. 3
-        xdot = ca.vertcat(w_dot, q_dot, theta_dot, z_dot)
         self.dynamics = ca.Function(
-            "dynamics", [x, delta, U], [xdot], ["x", "delta", "U"], ["xdot"]
-        )
-
-        x3 = ca.SX.sym("x3", 3)
-        f3 = self.dynamics(ca.vertcat(x3, 0), delta, U)[:3]
-        drift = ca.substitute(f3, delta, 0)
-        self.drift = ca.Function("drift", [x3, U], [drift], ["x3", "U"], ["F"])
-        G = ca.jacobian(f3, delta)
+            "dynamics", [x, delta, U], [fam.dynamics(x, delta, U, v)], ["x", "delta", "U"],
+            ["xdot"],
+        )  # fmt: skip
+        self.drift = ca.Function("drift", [x3, U], [fam.drift(x3, U, v)], ["x3", "U"], ["F"])
         self.input_matrix = ca.Function(
-            "input_matrix", [U], [ca.substitute(G, delta, 0)], ["U"], ["G"]
+            "input_matrix", [U], [fam.input_matrix(U, v)], ["U"], ["G"]
         )
         self.jacobians = ca.Function(
-            "jacobians",
-            [x3, delta, U],
-            [ca.jacobian(f3, x3), ca.jacobian(f3, delta)],
-            ["x3", "delta", "U"],
-            ["A", "B"],
+            "jacobians", [x3, delta, U], list(fam.jacobians(x3, delta, U, v)),
+            ["x3", "delta", "U"], ["A", "B"],
+        )  # fmt: skip
+        self.quasi_linear = ca.Function(
+            "quasi_linear", [U], list(fam.quasi_linear(U, v)), ["U"], ["A", "B"]
         )
-        # Eq. 12: quasi-linear form, gravity/buoyancy kept as coefficients (SPEC section 2).
-        A_paper = ca.vertcat(
-            ca.horzcat(v.Z_w * U / mh, (v.mass + v.Z_q) * U / mh, (v.weight - v.buoyancy) / mh),
-            ca.horzcat(v.M_w * U / ip, v.M_q * U / ip, v.z_B * v.buoyancy / ip),
-            ca.horzcat(0, 1, 0),
-        )
-        B_paper = ca.vertcat(v.Z_ds * U**2 / mh, v.M_ds * U**2 / ip, 0)
-        self.quasi_linear = ca.Function("quasi_linear", [U], [A_paper, B_paper], ["U"], ["A", "B"])
 
     def linearize(
         self,

@@ -19,7 +19,9 @@ import numpy as np
 from auvcas._validate import finite_float, finite_vector, positive_float
 from auvcas.disturbance import DisturbanceModel, UncertaintyModel
 from auvcas.guidance import Guidance
+from auvcas._memo import Memo
 from auvcas.model import DivingPlaneModel, LinearPlant
+from auvcas.speed import SpeedProfile
 from auvcas.vehicle import Vehicle, paper_vehicle
 
 __all__ = [
@@ -28,6 +30,7 @@ __all__ = [
     "DepthStep",
     "Scenario",
     "design_plant",
+    "model_of",
     "resolve_gain",
     "scenario",
 ]
@@ -123,8 +126,18 @@ class DepthSchedule:
 
 
 def design_plant(vehicle: Vehicle, surge: float) -> LinearPlant:
-    """Default design plant: the Jacobian at the origin at surge speed ``surge`` [m/s] (SPEC §3)."""
-    return DivingPlaneModel(vehicle).linearize(surge=surge, point=(0.0, 0.0, 0.0))
+    """Default design plant: the Jacobian at the origin at surge speed ``surge`` [m/s]."""
+    return model_of(vehicle).linearize(surge=surge, point=(0.0, 0.0, 0.0))
+
+
+_MODELS: Memo[DivingPlaneModel] = Memo("vehicle models", maxsize=64)
+_PLANTS: Memo[LinearPlant] = Memo("design plants", maxsize=256)
+_GAINS: Memo[np.ndarray] = Memo("scenario gains", maxsize=256)
+
+
+def model_of(vehicle: Vehicle) -> DivingPlaneModel:
+    """The :class:`~auvcas.model.DivingPlaneModel` of ``vehicle`` (memoised per value)."""
+    return _MODELS.get(vehicle, lambda: DivingPlaneModel(vehicle))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -138,7 +151,10 @@ class Scenario:
     vehicle : Vehicle
         Vehicle parameters (default: :func:`auvcas.paper_vehicle`).
     surge : float
-        Surge speed U [m/s], > 0 (paper: 2).
+        Design surge speed U [m/s], > 0 (paper: 2): the speed of the LMI design and, when
+        no ``speed`` profile is given, the constant speed of the run.
+    speed : SpeedProfile or None
+        Surge speed ``U(t)`` of the run (None: constant ``surge``).
     x0 : tuple of 4 floats
         Initial state ``(w [m/s], q [rad/s], theta [rad], z [m])`` (paper: 0.1, 0.1, 0.1, 0).
     schedule : DepthSchedule
@@ -154,13 +170,15 @@ class Scenario:
     gain : numpy.ndarray or None
         State-feedback gain K, shape (3,), convention ``u = K e``.  None: from the LMI layer
         (:func:`resolve_gain`).
-    design_plant : LinearPlant or None
-        Design plant (A, B) of the controller.  None: Jacobian at the origin at ``surge``.
+    design_vehicle : Vehicle or None
+        The controller's model of the vehicle (its design plant and cancellation terms).
+        None: the simulated ``vehicle`` itself.
     """
 
     name: str
     vehicle: Vehicle = field(default_factory=paper_vehicle)
     surge: float = 2.0
+    speed: SpeedProfile | None = None
     x0: tuple[float, float, float, float] = (0.1, 0.1, 0.1, 0.0)
     schedule: DepthSchedule = field(default_factory=DepthSchedule)
     duration: float = 600.0
@@ -168,7 +186,7 @@ class Scenario:
     disturbance: DisturbanceModel | None = None
     uncertainty: UncertaintyModel | None = None
     gain: np.ndarray | None = None
-    design_plant: LinearPlant | None = None
+    design_vehicle: Vehicle | None = None
 
     def __post_init__(self) -> None:
         if self.name not in SCENARIO_NAMES:
@@ -199,33 +217,31 @@ class Scenario:
             K = finite_vector("gain", self.gain, 3)
             K.setflags(write=False)
             object.__setattr__(self, "gain", K)
-        if self.design_plant is not None and not isinstance(self.design_plant, LinearPlant):
+        if self.design_vehicle is not None and not isinstance(self.design_vehicle, Vehicle):
             raise ValueError(
-                f"design_plant must be a LinearPlant or None, got {self.design_plant!r}"
+                f"design_vehicle must be an auvcas.Vehicle or None, got {self.design_vehicle!r}"
             )
+        if self.speed is not None and not isinstance(self.speed, SpeedProfile):
+            if isinstance(self.speed, int | float) and not isinstance(self.speed, bool):
+                object.__setattr__(self, "speed", SpeedProfile.constant(self.speed))
+            else:
+                raise ValueError(f"speed must be a SpeedProfile or None, got {self.speed!r}")
+
+    @property
+    def profile(self) -> SpeedProfile:
+        """The run's surge speed ``U(t)``: ``speed``, else constant ``surge``."""
+        return self.speed if self.speed is not None else SpeedProfile.constant(self.surge)
+
+    @property
+    def controller_vehicle(self) -> Vehicle:
+        """The controller's model of the vehicle (``design_vehicle`` or ``vehicle``)."""
+        return self.design_vehicle if self.design_vehicle is not None else self.vehicle
 
     @property
     def plant(self) -> LinearPlant:
-        """The design plant actually used (the given one, else Jacobian at the origin)."""
-        if self.design_plant is not None:
-            return self.design_plant
-        return _default_plant(self.vehicle, self.surge)
-
-    @property
-    def K(self) -> np.ndarray:
-        """The gain actually used, shape (3,) (see :func:`resolve_gain`)."""
-        return resolve_gain(self)
-
-
-_PLANTS: dict[tuple, LinearPlant] = {}
-_GAINS: dict[tuple, np.ndarray] = {}
-
-
-def _default_plant(vehicle: Vehicle, surge: float) -> LinearPlant:
-    key = (vehicle, surge)
-    if key not in _PLANTS:
-        _PLANTS[key] = design_plant(vehicle, surge)
-    return _PLANTS[key]
+        """Design plant: Jacobian of the controller's vehicle at the origin at ``surge``."""
+        v = self.controller_vehicle
+        return _PLANTS.get((v, self.surge), lambda: design_plant(v, self.surge))
 
 
 def _gain_key(sc: Scenario) -> tuple:
@@ -250,28 +266,29 @@ def resolve_gain(sc: Scenario) -> np.ndarray:
     """
     if sc.gain is not None:
         return sc.gain
-    key = _gain_key(sc)
-    if key not in _GAINS:
-        from auvcas.errors import SynthesisError
+    return _GAINS.get(_gain_key(sc), lambda: _design_gain(sc))
 
-        try:
-            from auvcas import lmi
-        except ImportError as exc:
-            raise SynthesisError(
-                f"no gain given and the LMI layer is not available ({exc}); pass gain=..."
-            ) from None
-        import inspect
 
-        kwargs: dict[str, Any] = {}
-        params = inspect.signature(lmi.design).parameters
-        if "disturbance" in params and sc.disturbance is not None:
-            kwargs["disturbance"] = sc.disturbance
-        if "uncertainty" in params and sc.uncertainty is not None:
-            kwargs["uncertainty"] = sc.uncertainty
-        K = np.asarray(lmi.design(sc.name, sc.plant, **kwargs).K, dtype=float).reshape(3)
-        K.setflags(write=False)
-        _GAINS[key] = K
-    return _GAINS[key]
+def _design_gain(sc: Scenario) -> np.ndarray:
+    from auvcas.errors import SynthesisError
+
+    try:
+        from auvcas import lmi
+    except ImportError as exc:
+        raise SynthesisError(
+            f"no gain given and the LMI layer is not available ({exc}); pass gain=..."
+        ) from None
+    import inspect
+
+    kwargs: dict[str, Any] = {}
+    params = inspect.signature(lmi.design).parameters
+    if "disturbance" in params and sc.disturbance is not None:
+        kwargs["disturbance"] = sc.disturbance
+    if "uncertainty" in params and sc.uncertainty is not None:
+        kwargs["uncertainty"] = sc.uncertainty
+    K = np.asarray(lmi.design(sc.name, sc.plant, **kwargs).K, dtype=float).reshape(3)
+    K.setflags(write=False)
+    return K
 
 
 def scenario(name: str, **overrides: Any) -> Scenario:

@@ -1,19 +1,23 @@
-"""Closed-loop simulation of a scenario with a controller on three agreeing backends (SPEC §7).
+"""Closed-loop simulation of a scenario with a controller on three agreeing backends.
 
-The closed loop is assembled from separate pieces -- the model's dynamics (Eqs. 2-5),
-the scenario's disturbance ``D_i omega(t)`` and uncertainty ``M Delta(t) N x`` (SPEC §4),
-and the controller's CasADi law (which applies guidance and the stern limit) -- into one
-right-hand side ``rhs(t, X, z_ref, pc, pp)`` with ``X = (x, xc)``.  All numbers of a run
-enter as the parameter vectors ``pc`` (controller, see :mod:`auvcas.control_base`) and
-``pp`` (plant: U, D_i (1,1,1), M, N), so the graph depends only on the controller
-type and the vehicle.  Backends: ``"cvodes"`` (CasADi CVODES, rtol 1e-10, reset at each
-depth-command breakpoint: the reference), ``"rk4"`` (one RK4 step as a CasADi Function,
-``mapaccum`` over the horizon) and ``"c"`` (that step as generated, compiled C driven by
-a C loop, :mod:`auvcas.codegen`).  :func:`simulate` returns one :class:`SimulationResult`.
+The closed loop is assembled from separate pieces -- the model family's dynamics (the
+vehicle's coefficients are a runtime input), the scenario's disturbance ``D_i omega(t)``
+and uncertainty ``M Delta(t) N x``, and the controller's CasADi law (which applies
+guidance and the stern limit) -- into one right-hand side
+``rhs(t, X, z_ref, U, pc, pp)`` with ``X = (x, xc)`` and ``U`` the surge speed at ``t``.
+All numbers of a run enter as the parameter vectors ``pc`` (controller, a
+:class:`~auvcas.layout.Layout` of the controller) and ``pp`` (:data:`PLANT_LAYOUT`:
+vehicle coefficients, ``D_i (1,1,1)``, ``M``, ``N``) and the speed samples, so the graph
+depends only on the controller law.  Backends: ``"cvodes"`` (CasADi CVODES, rtol 1e-10,
+reset at each depth-command breakpoint and speed knot: the reference), ``"rk4"`` (one RK4
+step as a CasADi Function, ``mapaccum`` over the horizon) and ``"c"`` (that step as
+generated, compiled C driven by a C loop, :mod:`auvcas.c_backend`).  :func:`simulate`
+returns one :class:`SimulationResult`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import warnings
@@ -24,18 +28,24 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
+from auvcas import c_backend, codegen
 from auvcas._io import atomic_write_text
+from auvcas._memo import Memo
 from auvcas._validate import positive_float
 from auvcas.control_base import ControlContext, Controller
-from auvcas.errors import SimulationError
-from auvcas.model import STATE_LABELS, DivingPlaneModel
-from auvcas.scenarios import DepthSchedule, Scenario
-from auvcas.vehicle import Vehicle
+from auvcas.controllers import HinfController, resolve_gain
+from auvcas.errors import CodegenError, SimulationError
+from auvcas.layout import Layout
+from auvcas.model import STATE_LABELS, model_family
+from auvcas.scenarios import DepthSchedule, Scenario, model_of
+from auvcas.speed import SpeedProfile
+from auvcas.vehicle import VEHICLE_LAYOUT
 
 __all__ = [
     "BACKENDS",
     "DIVERGED_LIMIT",
-    "N_PLANT_PARAMS",
+    "MAX_STEPS",
+    "PLANT_LAYOUT",
     "ClosedLoop",
     "SimulationResult",
     "TimeGrid",
@@ -52,9 +62,15 @@ Backend = Literal["c", "rk4", "cvodes"]
 #: Valid backend names of :func:`simulate`.
 BACKENDS: tuple[str, ...] = ("c", "rk4", "cvodes")
 
-#: Length of the plant parameter vector ``pp``:
-#: U, d = D_i (1, 1, 1) (3), M (9, row-major), N (9, row-major).
-N_PLANT_PARAMS = 22
+#: The plant parameter vector ``pp``: the simulated vehicle's coefficients, then the
+#: scenario's ``d = D_i (1, 1, 1)`` (``D_i omega(t) = sin(t) d``), ``M`` and ``N``.
+PLANT_LAYOUT = Layout(
+    "plant", [("vehicle", VEHICLE_LAYOUT), ("d", 3), ("M", (3, 3)), ("N", (3, 3))]
+)
+
+#: Most integration steps (or output samples) one run may take; checked before anything
+#: is allocated (each step keeps ~50 bytes of results).
+MAX_STEPS = 100_000_000
 
 #: Relative tolerance (in units of dt) used to decide that a time lies on a breakpoint.
 _SNAP = 1e-6
@@ -64,26 +80,23 @@ DIVERGED_LIMIT = 1e12
 
 
 def plant_parameters(sc: Scenario) -> np.ndarray:
-    """Plant parameter vector ``pp`` of a scenario (length :data:`N_PLANT_PARAMS`).
+    """Plant parameter vector ``pp`` of a scenario (:data:`PLANT_LAYOUT`).
 
-    ``[U, d, M.ravel(), N.ravel()]`` with ``d = D_i (1, 1, 1)``: since
-    ``omega(t) = sin(t) (1, 1, 1)`` (SPEC §4), ``D_i omega(t) = sin(t) d``.  Absent parts are
-    zero, so a scenario without disturbance or uncertainty needs no on/off flag.
+    Absent parts are zero, so a scenario without disturbance or uncertainty needs no
+    on/off flag (``omega(t) = sin(t) (1, 1, 1)`` makes ``D_i omega(t) = sin(t) D_i 1``).
     """
-    pp = np.zeros(N_PLANT_PARAMS)
-    pp[0] = sc.surge
-    if sc.disturbance is not None:
-        pp[1:4] = sc.disturbance.Di @ np.ones(3)
+    d = np.zeros(3) if sc.disturbance is None else sc.disturbance.Di @ np.ones(3)
+    M = N = np.zeros((3, 3))
     if sc.uncertainty is not None:
-        pp[4:13] = sc.uncertainty.M.ravel()
-        pp[13:22] = sc.uncertainty.N.ravel()
-    return pp
+        M, N = sc.uncertainty.M, sc.uncertainty.N
+    return PLANT_LAYOUT.pack(vehicle=model_of(sc.vehicle).coefficients, d=d, M=M, N=N)
 
 
 @dataclass(frozen=True)
 class _Graph:
-    """CasADi Functions of a closed loop (shared by every run of one structure)."""
+    """CasADi Functions of a closed loop (shared by every run of one controller law)."""
 
+    key: tuple
     rhs: ca.Function
     step: ca.Function
     output: ca.Function
@@ -100,17 +113,20 @@ class ClosedLoop:
     controller : Controller
     ctx : ControlContext
     rhs : casadi.Function
-        ``rhs(t, X, z_ref, pc, pp) -> (Xdot, delta, theta_d)``, ``X = (w, q, theta, z, xc)``.
+        ``rhs(t, X, z_ref, U, pc, pp) -> (Xdot, delta, theta_d)``, ``X = (w, q, theta, z, xc)``.
     step : casadi.Function
-        ``cl_step(X, t, dt, z_ref, pc, pp, trig) -> (X_next, delta, theta_d)``: one classical
-        RK4 step with ``z_ref`` held; ``trig = (sin t, cos t, sin(dt/2), cos(dt/2))``
-        (:func:`step_trig`); ``delta``, ``theta_d`` are the law's outputs at ``(t, X)``.
+        ``cl_step(X, t, dt, z_ref, U[3], pc, pp, trig) -> (X_next, delta, theta_d)``: one
+        classical RK4 step with ``z_ref`` held; ``U`` the speeds at ``t``, ``t + dt/2`` and
+        ``t + dt``; ``trig = (sin t, cos t, sin(dt/2), cos(dt/2))`` (:func:`step_trig`);
+        ``delta``, ``theta_d`` are the law's outputs at ``(t, X)``.
     output : casadi.Function
-        ``cl_output(t, X, z_ref, pc, pp) -> (delta, theta_d)``: the law at one sample.
+        ``cl_output(t, X, z_ref, U, pc, pp) -> (delta, theta_d)``: the law at one sample.
     pc, pp : numpy.ndarray
         Controller and plant parameter vectors of this run.
     X0 : numpy.ndarray
         Initial closed-loop state (plant then controller states).
+    key : tuple
+        Value key of the graph (controller law name and state count).
     """
 
     scenario: Scenario
@@ -122,6 +138,7 @@ class ClosedLoop:
     pc: np.ndarray
     pp: np.ndarray
     X0: np.ndarray
+    key: tuple
 
     @property
     def n_x(self) -> int:
@@ -129,48 +146,40 @@ class ClosedLoop:
         return int(self.X0.size)
 
 
-_MODELS: dict[Vehicle, DivingPlaneModel] = {}
-_GRAPHS: dict[tuple, _Graph] = {}
-_GRAPH_OF_LAW: dict[int, tuple[ca.Function, _Graph]] = {}
+_GRAPHS: Memo[_Graph] = Memo("closed-loop graphs", maxsize=16)
 
 
-def _model(vehicle: Vehicle) -> DivingPlaneModel:
-    if vehicle not in _MODELS:
-        _MODELS[vehicle] = DivingPlaneModel(vehicle)
-    return _MODELS[vehicle]
-
-
-def _build_graph(model: DivingPlaneModel, law: ca.Function, n_c: int) -> _Graph:
+def _build_graph(key: tuple, law: ca.Function, n_c: int) -> _Graph:
+    fam = model_family()
     n_x = 4 + n_c
-    n_p = law.size1_in(4)
+    n_p = law.size1_in(5)
     t = ca.SX.sym("t")
     dt = ca.SX.sym("dt")
     X = ca.SX.sym("X", n_x)
     z_ref = ca.SX.sym("z_ref")
+    U = ca.SX.sym("U")
     pc = ca.SX.sym("pc", n_p)
-    pp = ca.SX.sym("pp", N_PLANT_PARAMS)
+    pp = ca.SX.sym("pp", PLANT_LAYOUT.size)
+    pl = PLANT_LAYOUT.unpack(pp)
 
-    def rhs_expr(tt, XX, trig=None):
+    def rhs_expr(tt, XX, UU, trig=None):
         # trig = (sin tt, cos tt); the RK4 step passes them in to share work between stages
         x = XX[:4]
         xc = XX[4:]
-        delta, xc_dot, theta_d = law(tt, x, xc, z_ref, pc)
-        xdot = model.dynamics(x, delta, pp[0])
-        d = pp[1:4]  # D_i (1, 1, 1)
-        M = ca.reshape(pp[4:13], 3, 3).T
-        N = ca.reshape(pp[13:22], 3, 3).T
+        delta, xc_dot, theta_d = law(tt, x, xc, z_ref, UU, pc)
+        xdot = fam.dynamics(x, delta, UU, pl.vehicle.vector)
         s, c = (ca.sin(tt), ca.cos(tt)) if trig is None else trig
-        # SPEC §4: D_i omega(t) = sin(t) D_i (1, 1, 1); Delta(t) = diag(sin t, cos t, sin 2t)
-        Delta_Nx = ca.vertcat(s, c, 2 * s * c) * ca.mtimes(N, x[:3])
-        extra = s * d + ca.mtimes(M, Delta_Nx)
+        # D_i omega(t) = sin(t) D_i (1, 1, 1); Delta(t) = diag(sin t, cos t, sin 2t)
+        Delta_Nx = ca.vertcat(s, c, 2 * s * c) * ca.mtimes(pl.N, x[:3])
+        extra = s * pl.d + ca.mtimes(pl.M, Delta_Nx)
         return ca.vertcat(xdot + ca.vertcat(extra, 0), xc_dot), delta, theta_d
 
-    Xdot, delta, theta_d = rhs_expr(t, X)
+    Xdot, delta, theta_d = rhs_expr(t, X, U)
     rhs = ca.Function(
         "cl_rhs",
-        [t, X, z_ref, pc, pp],
+        [t, X, z_ref, U, pc, pp],
         [Xdot, delta, theta_d],
-        ["t", "X", "z_ref", "pc", "pp"],
+        ["t", "X", "z_ref", "U", "pc", "pp"],
         ["Xdot", "delta", "theta_d"],
         {"cse": True},
     )
@@ -178,64 +187,55 @@ def _build_graph(model: DivingPlaneModel, law: ca.Function, n_c: int) -> _Graph:
     # only when dt changes.  At t + dt/2 and t + dt they follow by the angle-addition
     # theorem (exact identities; round-off ~1e-16) instead of two more sincos of t.
     trig = ca.SX.sym("trig", 4)
+    U3 = ca.SX.sym("U", 3)
     s0, c0, sh, ch = trig[0], trig[1], trig[2], trig[3]
     s1, c1 = s0 * ch + c0 * sh, c0 * ch - s0 * sh
     s2, c2 = s1 * ch + c1 * sh, c1 * ch - s1 * sh
-    k1 = rhs_expr(t, X, (s0, c0))[0]
-    k2 = rhs_expr(t + dt / 2, X + dt / 2 * k1, (s1, c1))[0]
-    k3 = rhs_expr(t + dt / 2, X + dt / 2 * k2, (s1, c1))[0]
-    k4 = rhs_expr(t + dt, X + dt * k3, (s2, c2))[0]
+    k1, delta0, theta_d0 = rhs_expr(t, X, U3[0], (s0, c0))
+    k2 = rhs_expr(t + dt / 2, X + dt / 2 * k1, U3[1], (s1, c1))[0]
+    k3 = rhs_expr(t + dt / 2, X + dt / 2 * k2, U3[1], (s1, c1))[0]
+    k4 = rhs_expr(t + dt, X + dt * k3, U3[2], (s2, c2))[0]
     X_next = X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     step = ca.Function(
         "cl_step",
-        [X, t, dt, z_ref, pc, pp, trig],
-        [X_next, delta, theta_d],
-        ["X", "t", "dt", "z_ref", "pc", "pp", "trig"],
+        [X, t, dt, z_ref, U3, pc, pp, trig],
+        [X_next, delta0, theta_d0],
+        ["X", "t", "dt", "z_ref", "U", "pc", "pp", "trig"],
         ["X_next", "delta", "theta_d"],
         {"cse": True},  # shares sin/cos of theta and t between model, law and RK4 stages
     )
     output = ca.Function(
         "cl_output",
-        [t, X, z_ref, pc, pp],
+        [t, X, z_ref, U, pc, pp],
         [delta, theta_d],
-        ["t", "X", "z_ref", "pc", "pp"],
+        ["t", "X", "z_ref", "U", "pc", "pp"],
         ["delta", "theta_d"],
         {"cse": True},
     )
-    return _Graph(rhs=rhs, step=step, output=output, n_x=n_x)
+    return _Graph(key=key, rhs=rhs, step=step, output=output, n_x=n_x)
 
 
 def build_closed_loop(sc: Scenario, controller: Controller | None = None) -> ClosedLoop:
     """Assemble the closed loop of ``controller`` (default: H-inf with the scenario's gain).
 
-    The CasADi graph is built once per (law structure, vehicle) and reused for every gain,
-    surge speed and scenario of that structure.
+    The CasADi graph is built once per controller law (its name and state count) and
+    reused for every vehicle, gain, speed profile and scenario.
     """
-    from auvcas.controllers import HinfController
-
     if not isinstance(sc, Scenario):
         raise ValueError(f"scenario must be an auvcas.Scenario, got {type(sc).__name__}")
     if controller is None:
-        controller = HinfController(sc.K)
-    model = _model(sc.vehicle)
+        controller = HinfController(resolve_gain(sc))
+    U0 = float(sc.profile.at(0.0))
     ctx = ControlContext(
-        model=model,
-        surge=sc.surge,
-        plant=sc.plant,
+        model=model_of(sc.controller_vehicle),
+        surge=U0,
         guidance=sc.guidance,
-        stern_limit=sc.vehicle.stern_limit,
+        stern_limit=sc.controller_vehicle.stern_limit,
     )
     n_c = int(controller.n_states())
-    law = controller.law(ctx)
-    hit = _GRAPH_OF_LAW.get(id(law))
-    if hit is not None and hit[0] is law:
-        g = hit[1]
-    else:
-        key = (law.serialize(), sc.vehicle, n_c)
-        if key not in _GRAPHS:
-            _GRAPHS[key] = _build_graph(model, law, n_c)
-        g = _GRAPHS[key]
-        _GRAPH_OF_LAW[id(law)] = (law, g)
+    law = controller.law()
+    key = (law.name(), n_c)
+    g = _GRAPHS.get(key, lambda: _build_graph(key, law, n_c))
     pc = np.asarray(controller.parameters(ctx), dtype=float).reshape(-1)
     x0 = np.asarray(sc.x0, dtype=float)
     xc0 = np.asarray(controller.initial_state(x0, ctx), dtype=float).reshape(-1)
@@ -251,6 +251,7 @@ def build_closed_loop(sc: Scenario, controller: Controller | None = None) -> Clo
         pc=pc,
         pp=plant_parameters(sc),
         X0=np.concatenate([x0, xc0]),
+        key=key,
     )
 
 
@@ -275,6 +276,49 @@ class TimeGrid:
     dt: np.ndarray
     z_step: np.ndarray
     z_ref: np.ndarray
+
+    @property
+    def n_steps(self) -> int:
+        """Number of steps N."""
+        return int(self.dt.size)
+
+
+def check_steps(dt: float, duration: float, limit: int = MAX_STEPS) -> int:
+    """Number of steps of a run, checked against ``limit`` before anything is allocated.
+
+    Raises
+    ------
+    ValueError
+        If ``duration / dt`` exceeds ``limit`` (the message names ``--dt`` and
+        ``--duration``), or is not a finite number.
+    """
+    n = duration / dt
+    if not math.isfinite(n) or n > limit:
+        raise ValueError(
+            f"duration {duration:g} s / dt {dt:g} s = {n:.3g} steps exceeds the limit of "
+            f"{limit:.0e} steps; use a larger --dt or a shorter --duration"
+        )
+    return max(1, math.ceil(n - 1e-9 * n))
+
+
+@functools.lru_cache(maxsize=16)
+def speed_samples(profile: SpeedProfile, dt: float, duration: float) -> np.ndarray:
+    """Surge speeds at the RK4 stage times of a run's grid, ``2N + 1`` values [m/s].
+
+    Entry ``2k`` is ``U(t_k)``, ``2k + 1`` is ``U(t_k + dt_k / 2)``, ``2N`` is
+    ``U(duration)``.  Memoised per (profile, dt, duration) and read-only.
+    """
+    g = _grid(DepthSchedule(), dt, duration)  # the times do not depend on the schedule
+    n = g.n_steps
+    if profile.is_constant:
+        out = np.full(2 * n + 1, profile.knots[0][1])
+    else:
+        times = np.empty(2 * n + 1)
+        times[0::2] = g.t
+        times[1::2] = g.t[:-1] + g.dt / 2
+        out = np.asarray(profile.at(times), dtype=float)
+    out.setflags(write=False)
+    return out
 
 
 def time_grid(sc: Scenario, dt: float, duration: float) -> TimeGrid:
@@ -327,6 +371,8 @@ class SimulationResult:
         Depth command [m] (read-only for the fixed-step backends, like ``t``).
     theta_d : numpy.ndarray, shape (N+1,)
         Desired pitch theta_D of the guidance [rad] (Eq. 15).
+    U : numpy.ndarray, shape (N+1,)
+        Surge speed U(t) [m/s] at each sample.
     xc : numpy.ndarray, shape (N+1, n)
         Controller states (n = 0 for the H-inf controller).
     backend : str
@@ -339,7 +385,7 @@ class SimulationResult:
     dt : float
         Step (fixed-step backends) or output sampling interval (cvodes) [s].
     labels : tuple of str
-        Labels with units of ``t, w, q, theta, z, delta, z_ref, theta_d``.
+        Labels with units of ``t, w, q, theta, z, delta, z_ref, theta_d, U``.
     """
 
     t: np.ndarray
@@ -347,6 +393,7 @@ class SimulationResult:
     delta: np.ndarray
     z_ref: np.ndarray
     theta_d: np.ndarray
+    U: np.ndarray
     xc: np.ndarray
     backend: str
     scenario: Scenario
@@ -354,8 +401,10 @@ class SimulationResult:
     gain: np.ndarray | None
     dt: float
     labels: tuple[str, ...] = field(
-        default=("t [s]", *STATE_LABELS, "delta [rad]", "z_ref [m]", "theta_d [rad]")
-    )
+        default=(
+            "t [s]", *STATE_LABELS, "delta [rad]", "z_ref [m]", "theta_d [rad]", "U [m/s]"
+        )
+    )  # fmt: skip
 
     @property
     def w(self) -> np.ndarray:
@@ -378,9 +427,9 @@ class SimulationResult:
         return self.x[:, 3]
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write ``t,w,q,theta,z,delta,z_ref,theta_d`` (SI units, header line) atomically."""
-        data = np.column_stack([self.t, self.x, self.delta, self.z_ref, self.theta_d])
-        lines = ["t,w,q,theta,z,delta,z_ref,theta_d"]
+        """Write ``t,w,q,theta,z,delta,z_ref,theta_d,U`` (SI units, header line) atomically."""
+        data = np.column_stack([self.t, self.x, self.delta, self.z_ref, self.theta_d, self.U])
+        lines = ["t,w,q,theta,z,delta,z_ref,theta_d,U"]
         lines += [",".join(f"{v:.17g}" for v in row) for row in data]
         return atomic_write_text(path, "\n".join(lines) + "\n")
 
@@ -419,56 +468,90 @@ def step_trig(t: np.ndarray | float, dt: np.ndarray | float) -> np.ndarray:
     return np.stack([np.sin(t), np.cos(t), np.sin(dt / 2), np.cos(dt / 2)])
 
 
-def _run_rk4(cl: ClosedLoop, grid: TimeGrid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    n = grid.dt.size
+def _run_rk4(
+    cl: ClosedLoop, grid: TimeGrid, Us: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    n = grid.n_steps
     mission = cl.step.mapaccum("cl_mission", n)
+    U3 = np.stack([Us[0:-1:2], Us[1::2], Us[2::2]])
     Xs, d, th = mission(
         cl.X0, grid.t[:-1].reshape(1, -1), grid.dt.reshape(1, -1),
-        grid.z_step.reshape(1, -1), cl.pc, cl.pp, step_trig(grid.t[:-1], grid.dt),
+        grid.z_step.reshape(1, -1), U3, cl.pc, cl.pp, step_trig(grid.t[:-1], grid.dt),
     )  # fmt: skip
     X = np.vstack([cl.X0, np.asarray(Xs).T])
-    d_last, th_last = cl.output(grid.t[-1], X[-1], grid.z_ref[-1], cl.pc, cl.pp)
+    d_last, th_last = cl.output(grid.t[-1], X[-1], grid.z_ref[-1], Us[-1], cl.pc, cl.pp)
     delta = np.append(np.asarray(d).ravel(), float(d_last))
     theta_d = np.append(np.asarray(th).ravel(), float(th_last))
     return X, delta, theta_d
 
 
+def _run_c(
+    cl: ClosedLoop, grid: TimeGrid, Us: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    lib = c_backend.compiled_mission(cl.key, cl.step, cl.output, DIVERGED_LIMIT)
+    X, delta, theta_d, bad = lib.run(
+        cl.X0, grid.t[:-1], grid.dt, grid.z_step, Us, float(grid.t[-1]),
+        float(grid.z_ref[-1]), cl.pc, cl.pp,
+    )  # fmt: skip
+    if bad >= 0:
+        raise divergence_error(float(grid.t[bad]))
+    return X, delta, theta_d
+
+
 def _run_cvodes(
     cl: ClosedLoop, t: np.ndarray, dt: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     sc = cl.scenario
     duration = float(t[-1])
     tt = ca.SX.sym("t")
     X = ca.SX.sym("X", cl.n_x)
-    p = ca.SX.sym("p", 1 + cl.pc.size + cl.pp.size)
-    ode = cl.rhs(tt, X, p[0], p[1 : 1 + cl.pc.size], p[1 + cl.pc.size :])[0]
+    # p = (z_ref, U(a), dU/dt, a, pc, pp): U(t) is linear on each integration segment
+    n_pc = cl.pc.size
+    p = ca.SX.sym("p", 4 + n_pc + cl.pp.size)
+    U_t = p[1] + p[2] * (tt - p[3])
+    ode = cl.rhs(tt, X, p[0], U_t, p[4 : 4 + n_pc], p[4 + n_pc :])[0]
     dae = {"t": tt, "x": X, "p": p, "ode": ode}
     opts = {"abstol": 1e-12, "reltol": 1e-10, "max_num_steps": 1_000_000}
-    breaks = [b for b in sc.schedule.times if 0.0 < b < duration - _SNAP * dt]
-    edges = [0.0, *breaks, duration]
+    breaks = {b for b in sc.schedule.times if 0.0 < b < duration - _SNAP * dt}
+    breaks |= {k for k, _ in sc.profile.knots if 0.0 < k < duration - _SNAP * dt}
+    edges = [0.0, *sorted(breaks), duration]
     X_out = np.empty((t.size, cl.n_x))
     X_out[0] = cl.X0
     x_cur = cl.X0.copy()
     for a, b in zip(edges[:-1], edges[1:], strict=True):
         z_seg = float(sc.schedule.at(a + _SNAP * dt))
+        (_, _, Ua, slope), = sc.profile.segments(a, b)
         idx = np.flatnonzero((t > a + _SNAP * dt) & (t <= b + _SNAP * dt))
         tout = list(t[idx])
         if idx.size == 0 or abs(t[idx[-1]] - b) > _SNAP * dt:
             tout.append(b)  # breakpoint between samples: integrate to it, don't record it
         integ = ca.integrator("cl_cvodes", "cvodes", dae, a, np.array(tout), opts)
+        par = np.concatenate([[z_seg, Ua, slope, a], cl.pc, cl.pp])
         try:
-            xf = np.asarray(integ(x0=x_cur, p=np.concatenate([[z_seg], cl.pc, cl.pp]))["xf"])
+            xf = np.asarray(integ(x0=x_cur, p=par)["xf"])
         except RuntimeError as exc:
-            raise SimulationError(
-                f"CVODES failed on [{a:g}, {b:g}] s (the run probably diverged): "
-                f"{str(exc).splitlines()[0]}"
-            ) from None
+            raise SimulationError(_cvodes_reason(exc, a, b)) from None
         xf = xf.reshape(cl.n_x, len(tout)).T
         X_out[idx] = xf[: idx.size]
         x_cur = xf[-1]
     z_ref = np.asarray(sc.schedule.at(t + _SNAP * dt), dtype=float)
-    outs = cl.output.map(t.size)(t.reshape(1, -1), X_out.T, z_ref.reshape(1, -1), cl.pc, cl.pp)
-    return X_out, np.asarray(outs[0]).ravel(), np.asarray(outs[1]).ravel(), z_ref
+    U = np.asarray(sc.profile.at(t), dtype=float)
+    outs = cl.output.map(t.size)(
+        t.reshape(1, -1), X_out.T, z_ref.reshape(1, -1), U.reshape(1, -1), cl.pc, cl.pp
+    )
+    return X_out, np.asarray(outs[0]).ravel(), np.asarray(outs[1]).ravel(), z_ref, U
+
+
+def _cvodes_reason(exc: RuntimeError, a: float, b: float) -> str:
+    """One line: where CVODES stopped and its flag (e.g. CV_TOO_MUCH_WORK)."""
+    import re
+
+    text = str(exc)
+    flag = re.search(r"(CV_[A-Z_]+)", text)
+    at = re.search(r"t\s*=\s*([-+0-9.eE]+)", text)
+    where = f"at t = {float(at.group(1)):.6g} s" if at else f"on [{a:g}, {b:g}] s"
+    what = flag.group(1) if flag else (text.strip().splitlines() or ["unknown failure"])[-1]
+    return f"CVODES failed {where} ({what}); the run probably diverged"
 
 
 def simulate(
@@ -477,8 +560,9 @@ def simulate(
     backend: Backend = "c",
     dt: float = 0.01,
     duration: float | None = None,
+    speed: SpeedProfile | None = None,
 ) -> SimulationResult:
-    """Simulate the closed loop of a scenario (SPEC §3-4, §7).
+    """Simulate the closed loop of a scenario.
 
     Parameters
     ----------
@@ -488,12 +572,16 @@ def simulate(
         Default: :class:`~auvcas.controllers.HinfController` with the scenario's gain.
     backend : {"c", "rk4", "cvodes"}
         ``"c"``: generated C (falls back to ``"rk4"`` with a warning when no compiler is
-        found); ``"rk4"``: CasADi RK4 step, ``mapaccum``; ``"cvodes"``: CVODES, rtol 1e-10,
-        one integration per depth-command segment, sampled every ``dt``.
+        found or the library cannot be built); ``"rk4"``: CasADi RK4 step, ``mapaccum``;
+        ``"cvodes"``: CVODES, rtol 1e-10, one integration per depth-command segment and
+        speed-profile piece, sampled every ``dt``.
     dt : float
-        Step [s] (output interval for cvodes), ``0 < dt <= duration``.
+        Step (output interval for cvodes) [s], ``0 < dt <= duration``.
     duration : float, optional
         Mission length [s], > 0; default ``scenario.duration``.
+    speed : SpeedProfile, optional
+        Surge speed ``U(t)``; default ``scenario.profile`` (constant ``scenario.surge``
+        unless the scenario has a profile).  The gain stays the scenario's.
 
     Returns
     -------
@@ -502,7 +590,8 @@ def simulate(
     Raises
     ------
     ValueError
-        Bad ``dt``, ``duration``, backend or scenario.
+        Bad ``dt``, ``duration`` (or more than :data:`MAX_STEPS` steps), backend or
+        scenario.
     auvcas.SimulationError
         The run diverged (the message gives the time) or the integrator failed.
 
@@ -518,35 +607,35 @@ def simulate(
         raise ValueError(f"unknown backend {backend!r}; valid backends: {', '.join(BACKENDS)}")
     if not isinstance(scenario, Scenario):
         raise ValueError(f"scenario must be an auvcas.Scenario, got {type(scenario).__name__}")
+    if speed is not None:
+        scenario = dataclasses.replace(scenario, speed=speed)
     duration = scenario.duration if duration is None else positive_float("duration", duration)
     dt = positive_float("dt", dt)
     if dt > duration:
         raise ValueError(f"dt must be <= duration ({duration:g} s), got {dt!r}")
+    check_steps(dt, duration)
     cl = build_closed_loop(scenario, controller)
     grid = time_grid(scenario, dt, duration)
     used = backend
-    if backend == "c":
-        from auvcas import codegen
-
-        if codegen.find_compiler() is None:
-            warnings.warn(
-                "no C compiler found (gcc/cc, or CC); falling back to the rk4 backend",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-            used = "rk4"
-    if used == "c":
-        from auvcas import codegen
-
-        lib = codegen.compiled_mission(cl)
-        X, delta, theta_d = lib.run(cl, grid)  # checks divergence step by step
+    if backend == "c" and codegen.find_compiler() is None:
+        _fallback("no C compiler found (gcc/cc, or CC)")
+        used = "rk4"
+    U_rec = None
+    if used in ("c", "rk4"):
+        Us = speed_samples(scenario.profile, dt, duration)
+        if used == "c":
+            try:
+                X, delta, theta_d = _run_c(cl, grid, Us)  # checks divergence step by step
+            except CodegenError as exc:
+                _fallback(str(exc))
+                used = "rk4"
+        if used == "rk4":
+            X, delta, theta_d = _run_rk4(cl, grid, Us)
+            _check_finite(grid.t, X, delta)
         z_ref = grid.z_ref
-    elif used == "rk4":
-        X, delta, theta_d = _run_rk4(cl, grid)
-        z_ref = grid.z_ref
-        _check_finite(grid.t, X, delta)
+        U_rec = Us[0::2]
     else:
-        X, delta, theta_d, z_ref = _run_cvodes(cl, grid.t, dt)
+        X, delta, theta_d, z_ref, U_rec = _run_cvodes(cl, grid.t, dt)
         _check_finite(grid.t, X, delta)
     gain = getattr(cl.controller, "K", None)
     # without controller states X is x: no copy (a 600-s copy is ~2 MB of fresh pages)
@@ -557,10 +646,19 @@ def simulate(
         delta=delta,
         z_ref=z_ref,
         theta_d=theta_d,
+        U=U_rec,
         xc=xc,
         backend=used,
         scenario=scenario,
         controller=cl.controller.name,
         gain=None if gain is None else np.asarray(gain, dtype=float),
         dt=dt,
+    )
+
+
+def _fallback(reason: str) -> None:
+    warnings.warn(
+        f"C backend unavailable ({reason}); falling back to the rk4 backend",
+        RuntimeWarning,
+        stacklevel=3,
     )

@@ -1,9 +1,13 @@
-"""Physical parameters of a diving-plane AUV (paper Eqs. 2-5) and the paper's vehicle preset.
+"""Physical parameters of a diving-plane AUV (standard longitudinal equations) and presets.
 
-The :class:`Vehicle` dataclass holds SI-valued coefficients and validates them on
-construction; variants are made with :func:`dataclasses.replace`.  :func:`paper_vehicle`
-returns the normalised preset whose Eq. 12 matrices at U = 2 m/s are the paper's printed
-A and B.
+The :class:`Vehicle` dataclass holds the SI coefficients of the longitudinal (heave,
+pitch) equations of Prestero (2001) and Fossen (2021, section 8) restricted to
+``(w, q, theta, z)`` at a prescribed surge speed ``u = U(t)``, validated on construction;
+variants are made with :func:`dataclasses.replace`.  :func:`paper_vehicle` returns the
+paper's normalised preset (its Eqs. 2-5 are the special case with no added-mass cross
+terms, no cross-flow drag and the body origin at the centre of gravity).
+:func:`vehicle_coefficients` turns a vehicle into the runtime coefficient vector of the
+model graph (:data:`VEHICLE_LAYOUT`), so one compiled library serves every vehicle.
 """
 
 from __future__ import annotations
@@ -13,87 +17,145 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-__all__ = ["Vehicle", "paper_vehicle"]
+from auvcas.layout import Layout
+
+__all__ = ["VEHICLE_LAYOUT", "Vehicle", "paper_vehicle", "vehicle_coefficients"]
+
+#: Fields that are numbers (everything but ``name`` and ``source``).
+_TEXT_FIELDS = ("name", "source")
 
 
 @dataclass(frozen=True, kw_only=True)
 class Vehicle:
-    """Diving-plane vehicle parameters (paper Eqs. 2-5, SPEC section 1).
+    """Longitudinal (diving-plane) vehicle parameters, SI units.
 
-    Heave:  ``(m - Z_wdot) w' = (W - B) cos(theta) + Z_w U w + (m + Z_q) U q + Z_ds U^2 delta``.
-    Pitch:  ``(I_y - M_qdot) q' = z_B B sin(theta) + M_w U w + M_q U q + M_ds U^2 delta``.
+    With ``u`` the prescribed surge speed [m/s] and ``x = (w, q, theta, z)``::
+
+        (m - Z_wdot) w' - (m x_G + Z_qdot) q' = (W - B) cos(theta) + Z_uw u w + (Z_uq + m) u q
+                                                + Z_uuds u^2 delta + Z_ww w|w| + Z_qq q|q|
+                                                + m z_G q^2
+        -(m x_G + M_wdot) w' + (I_y - M_qdot) q' = -(z_G W - z_B B) sin(theta)
+                                                - (x_G W - x_B B) cos(theta) + M_uw u w
+                                                + (M_uq - m x_G) u q + M_uuds u^2 delta
+                                                + M_ww w|w| + M_qq q|q| - m z_G w q
+        theta' = q,   z' = -u sin(theta) + w cos(theta)
+
+    (Prestero 2001, ch. 3-4; Fossen 2021, section 8.)  The paper's Eqs. 2-5 are the case
+    ``Z_qdot = M_wdot = x_G = x_B = z_G = 0`` and no quadratic drag, with the paper's
+    ``Z_w, Z_q, M_w, M_q, Z_ds, M_ds`` read as ``Z_uw, Z_uq, M_uw, M_uq, Z_uuds, M_uuds``
+    and its ``z_B`` as the centre of buoyancy below the centre of gravity.
 
     Parameters
     ----------
     mass : float
-        Vehicle mass ``m`` [kg].
+        Vehicle mass ``m`` [kg], > 0.
     inertia_y : float
-        Pitch moment of inertia ``I_y`` [kg m^2].
-    Z_wdot : float
-        Heave added-mass derivative [kg]; ``mass - Z_wdot`` must be > 0.
-    M_qdot : float
-        Pitch added-inertia derivative [kg m^2]; ``inertia_y - M_qdot`` must be > 0.
-    Z_w : float
-        Heave force per unit (U w) [kg/m].
-    Z_q : float
-        Heave force per unit (U q), beyond the ``m U q`` Coriolis term [kg/rad].
-    M_w : float
-        Pitch moment per unit (U w) [kg].
-    M_q : float
-        Pitch moment per unit (U q) [kg m/rad].
-    Z_ds : float
-        Heave force per unit (U^2 delta) [kg/(m rad)].
-    M_ds : float
-        Pitch moment per unit (U^2 delta) [kg/rad].
-    weight : float
-        Weight ``W`` [N] (> 0).
-    buoyancy : float
-        Buoyancy ``B`` [N] (> 0).
-    z_B : float
-        Vertical position of the centre of buoyancy relative to the centre of gravity
-        [m, positive down]; negative (CB above CG) gives a restoring pitch moment.
+        Pitch moment of inertia ``I_y`` about the body origin [kg m^2], > 0.
+    weight, buoyancy : float
+        Weight ``W`` and buoyancy ``B`` [N], > 0.
+    x_G, z_G : float
+        Centre of gravity in body axes [m] (x forward, z down), relative to the body origin.
+    x_B, z_B : float
+        Centre of buoyancy in body axes [m].
+    Z_wdot, Z_qdot : float
+        Heave added mass [kg] and added-mass coupling [kg m].
+    M_wdot, M_qdot : float
+        Pitch added-mass coupling [kg m] and added inertia [kg m^2/rad].
+    Z_uw, Z_uq : float
+        Heave body lift and added-mass cross terms [kg/m], [kg/rad].
+    M_uw, M_uq : float
+        Pitch body lift (Munk) moment [kg] and cross term [kg m/rad].
+    Z_ww, Z_qq : float
+        Heave cross-flow drag [kg/m], [kg m/rad^2] (default 0).
+    M_ww, M_qq : float
+        Pitch cross-flow drag [kg], [kg m^2/rad^2] (default 0).
+    Z_uuds, M_uuds : float
+        Stern-plane (fin) lift [kg/(m rad)] and moment [kg/rad] per ``u^2 delta``.
     stern_limit : float
-        Stern-plane saturation ``|delta| <= stern_limit`` [rad] (> 0).
+        Stern-plane saturation ``|delta| <= stern_limit`` [rad], > 0.
+    speed_range : tuple of float
+        Surge speeds the coefficients are valid for ``(min, max)`` [m/s].
+    nominal_speed : float
+        Design speed [m/s], inside ``speed_range``.
+    name : str
+        Short name (``"paper"``, ``"remus100"``, ...).
     source : str
         Where the numbers come from (free text, not used in computations).
+
+    The effective mass matrix ``[[m - Z_wdot, -(m x_G + Z_qdot)], [-(m x_G + M_wdot),
+    I_y - M_qdot]]`` must be positive definite.
     """
 
     mass: float
     inertia_y: float
-    Z_wdot: float
-    M_qdot: float
-    Z_w: float
-    Z_q: float
-    M_w: float
-    M_q: float
-    Z_ds: float
-    M_ds: float
     weight: float
     buoyancy: float
-    z_B: float
+    Z_wdot: float
+    M_qdot: float
+    Z_uw: float
+    Z_uq: float
+    M_uw: float
+    M_uq: float
+    Z_uuds: float
+    M_uuds: float
     stern_limit: float
+    x_G: float = 0.0
+    z_G: float = 0.0
+    x_B: float = 0.0
+    z_B: float = 0.0
+    Z_qdot: float = 0.0
+    M_wdot: float = 0.0
+    Z_ww: float = 0.0
+    Z_qq: float = 0.0
+    M_ww: float = 0.0
+    M_qq: float = 0.0
+    speed_range: tuple[float, float] = (0.5, 3.0)
+    nominal_speed: float = 2.0
+    name: str = "custom"
     source: str = ""
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            if f.name == "source":
+            if f.name in _TEXT_FIELDS:
+                if not isinstance(getattr(self, f.name), str):
+                    raise ValueError(f"Vehicle.{f.name} must be a string")
+                continue
+            if f.name == "speed_range":
                 continue
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
                 raise ValueError(f"Vehicle.{f.name} must be a number, got {value!r}")
             if not math.isfinite(value):
                 raise ValueError(f"Vehicle.{f.name} must be finite, got {value!r}")
-        for name in ("mass", "inertia_y", "weight", "buoyancy", "stern_limit"):
+            object.__setattr__(self, f.name, float(value))
+        for name in ("mass", "inertia_y", "weight", "buoyancy", "stern_limit", "nominal_speed"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"Vehicle.{name} must be > 0, got {getattr(self, name)!r}")
-        if self.mass - self.Z_wdot <= 0:
+        rng = self.speed_range
+        if (
+            isinstance(rng, str)
+            or len(tuple(rng)) != 2
+            or not all(isinstance(v, int | float) and math.isfinite(v) for v in rng)
+            or not 0 < rng[0] < rng[1]
+        ):
             raise ValueError(
-                f"Vehicle.mass - Vehicle.Z_wdot must be > 0, got {self.mass - self.Z_wdot!r}"
+                f"Vehicle.speed_range must be two finite speeds 0 < min < max, got {rng!r}"
             )
-        if self.inertia_y - self.M_qdot <= 0:
+        object.__setattr__(self, "speed_range", (float(rng[0]), float(rng[1])))
+        if not rng[0] <= self.nominal_speed <= rng[1]:
             raise ValueError(
-                "Vehicle.inertia_y - Vehicle.M_qdot must be > 0, "
-                f"got {self.inertia_y - self.M_qdot!r}"
+                f"Vehicle.nominal_speed {self.nominal_speed!r} is outside speed_range {rng!r}"
+            )
+        if self.heave_mass <= 0:
+            raise ValueError(f"Vehicle.mass - Vehicle.Z_wdot must be > 0, got {self.heave_mass!r}")
+        if self.pitch_inertia <= 0:
+            raise ValueError(
+                f"Vehicle.inertia_y - Vehicle.M_qdot must be > 0, got {self.pitch_inertia!r}"
+            )
+        if np.linalg.det(self.mass_matrix) <= 0:
+            raise ValueError(
+                "the effective mass matrix [[m - Z_wdot, -(m x_G + Z_qdot)], "
+                "[-(m x_G + M_wdot), I_y - M_qdot]] must have a positive determinant"
             )
 
     @property
@@ -106,12 +168,76 @@ class Vehicle:
         """Effective pitch inertia ``I_y - M_qdot`` [kg m^2]."""
         return self.inertia_y - self.M_qdot
 
+    @property
+    def mass_matrix(self) -> np.ndarray:
+        """Effective 2x2 mass matrix of the (w, q) equations [kg, kg m; kg m, kg m^2]."""
+        mx = self.mass * self.x_G
+        return np.array(
+            [[self.heave_mass, -(mx + self.Z_qdot)], [-(mx + self.M_wdot), self.pitch_inertia]]
+        )
+
+
+#: Runtime coefficients of the model graph (:func:`vehicle_coefficients`): the inverse
+#: mass matrix and each right-hand-side coefficient of :class:`Vehicle`'s equations.
+VEHICLE_LAYOUT = Layout(
+    "vehicle",
+    [
+        ("Minv", (2, 2)),  # inverse effective mass matrix
+        ("hs_w", 1),  # W - B [N]
+        ("hs_q_sin", 1),  # -(z_G W - z_B B) [N m]
+        ("hs_q_cos", 1),  # -(x_G W - x_B B) [N m]
+        ("Z_uw", 1),
+        ("Z_uq_m", 1),  # Z_uq + m
+        ("Z_uuds", 1),
+        ("Z_ww", 1),
+        ("Z_qq", 1),
+        ("Z_q2", 1),  # m z_G
+        ("M_uw", 1),
+        ("M_uq_m", 1),  # M_uq - m x_G
+        ("M_uuds", 1),
+        ("M_ww", 1),
+        ("M_qq", 1),
+        ("M_wq", 1),  # -m z_G
+    ],
+)
+
+
+def vehicle_coefficients(v: Vehicle) -> np.ndarray:
+    """The runtime coefficient vector of ``v`` (:data:`VEHICLE_LAYOUT`).
+
+    The inverse mass matrix is exact for a diagonal matrix (``1 / m_ii``); otherwise it is
+    ``numpy.linalg.inv``.
+    """
+    M = v.mass_matrix
+    if M[0, 1] == 0.0 and M[1, 0] == 0.0:
+        Minv = np.diag([1.0 / M[0, 0], 1.0 / M[1, 1]])
+    else:
+        Minv = np.linalg.inv(M)
+    return VEHICLE_LAYOUT.pack(
+        Minv=Minv,
+        hs_w=v.weight - v.buoyancy,
+        hs_q_sin=-(v.z_G * v.weight - v.z_B * v.buoyancy),
+        hs_q_cos=-(v.x_G * v.weight - v.x_B * v.buoyancy),
+        Z_uw=v.Z_uw,
+        Z_uq_m=v.Z_uq + v.mass,
+        Z_uuds=v.Z_uuds,
+        Z_ww=v.Z_ww,
+        Z_qq=v.Z_qq,
+        Z_q2=v.mass * v.z_G,
+        M_uw=v.M_uw,
+        M_uq_m=v.M_uq - v.mass * v.x_G,
+        M_uuds=v.M_uuds,
+        M_ww=v.M_ww,
+        M_qq=v.M_qq,
+        M_wq=-v.mass * v.z_G,
+    )
+
 
 _PAPER_U = 2.0  # surge speed [m/s] at which the paper prints A and B (Section 5)
 
 
 def paper_vehicle() -> Vehicle:
-    """The paper's vehicle, normalised (SPEC section 1).
+    """The paper's vehicle, normalised (see ``docs/paper-reading.md``).
 
     The paper prints no physical parameters, only ``A`` and ``B`` of Eq. 12 at
     U = 2 m/s (its ref. [42], the flat-fish AUV MARIUS).  Every entry of Eq. 12 is a
@@ -120,23 +246,24 @@ def paper_vehicle() -> Vehicle:
     therefore normalise ``m = I_y = 1``, ``Z_wdot = M_qdot = 0`` (effective mass and inertia
     equal to 1) and back-solve every other coefficient from the printed matrices:
 
-    ==========  =====================  ==================
-    entry       printed value          coefficient
-    ==========  =====================  ==================
-    A11         -0.8761 = Z_w U        Z_w = -0.8761 / 2
-    A12          1.4166 = (m + Z_q) U  Z_q = 1.4166/2 - 1
-    A13         -0.0003 = W - B        W = 0.9997, B = 1
-    A21          1.2451 = M_w U        M_w = 1.2451 / 2
-    A22         -3.7165 = M_q U        M_q = -3.7165 / 2
-    A23         -0.2633 = z_B B        z_B = -0.2633
-    B1          -0.4027 = Z_ds U^2     Z_ds = -0.4027 / 4
-    B2          -0.9331 = M_ds U^2     M_ds = -0.9331 / 4
-    ==========  =====================  ==================
+    ==========  =======================  =====================
+    entry       printed value            coefficient
+    ==========  =======================  =====================
+    A11         -0.8761 = Z_uw U         Z_uw = -0.8761 / 2
+    A12          1.4166 = (m + Z_uq) U   Z_uq = 1.4166/2 - 1
+    A13         -0.0003 = W - B          W = 0.9997, B = 1
+    A21          1.2451 = M_uw U         M_uw = 1.2451 / 2
+    A22         -3.7165 = M_uq U         M_uq = -3.7165 / 2
+    A23         -0.2633 = z_B B          z_B = -0.2633
+    B1          -0.4027 = Z_uuds U^2     Z_uuds = -0.4027 / 4
+    B2          -0.9331 = M_uuds U^2     M_uuds = -0.9331 / 4
+    ==========  =======================  =====================
 
-    Absolute mass does not matter: multiplying a whole row of Eqs. 2 or 4 by a constant
-    leaves the motion unchanged.  The disturbance matrix of SPEC section 4 is already
-    expressed per unit effective mass, so it needs no rescaling either.
-    Stern-plane limit: +/-25 deg.
+    The body origin is the centre of gravity (``x_G = z_G = 0``), there is no added-mass
+    coupling and no cross-flow drag, which makes the general equations of :class:`Vehicle`
+    exactly the paper's Eqs. 2-5.  Absolute mass does not matter: multiplying a whole row
+    by a constant leaves the motion unchanged.  The disturbance matrix is already expressed
+    per unit effective mass, so it needs no rescaling either.  Stern-plane limit: +/-25 deg.
 
     Returns
     -------
@@ -149,15 +276,18 @@ def paper_vehicle() -> Vehicle:
         inertia_y=1.0,
         Z_wdot=0.0,
         M_qdot=0.0,
-        Z_w=-0.8761 / U,
-        Z_q=1.4166 / U - 1.0,
-        M_w=1.2451 / U,
-        M_q=-3.7165 / U,
-        Z_ds=-0.4027 / U**2,
-        M_ds=-0.9331 / U**2,
+        Z_uw=-0.8761 / U,
+        Z_uq=1.4166 / U - 1.0,
+        M_uw=1.2451 / U,
+        M_uq=-3.7165 / U,
+        Z_uuds=-0.4027 / U**2,
+        M_uuds=-0.9331 / U**2,
         weight=1.0 - 0.0003,
         buoyancy=1.0,
         z_B=-0.2633,
         stern_limit=math.radians(25.0),
-        source="normalised back-solve of the paper's Eq. 12 at U = 2 m/s (SPEC section 1)",
+        speed_range=(0.05, 4.0),
+        nominal_speed=U,
+        name="paper",
+        source="normalised back-solve of the paper's Eq. 12 at U = 2 m/s (docs/paper-reading.md)",
     )
