@@ -740,7 +740,7 @@ def build_standalone_mission(
     auvcas.CodegenError
         No ``make``, the build failed, or the program failed / printed no state.
     """
-    from auvcas.codegen import write_mission_project
+    from auvcas.mission_project import write_mission_project
     from auvcas.scenarios import scenario as make_scenario
     from auvcas.simulate import simulate
 

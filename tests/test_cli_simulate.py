@@ -58,7 +58,7 @@ def test_simulate_text_and_out(tmp_path, capsys):
     out = capsys.readouterr().out
     assert rc == 0 and "settling" in out and "IAE" in out
     lines = (tmp_path / "trajectory.csv").read_text().splitlines()
-    assert lines[0] == "t,w,q,theta,z,delta,z_ref,theta_d"
+    assert lines[0] == "t,w,q,theta,z,delta,z_ref,theta_d,U"
     assert len(lines) == 1 + 101  # 5 s / 0.05 s + 1 samples
 
 

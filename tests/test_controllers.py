@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from auvcas.control_base import N_CONTEXT_PARAMS, ControlContext, Controller
-from auvcas.controllers import HinfController, make_controller
+from auvcas.control_base import CONTEXT_LAYOUT, ControlContext, Controller
+from auvcas.controllers import HINF_LAYOUT, HinfController, make_controller
 from auvcas.guidance import Guidance
 from auvcas.paper import paper_gain
 from auvcas.scenarios import scenario
@@ -16,7 +16,6 @@ def _ctx(model, vehicle, surge=2.0):
     return ControlContext(
         model=model,
         surge=surge,
-        plant=model.linearize(surge=surge),
         guidance=Guidance(),
         stern_limit=vehicle.stern_limit,
     )
@@ -28,9 +27,9 @@ def _numpy_law(v, plant, K, x, z_ref, U, theta_I=0.1, K_z=0.4):
     theta_d = theta_I * np.tanh(K_z * (z - z_ref)) + np.arctan(w / U)
     F = np.array(
         [
-            ((v.weight - v.buoyancy) * np.cos(th) + v.Z_w * U * w + (v.mass + v.Z_q) * U * q)
+            ((v.weight - v.buoyancy) * np.cos(th) + v.Z_uw * U * w + (v.mass + v.Z_uq) * U * q)
             / v.heave_mass,
-            (v.z_B * v.buoyancy * np.sin(th) + v.M_w * U * w + v.M_q * U * q) / v.pitch_inertia,
+            (v.z_B * v.buoyancy * np.sin(th) + v.M_uw * U * w + v.M_uq * U * q) / v.pitch_inertia,
             q,
         ]
     )
@@ -44,8 +43,9 @@ def test_protocol_and_parameters(model, vehicle):
     assert isinstance(c, Controller) and c.name == "hinf" and c.n_states() == 0
     ctx = _ctx(model, vehicle)
     p = c.parameters(ctx)
-    assert p.shape == (N_CONTEXT_PARAMS + 3,)
-    np.testing.assert_array_equal(p[-3:], paper_gain("perturbed"))  # gain appended as is
+    assert p.shape == (CONTEXT_LAYOUT.size + 3,) == (HINF_LAYOUT.size,)
+    np.testing.assert_array_equal(HINF_LAYOUT.unpack(p).K, paper_gain("perturbed"))  # as is
+    np.testing.assert_array_equal(p[HINF_LAYOUT.slice("K")], paper_gain("perturbed"))
     assert c.initial_state(np.zeros(4), ctx).shape == (0,)
 
 
@@ -55,13 +55,13 @@ def test_law_matches_numpy(model, vehicle, surge):
     K = paper_gain("perturbed")
     c = HinfController(K)
     ctx = _ctx(model, vehicle, surge)
-    law, p = c.law(ctx), c.parameters(ctx)
+    law, p = c.law(), c.parameters(ctx)
     n_sat = 0
     for _ in range(30):
         x = rng.normal(scale=[0.05, 0.02, 0.05, 1.0])
         z_ref = rng.uniform(-2, 2)
-        delta, xc_dot, theta_d = law(0.0, x, np.zeros((0, 1)), z_ref, p)
-        d_ref, th_ref = _numpy_law(vehicle, ctx.plant, K, x, z_ref, surge)
+        delta, xc_dot, theta_d = law(0.0, x, np.zeros((0, 1)), z_ref, surge, p)
+        d_ref, th_ref = _numpy_law(vehicle, model.linearize(surge=surge), K, x, z_ref, surge)
         # same formula, different arithmetic order: agreement to round-off (1e-12 abs on O(1))
         assert float(delta) == pytest.approx(d_ref, abs=1e-12)
         assert float(theta_d) == pytest.approx(th_ref, abs=1e-12)
@@ -76,10 +76,11 @@ def test_closed_loop_structure_without_saturation(model, vehicle):
     ctx = _ctx(model, vehicle)
     x = np.array([0.05, -0.02, 0.03, 1.0])
     z_ref = 1.2
-    delta, _, theta_d = c.law(ctx)(0.0, x, np.zeros((0, 1)), z_ref, c.parameters(ctx))
+    delta, _, theta_d = c.law()(0.0, x, np.zeros((0, 1)), z_ref, 2.0, c.parameters(ctx))
     assert abs(float(delta)) < vehicle.stern_limit
     xdot = np.asarray(model.dynamics(x, float(delta), 2.0)).ravel()[:3]
-    A, B = ctx.plant.A, ctx.plant.B
+    plant = model.linearize(surge=2.0)
+    A, B = plant.A, plant.B
     f = np.asarray(model.drift(x[:3], 2.0)).ravel() - A @ x[:3]
     e = np.array([x[0], x[1], x[2] - float(theta_d)])
     expect = A @ x[:3] + (B @ K.reshape(1, 3) @ e) + (np.eye(3) - B @ np.linalg.pinv(B)) @ f

@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from auvcas.control_base import N_CONTEXT_PARAMS, ControlContext, Controller
+from auvcas.control_base import CONTEXT_LAYOUT, ControlContext, Controller
 from auvcas.foftsmc import FOFTSMC
 from auvcas.fractional import OustaloupFilter
 from auvcas.guidance import Guidance
@@ -27,7 +27,6 @@ def ctx(model):
     return ControlContext(
         model=model,
         surge=U,
-        plant=model.linearize(U),
         guidance=Guidance(),
         stern_limit=model.vehicle.stern_limit,
     )
@@ -40,17 +39,17 @@ def test_protocol_and_sizes(ctx):
     assert c.name == "foftsmc"
     assert c.n_states() == 2 * 11 + 3  # two 11th-order Oustaloup filters + 3
     p = c.parameters(ctx)
-    law = c.law(ctx)
-    assert p.size == law.size1_in(4) == N_CONTEXT_PARAMS + 14
-    assert law.name_in() == ["t", "x", "xc", "z_ref", "p"]
+    law = c.law()
+    assert p.size == law.size1_in(5) == CONTEXT_LAYOUT.size + 14
+    assert law.name_in() == ["t", "x", "xc", "z_ref", "U", "p"]
     assert law.name_out() == ["delta", "xc_dot", "theta_d"]
     assert law.size1_in(2) == c.n_states()
-    assert c.parameters(ctx)[N_CONTEXT_PARAMS] == c.a  # gains live in p, not the graph
+    assert c.parameters(ctx)[CONTEXT_LAYOUT.size] == c.a  # gains live in p, not the graph
 
 
 def test_gains_are_not_baked_into_the_graph(ctx):
     """Two gain sets, one graph: the serialised Functions are identical."""
-    assert FOFTSMC().law(ctx).serialize() == FOFTSMC(k1=3.0, a=0.6).law(ctx).serialize()
+    assert FOFTSMC().law().serialize() == FOFTSMC(k1=3.0, a=0.6).law().serialize()
 
 
 @pytest.mark.parametrize(
@@ -82,7 +81,7 @@ def test_initial_state_is_bumpless(ctx):
     c = FOFTSMC()
     x0 = np.array([0.1, 0.1, 0.1, 0.0])
     xc0 = c.initial_state(x0, ctx)
-    diag = c.diagnostics(ctx)(0.0, x0, xc0, 2.0, c.parameters(ctx))
+    diag = c.diagnostics()(0.0, x0, xc0, 2.0, U, c.parameters(ctx))
     s, e, e_dot = float(diag[0]), float(diag[2]), float(diag[3])
     assert (s, e, e_dot) == (0.0, 0.0, 0.0)  # exact: theta_D = theta0, theta_D' = q0, zero history
 
@@ -113,8 +112,9 @@ def _numpy_law(c: FOFTSMC, vehicle, x, xc, z_ref, guidance):
     s = e_dot + c.l1 * I1 + c.l2 * I2
     target = -c.k1 * s - c.k2 * _sig(s, c.r, c.sig_eps) - c.eta * math.tanh(s / c.phi)
     v = vehicle
-    F_q = (v.z_B * v.buoyancy * math.sin(theta) + v.M_w * U * w + v.M_q * U * q) / v.pitch_inertia
-    G_q = v.M_ds * U**2 / v.pitch_inertia
+    F_q = v.z_B * v.buoyancy * math.sin(theta) + v.M_uw * U * w + v.M_uq * U * q
+    F_q /= v.pitch_inertia
+    G_q = v.M_uuds * U**2 / v.pitch_inertia
     delta_eq = (target - F_q + th_d_ddot - c.l1 * dI1 - c.l2 * dI2) / G_q
     xc_dot = np.concatenate(
         [x1_dot, x2_dot, [(math.atan(w / U) - sigma_f) / c.tau_guidance, th_d_dot, th_d_ddot]]
@@ -129,7 +129,7 @@ def test_law_matches_numpy_rederivation(ctx, vehicle, scale):
     x = np.array([0.01, 0.005, 0.02, 1.9])
     xc = scale * rng.normal(size=c.n_states())
     xc[-3:] = [0.005, 0.018, 0.004]  # command filter near the vehicle's pitch and rate
-    delta, xc_dot, theta_d = c.law(ctx)(3.0, x, xc, 2.0, c.parameters(ctx))
+    delta, xc_dot, theta_d = c.law()(3.0, x, xc, 2.0, U, c.parameters(ctx))
     d_eq, xc_dot_ref, th_ref, _, _ = _numpy_law(c, vehicle, x, xc, 2.0, ctx.guidance)
     lim = vehicle.stern_limit
     if scale == 1e-5:
@@ -147,10 +147,10 @@ def test_reaching_law_holds_along_the_flow(ctx, model):
     """ds/dt by the chain rule (CasADi AD of s over (x, xc)) equals the reaching law."""
     c = FOFTSMC()
     p = c.parameters(ctx)
-    law, diag = c.law(ctx), c.diagnostics(ctx)
+    law, diag = c.law(), c.diagnostics()
     x, xc = ca.SX.sym("x", 4), ca.SX.sym("xc", c.n_states())
-    delta, xc_dot, _ = law(0.0, x, xc, 2.0, p)
-    s = diag(0.0, x, xc, 2.0, p)[0]
+    delta, xc_dot, _ = law(0.0, x, xc, 2.0, U, p)
+    s = diag(0.0, x, xc, 2.0, U, p)[0]
     x_dot = model.dynamics(x, delta, U)
     s_dot = ca.jtimes(s, ca.vertcat(x, xc), ca.vertcat(x_dot, xc_dot))
     f = ca.Function("f", [x, xc], [s, s_dot, delta])
@@ -172,7 +172,7 @@ def test_no_nan_at_zero_error(ctx):
     x0 = np.array([0.0, 0.0, 0.0, 2.0])
     xc0 = c.initial_state(x0, ctx)
     x, xc = ca.SX.sym("x", 4), ca.SX.sym("xc", c.n_states())
-    delta, xc_dot, _ = c.law(ctx)(0.0, x, xc, 2.0, c.parameters(ctx))
+    delta, xc_dot, _ = c.law()(0.0, x, xc, 2.0, U, c.parameters(ctx))
     out = ca.vertcat(delta, xc_dot)
     J = ca.Function("J", [x, xc], [out, ca.jacobian(out, ca.vertcat(x, xc))])
     val, jac = J(x0, xc0)
@@ -239,9 +239,9 @@ def _disturbance_delta_amplitude(res) -> float:
     d = res.scenario.disturbance
     if d is None:
         return 0.0
-    w_amp = abs(d.g1) / abs(v.Z_w * U / v.heave_mass)
-    moment = abs(d.g2) + abs(v.M_w * U / v.pitch_inertia) * w_amp
-    return moment / abs(v.M_ds * U**2 / v.pitch_inertia)
+    w_amp = abs(d.g1) / abs(v.Z_uw * U / v.heave_mass)
+    moment = abs(d.g2) + abs(v.M_uw * U / v.pitch_inertia) * w_amp
+    return moment / abs(v.M_uuds * U**2 / v.pitch_inertia)
 
 
 @pytest.mark.parametrize("name", SCENARIOS)

@@ -46,6 +46,16 @@ def vector3(text: str) -> tuple[float, float, float]:
     return (float(arr[0]), float(arr[1]), float(arr[2]))
 
 
+def speed_profile(text: str):
+    """argparse type: a surge-speed profile ``t:U,t:U,...`` [s:m/s] (or one speed ``U``)."""
+    from auvcas.speed import parse_speed_profile
+
+    try:
+        return parse_speed_profile(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def print_json(obj: Any) -> None:
     """Print one strict JSON object on stdout."""
     sys.stdout.write(_io.dumps(obj) + "\n")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from auvcas.cli._common import positive, print_json, vector3
+from auvcas.cli._common import positive, print_json, speed_profile, vector3
 
 HELP = "write C sources of the dynamics and the closed-loop step, a Makefile and mission.c"
 
@@ -35,16 +35,26 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--dt", type=positive, default=0.01, metavar="S", help="time step [s] (default 0.01)"
     )
+    p.add_argument(
+        "--speed-profile",
+        type=speed_profile,
+        default=None,
+        metavar="t:U,...",
+        help="surge speed U(t) of the mission, knots t [s]:U [m/s] (default constant 2 m/s)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas codegen``."""
-    from auvcas.codegen import write_mission_project
+    from auvcas.mission_project import write_mission_project
     from auvcas.scenarios import scenario
 
-    sc = scenario("nominal") if args.gain is None else scenario("nominal", gain=args.gain)
+    overrides: dict = {} if args.gain is None else {"gain": args.gain}
+    if args.speed_profile is not None:
+        overrides["speed"] = args.speed_profile
+    sc = scenario("nominal", **overrides)
     proj = write_mission_project(args.out, sc, dt=args.dt)
     if args.json:
         print_json({"out": str(proj.folder), "files": list(proj.files), "n_steps": proj.n_steps})

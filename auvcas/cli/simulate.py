@@ -5,9 +5,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from auvcas.cli._common import positive, print_json, vector3
+from auvcas.cli._common import positive, print_json, speed_profile, vector3
+from auvcas.names import BackendName, ControllerName, ScenarioName
 
-HELP = "simulate a scenario's closed loop and print the tracking metrics (SPEC section 8)"
+HELP = "simulate a scenario's closed loop and print the tracking metrics (settling, overshoot, steady-state error per depth step)"
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -28,13 +29,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--scenario",
-        choices=("nominal", "perturbed", "uncertain"),
+        choices=[str(n) for n in ScenarioName],
         required=True,
         help="paper case: nominal, perturbed (D_i omega(t)) or uncertain (+ M Delta(t) N x)",
     )
     p.add_argument(
         "--controller",
-        choices=("hinf", "foftsmc"),
+        choices=[str(n) for n in ControllerName],
         default="hinf",
         help="depth controller (default hinf)",
     )
@@ -54,11 +55,25 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="maximum approach angle theta_I of the guidance [rad] (default 0.1)",
     )
     p.add_argument(
-        "--surge", type=positive, default=2.0, metavar="U", help="surge speed [m/s] (default 2)"
+        "--surge",
+        type=positive,
+        default=2.0,
+        metavar="U",
+        help="design surge speed of the gain, and the run's constant speed unless "
+        "--speed-profile is given [m/s] (default 2)",
+    )
+    p.add_argument(
+        "--speed-profile",
+        type=speed_profile,
+        default=None,
+        metavar="t:U,...",
+        help="surge speed U(t) of the run as knots t [s]:U [m/s], piecewise-linear between "
+        "them and constant outside, e.g. 0:1.5,300:2.5 (the gain stays the one designed at "
+        "--surge)",
     )
     p.add_argument(
         "--backend",
-        choices=("c", "rk4", "cvodes"),
+        choices=[str(n) for n in BackendName],
         default="c",
         help="c (generated C, default), rk4 (CasADi) or cvodes (reference)",
     )
@@ -92,6 +107,8 @@ def run(args: argparse.Namespace) -> int:
     if args.dt > args.duration:
         raise ValueError(f"--dt ({args.dt:g} s) must not exceed --duration ({args.duration:g} s)")
     overrides: dict = {"surge": args.surge, "duration": args.duration}
+    if args.speed_profile is not None:
+        overrides["speed"] = args.speed_profile
     if args.approach_angle is not None:
         overrides["guidance"] = dataclasses.replace(Guidance(), theta_I=args.approach_angle)
     if args.gain is not None:
@@ -111,6 +128,7 @@ def run(args: argparse.Namespace) -> int:
                 "controller": res.controller,
                 "gain": None if res.gain is None else res.gain.tolist(),
                 "dt": res.dt,
+                "speed_profile": sc.profile.to_dict(),
                 "duration": float(res.t[-1]),
                 "final_state": res.x[-1].tolist(),
             }
