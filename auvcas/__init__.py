@@ -8,7 +8,8 @@ simulation through CasADi integrators and generated C.
 
 from __future__ import annotations
 
-from auvcas import explore, lmi
+from auvcas import lmi
+from auvcas._memo import clear_caches
 from auvcas.certificate import Certificate, hinf_norm
 from auvcas.controllers import HinfController, make_controller
 from auvcas.errors import AuvcasError, CodegenError, SimulationError, SynthesisError
@@ -23,8 +24,9 @@ from auvcas.metrics import (
 )
 from auvcas.model import STATE_LABELS, DivingPlaneModel, LinearPlant
 from auvcas.paper_audit import PaperAudit, audit_paper_results
-from auvcas.scenarios import DepthSchedule, Scenario, scenario
+from auvcas.scenarios import DepthSchedule, Scenario, resolve_gain, scenario
 from auvcas.simulate import SimulationResult, simulate
+from auvcas.speed import SpeedProfile
 from auvcas.vehicle import Vehicle, paper_vehicle
 
 __version__ = "0.1.0"
@@ -37,7 +39,8 @@ __all__ = [
     "audit_paper_results",
     "hinf_norm",
     "lmi",
-    "explore",
+    "clear_caches",
+    "SpeedProfile",
     "STATE_LABELS",
     "AuvcasError",
     "CodegenError",
@@ -50,6 +53,7 @@ __all__ = [
     "DepthSchedule",
     "Scenario",
     "scenario",
+    "resolve_gain",
     "HinfController",
     "make_controller",
     "SimulationResult",

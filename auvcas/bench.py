@@ -1,11 +1,12 @@
-"""Benchmark of the simulation backends against a plain SciPy implementation (SPEC §7).
+"""Benchmarks of the simulation backends against a plain SciPy implementation.
 
 :func:`run_benchmark` times a 600-s mission (dt = 0.01 s) of the perturbed scenario with
-the paper's Case-2 gain on each backend and on :func:`scipy_mission`, a hand-written
-numpy right-hand side of the same closed loop integrated by ``scipy.integrate.solve_ivp``
-(RK45, rtol 1e-6, one call per depth-command segment).  It also times the one-off C
-compile (into an empty cache folder) and a fresh Python process that loads the library
-from a warm cache.
+the paper's Case-2 gain on each backend and on :func:`auvcas.scipy_loop.scipy_mission`
+(a hand-written numpy right-hand side of the same closed loop integrated by
+``scipy.integrate.solve_ivp``, RK45, rtol 1e-6).  It also times the one-off C compile
+(into an empty cache folder) and a fresh Python process that loads the library from a
+warm cache.  :func:`compare_backends` runs one mission on every backend and reports the
+largest differences and wall-clock times.
 """
 
 from __future__ import annotations
@@ -16,94 +17,22 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
+from auvcas import c_backend, codegen
+from auvcas._validate import positive_float
 from auvcas.errors import SimulationError
 from auvcas.paper import paper_gain
-from auvcas.scenarios import Scenario, scenario
+from auvcas.scenarios import Scenario, resolve_gain, scenario
+from auvcas.scipy_loop import scipy_mission
+from auvcas.simulate import BACKENDS, DIVERGED_LIMIT, build_closed_loop, simulate
 
-__all__ = ["BenchResult", "run_benchmark", "scipy_mission"]
-
-
-def _scipy_rhs(sc: Scenario, K: np.ndarray):
-    """Numpy closed-loop RHS of the H-inf loop (Eqs. 2-5, 9-10, 15; SPEC §4), no CasADi."""
-    v = sc.vehicle
-    U = sc.surge
-    mh, ip = v.heave_mass, v.pitch_inertia
-    A = sc.plant.A
-    Bp = sc.plant.B_pinv.ravel()
-    th_I, K_z = sc.guidance.theta_I, sc.guidance.K_z
-    lim = v.stern_limit
-    Di = sc.disturbance.Di if sc.disturbance is not None else np.zeros((3, 3))
-    M = sc.uncertainty.M if sc.uncertainty is not None else np.zeros((3, 3))
-    N = sc.uncertainty.N if sc.uncertainty is not None else np.zeros((3, 3))
-
-    def drift(w: float, q: float, th: float) -> np.ndarray:
-        return np.array(
-            [
-                ((v.weight - v.buoyancy) * np.cos(th) + v.Z_w * U * w + (v.mass + v.Z_q) * U * q)
-                / mh,
-                (v.z_B * v.buoyancy * np.sin(th) + v.M_w * U * w + v.M_q * U * q) / ip,
-                q,
-            ]
-        )
-
-    G = np.array([v.Z_ds * U**2 / mh, v.M_ds * U**2 / ip, 0.0])
-
-    def law(x: np.ndarray, z_ref: float) -> tuple[float, float]:
-        w, q, th, z = x
-        theta_d = th_I * np.tanh(K_z * (z - z_ref)) + np.arctan(w / U)
-        f = drift(w, q, th) - A @ x[:3]
-        u = K @ np.array([w, q, th - theta_d]) - Bp @ f
-        return float(np.clip(u, -lim, lim)), float(theta_d)
-
-    def rhs(t: float, x: np.ndarray, z_ref: float) -> np.ndarray:
-        delta, _ = law(x, z_ref)
-        w, q, th, _z = x
-        x3dot = drift(w, q, th) + G * delta
-        s, c = np.sin(t), np.cos(t)
-        x3dot = x3dot + Di @ (s * np.ones(3)) + M @ (np.array([s, c, 2 * s * c]) * (N @ x[:3]))
-        return np.append(x3dot, -U * np.sin(th) + w * np.cos(th))
-
-    return rhs, law
-
-
-def scipy_mission(
-    sc: Scenario, K: Any, dt: float = 0.01, duration: float = 600.0
-) -> tuple[np.ndarray, np.ndarray]:
-    """The H-inf closed loop with ``solve_ivp`` (RK45, rtol 1e-6, atol 1e-9) per segment.
-
-    Returns
-    -------
-    t : numpy.ndarray, shape (N+1,)
-        Sample times [s].
-    x : numpy.ndarray, shape (N+1, 4)
-        States ``(w, q, theta, z)``.
-    """
-    K = np.asarray(K, dtype=float).reshape(3)
-    rhs, _ = _scipy_rhs(sc, K)
-    n = round(duration / dt)
-    t = np.arange(n + 1) * dt
-    edges = [0.0, *[b for b in sc.schedule.times if 0.0 < b < duration], duration]
-    x = np.empty((t.size, 4))
-    x[0] = sc.x0
-    cur = np.asarray(sc.x0, dtype=float)
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
-        z_ref = float(sc.schedule.at(a + 1e-6 * dt))
-        idx = np.flatnonzero((t > a + 1e-6 * dt) & (t <= b + 1e-6 * dt))
-        sol = solve_ivp(
-            rhs, (a, b), cur, method="RK45", t_eval=t[idx], args=(z_ref,), rtol=1e-6, atol=1e-9
-        )
-        if not sol.success:
-            raise RuntimeError(f"solve_ivp failed on [{a:g}, {b:g}]: {sol.message}")
-        x[idx] = sol.y.T
-        cur = sol.y[:, -1]
-    return t, x
+__all__ = ["BackendComparison", "BackendRun", "BenchResult", "compare_backends", "run_benchmark"]
 
 
 @dataclass(frozen=True)
@@ -152,13 +81,14 @@ class BenchResult:
 _CHILD = """\
 import time
 t0 = time.perf_counter()
-from auvcas.codegen import compiled_mission
+from auvcas.c_backend import compiled_mission
 from auvcas.paper import paper_gain
 from auvcas.scenarios import scenario
-from auvcas.simulate import build_closed_loop, simulate
+from auvcas.simulate import DIVERGED_LIMIT, build_closed_loop, simulate
 sc = scenario("perturbed", gain=paper_gain("perturbed"))
 t1 = time.perf_counter()
-compiled_mission(build_closed_loop(sc))
+cl = build_closed_loop(sc)
+compiled_mission(cl.key, cl.step, cl.output, DIVERGED_LIMIT)
 t2 = time.perf_counter()
 simulate(sc, backend="c")
 print(t2 - t1)
@@ -186,9 +116,6 @@ def run_benchmark(repeats: int = 5, c_repeats: int = 21, dt: float = 0.01) -> Be
     dt : float
         Step [s].
     """
-    from auvcas import codegen
-    from auvcas.simulate import build_closed_loop, simulate
-
     if int(repeats) < 1 or int(c_repeats) < 1:
         raise ValueError(f"repeats must be >= 1, got {repeats!r}, {c_repeats!r}")
     K = paper_gain("perturbed")
@@ -196,9 +123,12 @@ def run_benchmark(repeats: int = 5, c_repeats: int = 21, dt: float = 0.01) -> Be
     with tempfile.TemporaryDirectory(prefix="auvcas-bench-") as tmp:
         cl = build_closed_loop(sc)
         t0 = time.perf_counter()
-        codegen.build_library(codegen.closed_loop_sources(cl.step, cl.output), cache=Path(tmp))
+        files = c_backend.closed_loop_sources(cl.step, cl.output, DIVERGED_LIMIT)
+        codegen.build_library(files, cache=Path(tmp))
         compile_s = time.perf_counter() - t0
-    codegen.compiled_mission(cl)  # warm the user cache for the runs and the child process
+    c_backend.compiled_mission(
+        cl.key, cl.step, cl.output, DIVERGED_LIMIT
+    )  # warm the user cache for the runs and the child process
     res_c = simulate(sc, backend="c", dt=dt)
     seconds = {"c": _median_time(lambda: simulate(sc, backend="c", dt=dt), c_repeats)}
     seconds["rk4"] = _median_time(lambda: simulate(sc, backend="rk4", dt=dt), repeats)
@@ -233,4 +163,186 @@ def run_benchmark(repeats: int = 5, c_repeats: int = 21, dt: float = 0.01) -> Be
             "cvodes": int(repeats),
             "scipy": int(repeats),
         },
+    )
+
+
+# --------------------------------------------------------------------------- backends
+
+
+@dataclass(frozen=True)
+class BackendRun:
+    """Timings and result of one backend in :func:`compare_backends`.
+
+    Attributes
+    ----------
+    backend : str
+        Backend asked for.
+    used : str
+        Backend actually used (``"c"`` falls back to ``"rk4"`` without a compiler).
+    first_call_s : float
+        Wall-clock seconds of the first call (includes building graphs and, for ``"c"``,
+        compiling or loading the library).
+    times_s : tuple of float
+        Wall-clock seconds of the repeated calls.
+    result : SimulationResult
+        The last run.
+    """
+
+    backend: str
+    used: str
+    first_call_s: float
+    times_s: tuple[float, ...]
+    result: Any
+
+    @property
+    def median_s(self) -> float:
+        """Median of :attr:`times_s` [s] (the first call if there were no repeats)."""
+        return statistics.median(self.times_s) if self.times_s else self.first_call_s
+
+
+@dataclass(frozen=True)
+class BackendComparison:
+    """One mission on several backends: largest differences and timings.
+
+    Attributes
+    ----------
+    scenario : str
+        Scenario name.
+    surge : float
+        U [m/s].
+    duration, dt : float
+        Mission length and step / sampling interval [s].
+    runs : dict of str -> BackendRun
+        Per backend.
+    max_abs_diff : dict of str -> float
+        ``"a-b"`` -> ``max |x_a - x_b|`` over every sample and the four plant states.
+    max_depth_diff : dict of str -> float
+        ``"a-b"`` -> ``max |z_a - z_b|`` [m].
+    max_delta_diff : dict of str -> float
+        ``"a-b"`` -> ``max |delta_a - delta_b|`` [rad].
+    """
+
+    scenario: str
+    surge: float
+    duration: float
+    dt: float
+    runs: dict[str, BackendRun]
+    max_abs_diff: dict[str, float] = field(default_factory=dict)
+    max_depth_diff: dict[str, float] = field(default_factory=dict)
+    max_delta_diff: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def results(self) -> dict[str, Any]:
+        """``backend -> SimulationResult`` (for :func:`plot_depth_stern_pitch`)."""
+        return {name: run.result for name, run in self.runs.items()}
+
+    def table(self) -> str:
+        """Fixed-width text: timings per backend, then the pairwise differences."""
+        lines = [f"{'backend':>8} {'used':>6} {'first call [s]':>15} {'median [s]':>11}"]
+        for name, run in self.runs.items():
+            lines.append(f"{name:>8} {run.used:>6} {run.first_call_s:15.4f} {run.median_s:11.4f}")
+        lines.append(f"{'pair':>11} {'max|dx|':>10} {'max|dz| [m]':>12} {'max|ddelta|':>12}")
+        for pair in self.max_abs_diff:
+            lines.append(
+                f"{pair:>11} {self.max_abs_diff[pair]:10.3e} {self.max_depth_diff[pair]:12.3e} "
+                f"{self.max_delta_diff[pair]:12.3e}"
+            )
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (no trajectories; final states per backend)."""
+        return {
+            "scenario": self.scenario,
+            "surge": self.surge,
+            "duration": self.duration,
+            "dt": self.dt,
+            "runs": {
+                name: {
+                    "used": run.used,
+                    "first_call_s": run.first_call_s,
+                    "times_s": list(run.times_s),
+                    "median_s": run.median_s,
+                    "final_state": run.result.x[-1],
+                    "gain": run.result.gain,
+                }
+                for name, run in self.runs.items()
+            },
+            "max_abs_diff": self.max_abs_diff,
+            "max_depth_diff": self.max_depth_diff,
+            "max_delta_diff": self.max_delta_diff,
+        }
+
+
+def compare_backends(
+    scenario: Any,
+    *,
+    backends: Sequence[str] = ("c", "rk4", "cvodes"),
+    dt: float = 0.01,
+    duration: float | None = None,
+    repeats: int = 3,
+) -> BackendComparison:
+    """Run one mission on each backend, time it, and report the largest differences.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The mission (:func:`auvcas.scenario`); its gain is resolved once, before timing.
+    backends : sequence of str
+        Backends of :func:`auvcas.simulate` (default all three), at least one, no repeats.
+    dt : float
+        Step / sampling interval [s].
+    duration : float, optional
+        Mission length [s]; default ``scenario.duration``.
+    repeats : int
+        Timed calls after the first one (>= 0); the median is reported.
+
+    Returns
+    -------
+    BackendComparison
+        Differences for every pair of backends (keys ``"a-b"`` in the order given).
+
+    Raises
+    ------
+    ValueError
+        Bad backend list, ``repeats``, ``dt`` or ``duration``.
+    auvcas.SimulationError
+        A run diverged.
+    """
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"scenario must be an auvcas.Scenario, got {type(scenario).__name__}")
+    names = list(backends)
+    if not names or len(set(names)) != len(names) or any(b not in BACKENDS for b in names):
+        raise ValueError(f"backends must be distinct names from {list(BACKENDS)}, got {backends!r}")
+    if not isinstance(repeats, int) or repeats < 0:
+        raise ValueError(f"repeats must be an integer >= 0, got {repeats!r}")
+    dur = scenario.duration if duration is None else positive_float("duration", duration)
+    resolve_gain(scenario)  # design (and cache) the LMI gain outside the timed calls
+    runs: dict[str, BackendRun] = {}
+    for name in names:
+        t0 = time.perf_counter()
+        res = simulate(scenario, backend=name, dt=dt, duration=dur)
+        first = time.perf_counter() - t0
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            res = simulate(scenario, backend=name, dt=dt, duration=dur)
+            times.append(time.perf_counter() - t0)
+        runs[name] = BackendRun(name, res.backend, first, tuple(times), res)
+    dx, dz, dd = {}, {}, {}
+    for i, a in enumerate(names):
+        for b in names[i + 1 :]:
+            ra, rb = runs[a].result, runs[b].result
+            key = f"{a}-{b}"
+            dx[key] = float(np.max(np.abs(ra.x - rb.x)))
+            dz[key] = float(np.max(np.abs(ra.z - rb.z)))
+            dd[key] = float(np.max(np.abs(ra.delta - rb.delta)))
+    return BackendComparison(
+        scenario=scenario.name,
+        surge=scenario.surge,
+        duration=dur,
+        dt=float(dt),
+        runs=runs,
+        max_abs_diff=dx,
+        max_depth_diff=dz,
+        max_delta_diff=dd,
     )

@@ -59,6 +59,7 @@ CFLAGS: tuple[str, ...] = (
 #: Fallback flags, accepted by any gcc/clang/cc that builds shared libraries.
 PORTABLE_CFLAGS: tuple[str, ...] = ("-O2", "-fPIC", "-shared")
 
+
 def find_compiler() -> str | None:
     """Path of the C compiler: ``$CC`` if set (None if it names nothing), else gcc or cc.
 

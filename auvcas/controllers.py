@@ -31,7 +31,6 @@ from auvcas.guidance import theta_d_expr
 from auvcas.layout import Layout
 from auvcas.scenarios import Scenario, resolve_gain
 
-
 __all__ = [
     "CONTROLLER_NAMES",
     "HINF_LAYOUT",

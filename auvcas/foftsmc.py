@@ -273,7 +273,6 @@ class FOFTSMC:
         )
 
 
-
 @functools.cache
 def _law(N: int) -> ca.Function:
     sym = _symbolic(N)

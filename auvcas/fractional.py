@@ -28,9 +28,6 @@ __all__ = [
     "oustaloup_zpk",
 ]
 
-#: RK4's real-axis stability limit: ``|lambda| dt < 2.785`` (classical RK4 stability region).
-RK4_REAL_STABILITY_LIMIT = 2.785
-
 
 @dataclass(frozen=True)
 class OustaloupZPK:

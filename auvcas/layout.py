@@ -100,9 +100,7 @@ class Layout:
 
     def __eq__(self, other: object) -> bool:
         return (
-            isinstance(other, Layout)
-            and self.name == other.name
-            and self._fields == other._fields
+            isinstance(other, Layout) and self.name == other.name and self._fields == other._fields
         )
 
     def __hash__(self) -> int:
@@ -132,9 +130,7 @@ class Layout:
                 v = f.shape.pack(v)
             arr = np.asarray(v, dtype=float).ravel()
             if arr.size != f.size:
-                raise ValueError(
-                    f"{self.name}.{f.name} must have {f.size} entries, got {arr.size}"
-                )
+                raise ValueError(f"{self.name}.{f.name} must have {f.size} entries, got {arr.size}")
             if not np.all(np.isfinite(arr)):
                 raise ValueError(f"{self.name}.{f.name} must be finite, got {arr.tolist()}")
             out[self.slice(f.name)] = arr

@@ -4,13 +4,17 @@
 model family's dynamics, and a ``mission.c`` whose numbers (initial state, controller and
 plant parameter vectors, depth schedule, speed-profile knots) are the run's; ``make``
 builds ``mission``, which prints the final state.  It equals ``auvcas.simulate(...,
-backend="rk4")`` of the same scenario.
+backend="rk4")`` of the same scenario; :func:`build_standalone_mission` writes, builds
+(``make``) and runs it and compares its final state with the Python RK4 backend.
 """
 
 from __future__ import annotations
 
+import shutil
+import subprocess
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -23,9 +27,14 @@ from auvcas.errors import CodegenError
 from auvcas.model import model_family
 from auvcas.scenarios import Scenario
 from auvcas.scenarios import scenario as make_scenario
-from auvcas.simulate import DIVERGED_LIMIT, ClosedLoop, build_closed_loop
+from auvcas.simulate import DIVERGED_LIMIT, ClosedLoop, build_closed_loop, simulate
 
-__all__ = ["MissionProject", "write_mission_project"]
+__all__ = [
+    "MissionProject",
+    "StandaloneMission",
+    "build_standalone_mission",
+    "write_mission_project",
+]
 
 
 @dataclass(frozen=True)
@@ -170,7 +179,8 @@ def write_mission_project(
     output), ``auvcas_loop.c/.h`` and ``auvcas_config.h`` (the mission loop),
     ``mission.c`` (``main`` with the run's numbers: vehicle coefficients and gains in
     ``PC``/``PP``, the speed profile ``U(t)`` as knots) and a ``Makefile``.
-    ``make -C out`` builds ``out/mission``, which prints ``w q theta z`` of the final state as its last line (``%.17g``); it equals
+    ``make -C out`` builds ``out/mission``, which prints ``w q theta z`` of the final
+    state as its last line (``%.17g``); it equals
     ``auvcas.simulate(scenario, backend="rk4", dt=dt)``.
 
     Raises
@@ -198,3 +208,112 @@ def write_mission_project(
     except OSError as exc:
         raise CodegenError(f"cannot write C project to {folder}: {exc}") from None
     return MissionProject(folder=folder, files=tuple(sorted(files)), n_steps=n)
+
+
+# --------------------------------------------------------------------------- standalone C
+
+
+@dataclass(frozen=True)
+class StandaloneMission:
+    """The ``auvcas codegen`` project, built with ``make`` and run.
+
+    Attributes
+    ----------
+    folder : pathlib.Path
+        Project folder.
+    files : tuple of str
+        Files :func:`write_mission_project` wrote.
+    stdout : str
+        What ``mission`` printed.
+    final_state_c : numpy.ndarray, shape (4,)
+        Its last line, ``w q theta z`` (m/s, rad/s, rad, m).
+    final_state_python : numpy.ndarray, shape (4,)
+        Final state of ``auvcas.simulate(scenario, backend="rk4", dt=dt)``.
+    max_abs_diff : float
+        ``max |final_state_c - final_state_python|``.
+    """
+
+    folder: Path
+    files: tuple[str, ...]
+    stdout: str
+    final_state_c: np.ndarray
+    final_state_python: np.ndarray
+    max_abs_diff: float
+
+    def summary(self) -> str:
+        """Files written, the program's output and the comparison with Python RK4."""
+        return "\n".join(
+            [
+                f"{len(self.files)} files in {self.folder}: {', '.join(self.files)}",
+                "mission printed:",
+                *("  " + line for line in self.stdout.strip().splitlines()),
+                f"final state, C program:  {np.array2string(self.final_state_c, precision=12)}",
+                f"final state, Python rk4: "
+                f"{np.array2string(self.final_state_python, precision=12)}",
+                f"max |difference|: {self.max_abs_diff:.3e}",
+            ]
+        )
+
+
+def build_standalone_mission(
+    out: str | Path, scenario: Any = None, *, dt: float = 0.01, write: bool = True
+) -> StandaloneMission:
+    """Write the C mission project (``auvcas codegen``), ``make`` it, run it, compare.
+
+    Parameters
+    ----------
+    out : path-like
+        Project folder (created).
+    scenario : Scenario, optional
+        Default: the nominal scenario (what ``auvcas codegen`` writes).  Also the mission
+        the Python RK4 reference runs.
+    dt : float
+        RK4 step [s] (must be the project's step when ``write=False``).
+    write : bool
+        True: write the project first (:func:`write_mission_project`).
+        False: build the project already in ``out`` (e.g. written by ``auvcas codegen
+        --out``).
+
+    Returns
+    -------
+    StandaloneMission
+
+    Raises
+    ------
+    auvcas.CodegenError
+        No ``make``, the build failed, or the program failed / printed no state.
+    """
+    sc = make_scenario("nominal") if scenario is None else scenario
+    make = shutil.which("make")
+    if make is None:
+        raise CodegenError("'make' not found: cannot build the standalone mission")
+    dt = positive_float("dt", dt)
+    folder = Path(out)
+    if write:
+        files = write_mission_project(folder, sc, dt=dt).files
+    elif not (folder / "Makefile").is_file():
+        raise CodegenError(f"no Makefile in {folder}: write the project first (auvcas codegen)")
+    else:
+        files = tuple(sorted(p.name for p in folder.iterdir() if p.is_file()))
+    build = subprocess.run([make, "-C", str(folder)], capture_output=True, text=True)
+    if build.returncode != 0:
+        raise CodegenError(f"make failed ({build.returncode}): {build.stderr.strip()[-500:]}")
+    run = subprocess.run([str(folder / "mission")], capture_output=True, text=True)
+    lines = run.stdout.strip().splitlines()
+    if run.returncode != 0 or not lines:
+        raise CodegenError(f"mission failed ({run.returncode}): {run.stderr.strip()[-500:]}")
+    try:
+        final_c = np.array([float(v) for v in lines[-1].split()])
+    except ValueError:
+        raise CodegenError(f"mission printed no final state: {lines[-1]!r}") from None
+    if final_c.shape != (4,):
+        raise CodegenError(f"mission printed {final_c.size} numbers, expected 4")
+    final_py = simulate(sc, backend="rk4", dt=dt).x[-1].copy()
+    return StandaloneMission(
+        folder=folder,
+        files=files,
+        stdout=run.stdout,
+        final_state_c=final_c,
+        final_state_python=final_py,
+        max_abs_diff=float(np.max(np.abs(final_c - final_py))),
+    )

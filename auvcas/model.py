@@ -247,9 +247,7 @@ class DivingPlaneModel:
             ["xdot"],
         )  # fmt: skip
         self.drift = ca.Function("drift", [x3, U], [fam.drift(x3, U, v)], ["x3", "U"], ["F"])
-        self.input_matrix = ca.Function(
-            "input_matrix", [U], [fam.input_matrix(U, v)], ["U"], ["G"]
-        )
+        self.input_matrix = ca.Function("input_matrix", [U], [fam.input_matrix(U, v)], ["U"], ["G"])
         self.jacobians = ca.Function(
             "jacobians", [x3, delta, U], list(fam.jacobians(x3, delta, U, v)),
             ["x3", "delta", "U"], ["A", "B"],

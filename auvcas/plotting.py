@@ -19,7 +19,6 @@ __all__ = [
     "PANELS",
     "envelope",
     "plot_comparison",
-    "plot_mission",
     "save_figure",
 ]
 
@@ -98,38 +97,6 @@ def _finish(axes: Sequence[Any], stern_limit_deg: float | None) -> None:
     axes[1].legend(loc="best", fontsize="small")
 
 
-def plot_mission(
-    result: Any,
-    *,
-    axes: Sequence[Any] | None = None,
-    title: str | None = None,
-    label: str | None = None,
-    stern_limit: float | None = None,
-) -> Any:
-    """Four panels of one mission (paper Figs. 6-8): depth vs reference, stern angle, w, q.
-
-    Parameters
-    ----------
-    result : SimulationResult
-        Anything with ``t``, ``x`` (N, 4: w, q, theta, z), ``delta`` [rad], ``z_ref`` [m].
-    axes : sequence of 4 matplotlib axes, optional
-        Where to draw; a new 2x2 figure when omitted.
-    title : str, optional
-        Figure title (only for a new figure).
-    label : str, optional
-        Legend label of the response (default ``"response"``).
-    stern_limit : float, optional
-        Stern-plane limit [rad]; drawn as dotted lines on the stern-angle panel.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    return plot_comparison(
-        {label or "response": result}, axes=axes, title=title or "Mission", stern_limit=stern_limit
-    )
-
-
 def plot_comparison(
     results: Mapping[str, Any],
     *,
@@ -144,7 +111,8 @@ def plot_comparison(
     results : mapping of label -> SimulationResult
         Missions to overlay; the first one's ``z_ref`` is drawn dashed as the reference.
     axes, title, stern_limit
-        As in :func:`plot_mission`.
+        Where to draw (4 axes; a new 2x2 figure when omitted), figure title, stern-plane
+        limit [rad] drawn dotted on the stern-angle panel.
 
     Returns
     -------
@@ -187,3 +155,166 @@ def save_figure(fig: Any, path: str | Path, *, dpi: int = 110, close: bool = Fal
 
         plt.close(fig)
     return out
+
+
+# --------------------------------------------------------------------------- plots
+
+
+def _failed_marks(ax: Any, sweep: Any) -> None:
+    bad = sweep.surges[~sweep.ok]
+    for i, U in enumerate(bad):
+        ax.axvline(U, color="r", ls=":", lw=1.0, label="design failed" if i == 0 else None)
+
+
+def plot_plant_vs_surge(sweep: Any) -> Any:
+    """How the design plant changes with U: entries of A and B, ``B / U^2``, eigenvalues of A.
+
+    Four panels: the six U-dependent entries of A (``A11, A12, A21, A22`` grow like U;
+    ``A13, A23`` are gravity/buoyancy terms), the entries of B (like ``U^2``), ``B / U^2``
+    (flat: the stern plane's authority is quadratic in U) and the real and imaginary parts
+    of the open-loop eigenvalues.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    U = sweep.surges
+    order = np.argsort(U)
+    U = U[order]
+    A, B, ev = sweep.A[order], sweep.B[order], sweep.open_loop_eigenvalues[order]
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), layout="constrained")
+    ax = axes[0, 0]
+    for i, j in ((0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (1, 2)):
+        ax.plot(U, A[:, i, j], "o-", label=f"A{i + 1}{j + 1}")
+    ax.set_title("Entries of A")
+    ax.set_ylabel("A_ij [1/s, mixed units]")
+    ax = axes[0, 1]
+    for i in range(2):
+        ax.plot(U, B[:, i], "o-", label=f"B{i + 1}")
+    ax.set_title("Entries of B (proportional to U^2)")
+    ax.set_ylabel("B_i [m/s^2 per rad, 1/s^2]")
+    ax = axes[1, 0]
+    for i in range(2):
+        ax.plot(U, B[:, i] / U**2, "o-", label=f"B{i + 1} / U^2")
+    ax.set_title("B / U^2 (constant: control authority ~ U^2)")
+    ax.set_ylabel("B_i / U^2 [per (m/s)^2]")
+    ax = axes[1, 1]
+    for k in range(ev.shape[1]):
+        ax.plot(U, ev[:, k].real, "o-", label=f"Re(lambda{k + 1})")
+    for k in range(ev.shape[1]):
+        ax.plot(U, ev[:, k].imag, "x--", label=f"Im(lambda{k + 1})")
+    ax.set_title("Open-loop eigenvalues of A")
+    ax.set_ylabel("eigenvalue [1/s]")
+    for a in axes.ravel():
+        a.set_xlabel("surge speed U [m/s]")
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize="small")
+    fig.suptitle(f"Design plant vs surge speed ({sweep.method} linearisation)")
+    return fig
+
+
+def plot_design_vs_surge(sweep: Any) -> Any:
+    """Designed gains, ``||K||_2`` and certified alpha vs the independent norm, against U.
+
+    Speeds where the design failed are marked with red dotted lines.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    order = np.argsort(sweep.surges)
+    U = sweep.surges[order]
+    K = sweep.K[order]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), layout="constrained")
+    ax = axes[0]
+    for i, name in enumerate(("K1 (w)", "K2 (q)", "K3 (theta - theta_D)")):
+        ax.plot(U, K[:, i], "o-", label=name)
+    ax.plot(U, np.linalg.norm(K, axis=1), "k^--", label="||K||_2")
+    ax.axhline(sweep.max_gain, color="0.5", ls=":", label="max_gain")
+    ax.set_title("H-infinity gains u = K e")
+    ax.set_ylabel("gain [rad per state unit]")
+    ax = axes[1]
+    ax.semilogy(U, sweep.alpha[order], "o-", label="certified alpha (LMI)")
+    ax.semilogy(U, sweep.certified_hinf[order], "x--", label="||G||_inf (Hamiltonian)")
+    ax.set_title("Certified bound vs independent closed-loop norm")
+    ax.set_ylabel("H-infinity norm [rad per unit omega]")
+    for a in axes:
+        _failed_marks(a, sweep)
+        a.set_xlabel("surge speed U [m/s]")
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize="small")
+    fig.suptitle(f"{sweep.scenario} design across surge speeds")
+    return fig
+
+
+def plot_bode(systems: Mapping[str, Any], omega: Any = None) -> Any:
+    """Bode plot (python-control ``bode_plot``) of several closed loops, one line each.
+
+    Parameters
+    ----------
+    systems : mapping of label -> control.StateSpace
+        Systems with the same numbers of inputs and outputs.
+    omega : array_like, optional
+        Frequencies [rad/s]; default 500 log-spaced points on ``[1e-3, 1e2]``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import control
+    import matplotlib.pyplot as plt
+
+    if not systems:
+        raise ValueError("systems must hold at least one system")
+    w = np.logspace(-3, 2, 500) if omega is None else np.asarray(omega, dtype=float)
+    sys0 = next(iter(systems.values()))
+    fig = plt.figure(figsize=(4 * max(sys0.ninputs, 1) + 2, 6), layout="constrained")
+    responses = [control.frequency_response(s, w) for s in systems.values()]
+    for resp, label in zip(responses, systems, strict=True):
+        resp.sysname = label
+    control.bode_plot(responses, dB=True, Hz=False, deg=True, title="Closed loop omega -> theta")
+    return fig
+
+
+def plot_depth_stern_pitch(results: Mapping[str, Any], *, stern_limit: float | None = None) -> Any:
+    """Depth (with command), stern-plane angle and pitch (with theta_D) of missions.
+
+    Parameters
+    ----------
+    results : mapping of label -> SimulationResult
+        Missions to overlay (the first one's ``z_ref`` is drawn dashed).
+    stern_limit : float, optional
+        Stern limit [rad], drawn dotted on the stern-angle panel.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    if not results:
+        raise ValueError("results must hold at least one mission")
+    fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True, layout="constrained")
+    first = next(iter(results.values()))
+    axes[0].plot(first.t, first.z_ref, "k--", lw=1.0, label="command z_D")
+    for label, r in results.items():
+        axes[0].plot(r.t, r.z, lw=1.1, label=label)
+        axes[1].plot(r.t, np.degrees(r.delta), lw=1.1, label=label)
+        (line,) = axes[2].plot(r.t, np.degrees(r.theta), lw=1.1, label=f"{label} theta")
+        axes[2].plot(r.t, np.degrees(r.theta_d), ls=":", color=line.get_color(), lw=1.0,
+                     label=f"{label} theta_D")  # fmt: skip
+    if stern_limit is not None:
+        for sgn in (-1, 1):
+            axes[1].axhline(sgn * np.degrees(stern_limit), color="0.5", ls=":", lw=0.8)
+    axes[0].invert_yaxis()
+    for ax, ylabel in zip(axes, ("depth z [m]", "stern angle delta [deg]", "pitch [deg]"),
+                          strict=True):  # fmt: skip
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="small", loc="best")
+    axes[-1].set_xlabel("time t [s]")
+    return fig

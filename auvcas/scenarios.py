@@ -16,10 +16,10 @@ from typing import Any
 
 import numpy as np
 
+from auvcas._memo import Memo
 from auvcas._validate import finite_float, finite_vector, positive_float
 from auvcas.disturbance import DisturbanceModel, UncertaintyModel
 from auvcas.guidance import Guidance
-from auvcas._memo import Memo
 from auvcas.model import DivingPlaneModel, LinearPlant
 from auvcas.speed import SpeedProfile
 from auvcas.vehicle import Vehicle, paper_vehicle

@@ -520,7 +520,7 @@ def _run_cvodes(
     x_cur = cl.X0.copy()
     for a, b in zip(edges[:-1], edges[1:], strict=True):
         z_seg = float(sc.schedule.at(a + _SNAP * dt))
-        (_, _, Ua, slope), = sc.profile.segments(a, b)
+        ((_, _, Ua, slope),) = sc.profile.segments(a, b)
         idx = np.flatnonzero((t > a + _SNAP * dt) & (t <= b + _SNAP * dt))
         tout = list(t[idx])
         if idx.size == 0 or abs(t[idx[-1]] - b) > _SNAP * dt:

@@ -2,7 +2,7 @@
 
 Usage: ``python scripts/compare_backends.py [--out DIR] [--scenario perturbed]
 [--surge U] [--duration S] [--dt S] [--repeats N]``.  Calls
-:func:`auvcas.explore.compare_backends` (no logic here), prints its table and writes
+:func:`auvcas.bench.compare_backends` (no logic here), prints its table and writes
 ``compare_backends.json`` (timings, differences, final states) and ``compare_backends.png``
 (depth, stern angle and pitch of each backend) into DIR (default ``auvcas-explore``).
 """
@@ -12,9 +12,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import auvcas
-from auvcas import _io, explore
-from auvcas.cli._common import ArgumentParser
-from auvcas.scenarios import SCENARIO_NAMES
+from auvcas import _io, bench, plotting
+from auvcas.cli import ArgumentParser
+from auvcas.names import ScenarioName
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -23,7 +23,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--out", type=Path, default=Path("auvcas-explore"), metavar="DIR", help="output folder"
     )
-    parser.add_argument("--scenario", choices=SCENARIO_NAMES, default="perturbed")
+    parser.add_argument("--scenario", choices=[str(n) for n in ScenarioName], default="perturbed")
     parser.add_argument("--surge", type=float, default=2.0, help="surge speed U [m/s]")
     parser.add_argument(
         "--duration", type=float, default=600.0, help="mission length [s] (default 600)"
@@ -33,7 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         sc = auvcas.scenario(args.scenario, surge=args.surge)
-        comparison = explore.compare_backends(
+        comparison = bench.compare_backends(
             sc, dt=args.dt, duration=args.duration, repeats=args.repeats
         )
     except ValueError as exc:
@@ -42,11 +42,11 @@ def main(argv: list[str] | None = None) -> int:
     _io.atomic_write_text(
         args.out / "compare_backends.json", _io.dumps(comparison.to_dict()) + "\n"
     )
-    fig = explore.plot_depth_stern_pitch(comparison.results, stern_limit=sc.vehicle.stern_limit)
-    explore.save_figure(fig, args.out / "compare_backends.png")
+    fig = plotting.plot_depth_stern_pitch(comparison.results, stern_limit=sc.vehicle.stern_limit)
+    plotting.save_figure(fig, args.out / "compare_backends.png")
     print(
         f"{comparison.scenario} mission, U = {comparison.surge:g} m/s, "
-        f"{comparison.duration:g} s, dt = {comparison.dt:g} s, gain K = {sc.K}"
+        f"{comparison.duration:g} s, dt = {comparison.dt:g} s, gain K = {auvcas.resolve_gain(sc)}"
     )
     print(comparison.table())
     print(f"wrote compare_backends.json, compare_backends.png to {args.out}")

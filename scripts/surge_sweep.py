@@ -2,7 +2,7 @@
 
 Usage: ``python scripts/surge_sweep.py [--out DIR] [--surges 0.5,1,1.5,2,2.5,3]
 [--scenario perturbed] [--max-gain G] [--decay-rate R]``.  Calls
-:func:`auvcas.explore.surge_sweep` (no logic here), prints its table (failed designs as rows
+:func:`auvcas.surge_sweep.surge_sweep` (no logic here), prints its table (failed designs as rows
 with their solver status) and writes ``surge_sweep.json``, ``surge_sweep_plant.png`` (A, B
 and open-loop eigenvalues vs U) and ``surge_sweep_design.png`` (gains, ||K|| and certified
 alpha vs the independent closed-loop norm) into DIR (default ``auvcas-explore``).
@@ -13,9 +13,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from auvcas import _io, explore
-from auvcas.cli._common import ArgumentParser
-from auvcas.lmi import SCENARIOS
+from auvcas import _io, plotting, surge_sweep
+from auvcas.cli import ArgumentParser
+from auvcas.names import ScenarioName
 
 
 def _speeds(text: str) -> list[float]:
@@ -41,21 +41,24 @@ def main(argv: list[str] | None = None) -> int:
         help="comma-separated surge speeds [m/s] (default 0.5,1,1.5,2,2.5,3)",
     )
     parser.add_argument(
-        "--scenario", choices=SCENARIOS, default="perturbed", help="LMI of the design"
+        "--scenario",
+        choices=[str(n) for n in ScenarioName],
+        default="perturbed",
+        help="LMI of the design",
     )
     parser.add_argument("--max-gain", type=float, default=None, help="bound on ||K||_2")
     parser.add_argument("--decay-rate", type=float, default=None, help="decay rate [1/s]")
     args = parser.parse_args(argv)
     try:
-        sweep = explore.surge_sweep(
+        sweep = surge_sweep.surge_sweep(
             args.surges, args.scenario, max_gain=args.max_gain, decay_rate=args.decay_rate
         )
     except ValueError as exc:
         parser.error(str(exc))
     args.out.mkdir(parents=True, exist_ok=True)
     _io.atomic_write_text(args.out / "surge_sweep.json", _io.dumps(sweep.to_dict()) + "\n")
-    explore.save_figure(explore.plot_plant_vs_surge(sweep), args.out / "surge_sweep_plant.png")
-    explore.save_figure(explore.plot_design_vs_surge(sweep), args.out / "surge_sweep_design.png")
+    plotting.save_figure(plotting.plot_plant_vs_surge(sweep), args.out / "surge_sweep_plant.png")
+    plotting.save_figure(plotting.plot_design_vs_surge(sweep), args.out / "surge_sweep_design.png")
     print(
         f"{sweep.scenario} design, max_gain = {sweep.max_gain:g}, "
         f"decay_rate = {sweep.decay_rate:g} 1/s"

@@ -12,11 +12,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auvcas import codegen
+from auvcas import c_backend, codegen
 from auvcas.errors import CodegenError
+from auvcas.mission_project import write_mission_project
+from auvcas.model import model_family
 from auvcas.paper import paper_gain
 from auvcas.scenarios import scenario
-from auvcas.simulate import build_closed_loop, simulate, step_trig
+from auvcas.simulate import DIVERGED_LIMIT, build_closed_loop, simulate, step_trig
+from auvcas.speed import SpeedProfile
+from auvcas.vehicle import vehicle_coefficients
 
 pytestmark = pytest.mark.skipif(codegen.find_compiler() is None, reason="no C compiler")
 
@@ -30,7 +34,7 @@ def closed_loop():
 
 @pytest.fixture(scope="module")
 def files(closed_loop):
-    return codegen.closed_loop_sources(closed_loop.step, closed_loop.output)
+    return c_backend.closed_loop_sources(closed_loop.step, closed_loop.output, DIVERGED_LIMIT)
 
 
 @pytest.mark.parametrize("base", [codegen.CFLAGS, codegen.PORTABLE_CFLAGS])
@@ -44,7 +48,8 @@ def test_external_matches_in_process(closed_loop, tmp_path):
     import casadi as ca
 
     lib = codegen.build_library(
-        codegen.closed_loop_sources(closed_loop.step, closed_loop.output), cache=tmp_path
+        c_backend.closed_loop_sources(closed_loop.step, closed_loop.output, DIVERGED_LIMIT),
+        cache=tmp_path,
     )
     ext = ca.external("cl_step", str(lib))
     rng = np.random.default_rng(7)
@@ -52,7 +57,8 @@ def test_external_matches_in_process(closed_loop, tmp_path):
     for _ in range(20):
         X = cl.X0 + rng.normal(scale=0.3, size=cl.n_x)
         t = rng.uniform(0, 600)
-        args = (X, t, 0.01, rng.uniform(0, 8), cl.pc, cl.pp, step_trig(t, 0.01))
+        U3 = rng.uniform(0.3, 3.0, size=3)
+        args = (X, t, 0.01, rng.uniform(0, 8), U3, cl.pc, cl.pp, step_trig(t, 0.01))
         for a, b in zip(ext(*args), cl.step(*args), strict=True):
             a, b = np.asarray(a), np.asarray(b)
             # CasADi check_codegen standard: compiled vs VM to ~1e-12 relative
@@ -101,7 +107,7 @@ def test_rejected_native_flags_fall_back_once(files, tmp_path, monkeypatch):
     info = json.loads(lib.with_suffix(".json").read_text())
     assert info["flags"] == list(codegen.PORTABLE_CFLAGS)
     assert len(list(cache.glob("*.rejected"))) == 1
-    assert codegen._load(lib).n_x == 4
+    assert c_backend._load(lib).n_x == 4
 
     def no_compile(*args, **kwargs):
         raise AssertionError("compiler called after the rejection was recorded")
@@ -127,7 +133,7 @@ def test_corrupt_cache_is_rebuilt(files, tmp_path, damage):
     assert again == lib
     info = json.loads(meta.read_text())
     assert info["size"] == again.stat().st_size == len(good)
-    mission = codegen._load(again)  # loads: a valid shared library again
+    mission = c_backend._load(again)  # loads: a valid shared library again
     assert mission.n_x == 4
 
 
@@ -137,9 +143,9 @@ def test_concurrent_builds(files, tmp_path):
     src.write_text(json.dumps(files))
     cache = tmp_path / "cache"
     child = (
-        "import json, sys; from pathlib import Path; from auvcas import codegen;"
+        "import json, sys; from pathlib import Path; from auvcas import c_backend, codegen;"
         "f = json.loads(Path(sys.argv[1]).read_text());"
-        "p = codegen.build_library(f, cache=Path(sys.argv[2])); codegen._load(p); print(p)"
+        "p = codegen.build_library(f, cache=Path(sys.argv[2])); c_backend._load(p); print(p)"
     )
     procs = [
         subprocess.Popen(
@@ -170,10 +176,39 @@ def test_cache_dir_env(monkeypatch, tmp_path):
     assert codegen.cache_dir() == Path.home() / ".cache" / "auvcas"
 
 
+def test_generated_dynamics_equals_model(tmp_path):
+    """dynamics.c (the model family, vehicle coefficients an input) vs the CasADi model."""
+    import dataclasses
+
+    import casadi as ca
+
+    fam = model_family()
+    lib = codegen.build_library(codegen.generate([fam.dynamics], "dynamics"), cache=tmp_path)
+    ext = ca.external("dynamics", str(lib))
+    rng = np.random.default_rng(11)
+    paper = scenario("nominal").vehicle
+    # every term of the family non-zero: cross-coupled mass matrix, drag, offsets
+    full = dataclasses.replace(
+        paper, mass=30.0, inertia_y=3.5, weight=294.0, buoyancy=300.0, Z_qdot=-1.9,
+        M_wdot=-1.9, x_G=0.01, z_G=0.02, x_B=-0.005, z_B=0.0, Z_ww=-131.0, Z_qq=-0.6,
+        M_ww=3.2, M_qq=-188.0,
+    )  # fmt: skip
+    for v in (paper, full):
+        coef = vehicle_coefficients(v)
+        for _ in range(20):
+            x = rng.normal(scale=[0.3, 0.3, 0.5, 5.0])
+            d, U = rng.uniform(-0.4, 0.4), rng.uniform(0.2, 3.0)
+            a = np.asarray(ext(x, d, U, coef)).ravel()
+            b = np.asarray(fam.dynamics(x, d, U, coef)).ravel()
+            # compiled vs VM evaluation of one expression graph: round-off only
+            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
+
+
 @pytest.mark.skipif(shutil.which("make") is None, reason="no make")
-def test_mission_project_equals_python_rk4(tmp_path):
-    sc = scenario("nominal", gain=K2)
-    proj = codegen.write_mission_project(tmp_path / "c", sc)
+@pytest.mark.parametrize("speed", [None, SpeedProfile(((0.0, 1.5), (300.0, 2.5)))])
+def test_mission_project_equals_python_rk4(tmp_path, speed):
+    sc = scenario("nominal", gain=K2, speed=speed)
+    proj = write_mission_project(tmp_path / "c", sc)
     for name in ("dynamics.c", "dynamics.h", "auvcas_cl.c", "auvcas_cl.h", "mission.c", "Makefile"):
         assert name in proj.files
     build = subprocess.run(

@@ -21,7 +21,11 @@ def hand_jacobian(v: auvcas.Vehicle, U: float, point) -> tuple[np.ndarray, np.nd
     mh, ip = v.mass - v.Z_wdot, v.inertia_y - v.M_qdot
     A = np.array(
         [
-            [v.Z_uw * U / mh, (v.mass + v.Z_uq) * U / mh, -(v.weight - v.buoyancy) * np.sin(th) / mh],
+            [
+                v.Z_uw * U / mh,
+                (v.mass + v.Z_uq) * U / mh,
+                -(v.weight - v.buoyancy) * np.sin(th) / mh,
+            ],
             [v.M_uw * U / ip, v.M_uq * U / ip, v.z_B * v.buoyancy * np.cos(th) / ip],
             [0.0, 1.0, 0.0],
         ]

@@ -120,4 +120,5 @@ def test_gain_from_lmi_layer_or_clear_error():
     eig = np.linalg.eigvals(sc.plant.A + sc.plant.B @ K.reshape(1, 3))
     assert np.all(eig.real < 0)
     assert resolve_gain(sc) is K  # cached, not re-solved
-    assert auvcas.scenario("perturbed").K is K
+    assert resolve_gain(auvcas.scenario("perturbed")) is K  # keyed on values, not identity
+    assert not hasattr(auvcas.scenario("perturbed"), "K")  # no SDP behind an attribute

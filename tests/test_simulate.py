@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from auvcas.bench import scipy_mission
 from auvcas.errors import SimulationError
 from auvcas.paper import paper_gain
 from auvcas.scenarios import DepthSchedule, scenario
+from auvcas.scipy_loop import scipy_mission
 from auvcas.simulate import build_closed_loop, simulate, step_trig, time_grid
+from auvcas.speed import SpeedProfile
 
 K2 = paper_gain("perturbed")  # stabilising with u = K x (SPEC §6), usable before auvcas.lmi
 #: A short schedule with breakpoints inside a short horizon, so the tests cross them.
@@ -74,21 +75,23 @@ def test_c_matches_rk4(dt, duration):
 def test_step_is_classical_rk4_of_rhs(dt):
     """cl_step (stage sin/cos by angle addition from its trig input) vs the textbook RK4
     formula on cl_rhs, which evaluates sin(t), cos(t) itself at every stage time."""
-    cl = build_closed_loop(_sc("uncertain"))
+    cl = build_closed_loop(_sc("uncertain", speed=SpeedProfile(((0.0, 1.2), (600.0, 2.6)))))
+    U = cl.scenario.profile.at  # a ramp: the stages see U at their own times
     rng = np.random.default_rng(3)
     for _ in range(10):
         X = cl.X0 + rng.normal(scale=0.3, size=cl.n_x)
         t, z = rng.uniform(0, 600), rng.uniform(0, 8)
 
         def f(tt, XX, t=t, z=z):
-            return np.asarray(cl.rhs(tt, XX, z, cl.pc, cl.pp)[0]).ravel()
+            return np.asarray(cl.rhs(tt, XX, z, U(tt), cl.pc, cl.pp)[0]).ravel()
 
         k1 = f(t, X)
         k2 = f(t + dt / 2, X + dt / 2 * k1)
         k3 = f(t + dt / 2, X + dt / 2 * k2)
         k4 = f(t + dt, X + dt * k3)
         ref = X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        got = np.asarray(cl.step(X, t, dt, z, cl.pc, cl.pp, step_trig(t, dt))[0]).ravel()
+        U3 = [U(t), U(t + dt / 2), U(t + dt)]
+        got = np.asarray(cl.step(X, t, dt, z, U3, cl.pc, cl.pp, step_trig(t, dt))[0]).ravel()
         # same arithmetic up to the angle-addition round-off (~1e-16 in sin, cos)
         np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13)
 
@@ -116,7 +119,7 @@ def test_outputs_are_law_at_samples():
     r = simulate(sc, backend="rk4")
     cl = build_closed_loop(sc)
     for k in (0, 1, 299, 300, 301, r.t.size - 1):
-        d, th = cl.output(r.t[k], r.x[k], r.z_ref[k], cl.pc, cl.pp)
+        d, th = cl.output(r.t[k], r.x[k], r.z_ref[k], r.U[k], cl.pc, cl.pp)
         assert float(d) == pytest.approx(r.delta[k], abs=1e-15)  # identical evaluation
         assert float(th) == pytest.approx(r.theta_d[k], abs=1e-15)
     assert r.z_ref[299] == 2.0 and r.z_ref[300] == 8.0  # switch exactly at t = 3 s
@@ -142,7 +145,7 @@ def test_result_fields_and_csv(tmp_path):
     assert r.controller == "hinf" and r.dt == 0.01
     path = r.to_csv(tmp_path / "traj.csv")
     header = path.read_text().splitlines()[0]
-    assert header == "t,w,q,theta,z,delta,z_ref,theta_d"
+    assert header == "t,w,q,theta,z,delta,z_ref,theta_d,U"
     data = np.loadtxt(path, delimiter=",", skiprows=1)
     np.testing.assert_array_equal(data[:, 4], r.z)  # %.17g round-trips doubles exactly
 

@@ -15,6 +15,8 @@ from collections.abc import Sequence
 
 from auvcas.cli._common import ArgumentParser
 
+__all__ = ["COMMANDS", "ArgumentParser", "build_parser", "main"]
+
 #: Sub-command modules, in the order ``--help`` lists them.
 COMMANDS: tuple[str, ...] = (
     "reproduce",

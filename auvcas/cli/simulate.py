@@ -8,7 +8,7 @@ from pathlib import Path
 from auvcas.cli._common import positive, print_json, speed_profile, vector3
 from auvcas.names import BackendName, ControllerName, ScenarioName
 
-HELP = "simulate a scenario's closed loop and print the tracking metrics (settling, overshoot, steady-state error per depth step)"
+HELP = "simulate a scenario's closed loop and print settling, overshoot and error per step"
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -1,5 +1,5 @@
-"""auvcas.explore: surge sweeps (plant scaling, failed designs as data, certificates checked
-by independent norms), the frequency-grid peak, the backend comparison and the C mission."""
+"""Studies: surge sweeps (plant scaling, failed designs as data, certificates checked
+independently), the backend comparison (auvcas.bench) and the C mission (mission_project)."""
 
 from __future__ import annotations
 
@@ -10,21 +10,21 @@ import numpy as np
 import pytest
 
 import auvcas
-from auvcas import _io, explore
+from auvcas import _io, bench, mission_project, plotting, surge_sweep
 from auvcas.codegen import find_compiler
 from auvcas.errors import CodegenError
 
 
 @pytest.fixture(scope="module")
 def sweep():
-    return explore.surge_sweep([0.05, 1.0, 2.0], "perturbed")
+    return surge_sweep.surge_sweep([0.05, 1.0, 2.0], "perturbed")
 
 
 def test_plant_entries_scale_with_surge(vehicle):
     # Truth: Eqs. 2 and 4 differentiated by hand at the origin (hydrodynamic terms ~ U,
     # stern lift ~ U^2, gravity/buoyancy independent of U); 1e-12: floating-point rounding.
     speeds = [0.3, 0.5, 1.0, 1.7, 3.0]
-    sw = explore.surge_sweep(speeds, "nominal")
+    sw = surge_sweep.surge_sweep(speeds, "nominal")
     U = np.array(speeds)
     mh, ip = vehicle.heave_mass, vehicle.pitch_inertia
     np.testing.assert_allclose(sw.surges, U)
@@ -81,7 +81,7 @@ def test_certified_alpha_bounds_independent_norms(sweep):
         assert norm_x == pytest.approx(row.certified_hinf, rel=1e-8)
         assert norm_x <= row.alpha * (1 + 1e-6)  # the LMI's bound (certificate tolerance)
         # Truth 3: python-control frequency grid: a lower bound, close on 4000 points/7 decades
-        peak = explore.frequency_peak(cl).peak
+        peak = surge_sweep.frequency_peak(cl).peak
         assert peak <= norm_x * (1 + 1e-9)
         assert peak >= norm_x * (1 - 1e-3)
     assert "False" not in sweep.certificate_table()
@@ -92,7 +92,7 @@ def test_frequency_peak_of_resonance_closed_form():
 
     zeta = 0.1
     sys = control.tf([1.0], [1.0, 2 * zeta, 1.0])
-    fp = explore.frequency_peak(sys)
+    fp = surge_sweep.frequency_peak(sys)
     exact = 1 / (2 * zeta * np.sqrt(1 - zeta**2))  # resonance peak of a 2nd-order system
     w_r = np.sqrt(1 - 2 * zeta**2)
     # grid step 0.4 % in frequency: the quadratic top of the peak loses < 1e-3 relative
@@ -109,21 +109,21 @@ def test_to_dict_is_strict_json(sweep):
 
 def test_sweep_bad_input():
     with pytest.raises(ValueError, match="surges"):
-        explore.surge_sweep([])
+        surge_sweep.surge_sweep([])
     with pytest.raises(ValueError, match="surge"):
-        explore.surge_sweep([1.0, -2.0])
+        surge_sweep.surge_sweep([1.0, -2.0])
     with pytest.raises(ValueError, match="scenario"):
-        explore.surge_sweep([1.0], "bogus")
+        surge_sweep.surge_sweep([1.0], "bogus")
     with pytest.raises(ValueError, match="max_gain"):
-        explore.surge_sweep([1.0], max_gain=0.0)
+        surge_sweep.surge_sweep([1.0], max_gain=0.0)
     with pytest.raises(ValueError, match="omega"):
-        explore.frequency_peak(None, omega=[-1.0, 1.0])
+        surge_sweep.frequency_peak(None, omega=[-1.0, 1.0])
 
 
 @pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 def test_compare_backends_agree():
     sc = auvcas.scenario("perturbed", gain=auvcas.paper.paper_gain("perturbed"))
-    cmp = explore.compare_backends(sc, duration=20.0, repeats=1)
+    cmp = bench.compare_backends(sc, duration=20.0, repeats=1)
     assert set(cmp.max_abs_diff) == {"c-rk4", "c-cvodes", "rk4-cvodes"}
     assert cmp.max_abs_diff["c-rk4"] <= 1e-9  # SPEC §7: same RK4 step, compiled vs VM
     assert cmp.max_depth_diff["rk4-cvodes"] <= 1e-4  # SPEC §7: RK4 dt=0.01 vs CVODES 1e-10
@@ -133,9 +133,9 @@ def test_compare_backends_agree():
     np.testing.assert_array_equal(cmp.results["rk4"].x, ref.x)
     assert "c-rk4" in cmp.table()
     with pytest.raises(ValueError, match="backends"):
-        explore.compare_backends(sc, backends=("c", "c"))
+        bench.compare_backends(sc, backends=("c", "c"))
     with pytest.raises(ValueError, match="repeats"):
-        explore.compare_backends(sc, repeats=-1)
+        bench.compare_backends(sc, repeats=-1)
 
 
 @pytest.mark.skipif(
@@ -143,29 +143,29 @@ def test_compare_backends_agree():
 )
 def test_standalone_mission_equals_python_rk4(tmp_path):
     sc = auvcas.scenario("nominal", gain=auvcas.paper.paper_gain("perturbed"), duration=20.0)
-    m = explore.build_standalone_mission(tmp_path / "c", sc)
+    m = mission_project.build_standalone_mission(tmp_path / "c", sc)
     assert "mission.c" in m.files and (tmp_path / "c" / "mission").exists()
     # printed with %.17g; the standalone build differs from the CasADi VM by round-off only
     assert m.max_abs_diff <= 1e-12
     assert m.final_state_c[3] > 0.5  # it dived towards the 2-m command (z0 = 0)
     assert "max |difference|" in m.summary()
     with pytest.raises(CodegenError, match="Makefile"):
-        explore.build_standalone_mission(tmp_path / "empty", sc, write=False)
+        mission_project.build_standalone_mission(tmp_path / "empty", sc, write=False)
 
 
 def test_plots_return_figures(sweep):
     import matplotlib.pyplot as plt
 
     figs = [
-        explore.plot_plant_vs_surge(sweep),
-        explore.plot_design_vs_surge(sweep),
-        explore.plot_bode(sweep.closed_loops()),
+        plotting.plot_plant_vs_surge(sweep),
+        plotting.plot_design_vs_surge(sweep),
+        plotting.plot_bode(sweep.closed_loops()),
     ]
     assert [len(f.axes) for f in figs[:2]] == [4, 2]
     assert len(figs[2].axes) == 6  # magnitude and phase for each of the 3 inputs omega
     with pytest.raises(ValueError, match="at least one"):
-        explore.plot_bode({})
+        plotting.plot_bode({})
     with pytest.raises(ValueError, match="at least one"):
-        explore.plot_depth_stern_pitch({})
+        plotting.plot_depth_stern_pitch({})
     for f in figs:
         plt.close(f)
