@@ -40,12 +40,13 @@ cache is trusted only as far as nobody else can write into it:
   protection as the record.
 * Time of check to time of use: :func:`load_library` opens the folder and then the
   library once (``O_NOFOLLOW``), checks the opened file, hashes the bytes read from that
-  descriptor and ``dlopen``-s ``/proc/self/fd/<n>`` -- the very file that was hashed, so a
-  file renamed into place after the check cannot be substituted.  What remains is an
-  in-place rewrite of that file between hashing and ``dlopen``, which needs write
-  permission on it, i.e. the owner's uid.  Where ``/proc/self/fd`` does not exist the
-  absolute path is loaded right after hashing; the window is then the microseconds in
-  between, open again only to someone who can write the (private) folder.
+  descriptor and ``dlopen``-s the same absolute path immediately after; afterwards it
+  checks that the path still names the file it hashed (same device and inode).  The window
+  left is the microseconds between hashing and ``dlopen``'s own ``open``, and using it
+  needs write access to the folder or the file -- the owner's, which the checks ensure.
+  (Loading ``/proc/self/fd/<n>`` instead would close it, but glibc recognises an
+  already-loaded library by the name passed to ``dlopen``, and descriptor numbers are
+  reused: a later load would silently get an earlier, different library back.)
 * Not checked: folders *above* the cache folder.  Keep the cache under a folder only you
   can write (the default ``~/.cache`` is).
 """
@@ -536,7 +537,8 @@ def load_library(path: str | os.PathLike) -> ctypes.CDLL:
     The path is made absolute; its folder must be private (see the module docstring), the
     library and its hash record ``.json`` next to it must be yours, not symlinks and not
     writable by group or others, and the library's bytes must match the record.  The file
-    is opened once; the bytes hashed are the file loaded (``/proc/self/fd`` on Linux).
+    is opened once, hashed, and its path loaded right after (see the module docstring for
+    the window that leaves).
 
     Raises
     ------
@@ -553,10 +555,14 @@ def load_library(path: str | os.PathLike) -> ctypes.CDLL:
     finally:
         os.close(dir_fd)
     try:
-        proc_fd = f"/proc/self/fd/{fd}"
-        target = proc_fd if os.path.exists(proc_fd) else str(lib)
-        return ctypes.CDLL(target)
-    except OSError as exc:
-        raise CodegenError(f"cannot load compiled library {lib}: {exc}") from None
+        held = os.fstat(fd)
+        try:
+            handle = ctypes.CDLL(str(lib))
+            now = os.lstat(lib)
+        except OSError as exc:
+            raise CodegenError(f"cannot load compiled library {lib}: {exc}") from None
     finally:
         os.close(fd)
+    if (now.st_dev, now.st_ino) != (held.st_dev, held.st_ino):
+        raise CodegenError(f"compiled library {lib} was replaced while it was being loaded")
+    return handle
