@@ -380,8 +380,8 @@ def test_concurrent_builds_all_succeed(tmp_path):
     """Three processes compiling the same library into one empty cache all load it."""
     cache = tmp_path / "cache"
     child = (
-        "import ctypes, json, sys; from auvcas import codegen;"
-        "p = codegen.build_library(json.loads(sys.argv[1]), cache=sys.argv[2]);"
+        "import ctypes, json, sys; from pathlib import Path; from auvcas import codegen;"
+        "p = codegen.build_library(json.loads(sys.argv[1]), cache=Path(sys.argv[2]));"
         "f = codegen.load_library(p).auvcas_answer; f.restype = ctypes.c_int; print(f())"
     )
     procs = [
