@@ -21,7 +21,7 @@ import numpy as np
 
 from auvcas import codegen
 from auvcas._memo import Memo
-from auvcas.errors import CodegenError
+from auvcas.errors import CodegenError, UnsafeCacheError
 
 __all__ = [
     "CL_NAME",
@@ -181,8 +181,10 @@ def compiled_mission(
         path = codegen.build_library(files)
         try:
             return _load(path)
+        except UnsafeCacheError:
+            raise  # delete nothing in a folder others can write
         except CodegenError:
-            path.unlink(missing_ok=True)  # unloadable despite a matching hash: rebuild once
+            path.unlink(missing_ok=True)  # unloadable or changed since built: rebuild once
             return _load(codegen.build_library(files))
 
     return _MISSIONS.get((key, str(codegen.cache_dir())), make)

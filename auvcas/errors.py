@@ -24,3 +24,10 @@ class SimulationError(AuvcasError):
 
 class CodegenError(AuvcasError):
     """Generated C code could not be written, compiled or loaded."""
+
+
+class UnsafeCacheError(CodegenError):
+    """The compiled-library cache (or a file in it) could be written by someone else.
+
+    Nothing is built in, deleted from or loaded from such a folder.
+    """
