@@ -110,7 +110,7 @@ def hinf_norm(
 
     Examples
     --------
-    >>> round(hinf_norm([[-2.0]], [[1.0]], [[1.0]]), 12)   # 1/(s+2): peak 1/2 at w = 0
+    >>> round(hinf_norm([[-2.0]], [[1.0]], [[1.0]]), 6)  # 1/(s+2): 1/2 at w = 0 (bisection tol)
     0.5
     """
     A = _as_matrix("A", A)

@@ -345,7 +345,7 @@ def surge_sweep(
 
     Examples
     --------
-    >>> from auvcas.explore import surge_sweep
+    >>> from auvcas.surge_sweep import surge_sweep
     >>> sweep = surge_sweep([0.05, 2.0], "nominal")
     >>> [r.status for r in sweep.rows]
     ['infeasible', 'optimal']
