@@ -23,6 +23,7 @@ COMMANDS: tuple[str, ...] = (
     "simulate",
     "codegen",
     "bench",
+    "vehicles",
 )
 
 

@@ -1,0 +1,49 @@
+"""The ``--vehicle NAME|FILE.toml`` option shared by the sub-commands that take a vehicle."""
+
+from __future__ import annotations
+
+import argparse
+
+from auvcas.vehicle import Vehicle
+
+__all__ = ["add_vehicle_argument", "vehicle_from_args", "vehicle_type"]
+
+
+def vehicle_type(text: str) -> Vehicle:
+    """argparse type: a preset name (``paper``, ``remus100``) or a TOML vehicle file.
+
+    A bad value becomes an ``argparse.ArgumentTypeError``, so the command exits with
+    status 2 and one line naming the file, the field and what is wrong.
+    """
+    from auvcas.vehicles import get_vehicle
+
+    try:
+        return get_vehicle(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(" ".join(str(exc).split())) from None
+
+
+def add_vehicle_argument(parser: argparse.ArgumentParser, default: str = "paper") -> None:
+    """Add ``--vehicle NAME|FILE.toml`` to ``parser`` (default: the ``default`` preset)."""
+    from auvcas.vehicles import PRESETS
+
+    parser.add_argument(
+        "--vehicle",
+        type=vehicle_type,
+        default=None,
+        metavar="NAME|FILE.toml",
+        help=(
+            f"vehicle: a preset ({', '.join(PRESETS)}) or a TOML vehicle file "
+            f"(see 'auvcas vehicles --template'); default {default}"
+        ),
+    )
+    parser.set_defaults(_vehicle_default=default)
+
+
+def vehicle_from_args(args: argparse.Namespace) -> Vehicle:
+    """The vehicle chosen with ``--vehicle`` (the parser's default preset if none)."""
+    if getattr(args, "vehicle", None) is not None:
+        return args.vehicle
+    from auvcas.vehicles import PRESETS
+
+    return PRESETS[getattr(args, "_vehicle_default", "paper")]()
