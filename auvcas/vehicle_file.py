@@ -176,18 +176,20 @@ def vehicle_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>"
             )
     try:
         with np.errstate(all="ignore"):
-            if base is None:
-                v = Vehicle(**values)
-            else:
-                v = dataclasses.replace(base, **values)
-            finite = np.all(np.isfinite(v.mass_matrix)) and np.all(
-                np.isfinite(vehicle_coefficients(v))
-            )
+            v = Vehicle(**values) if base is None else dataclasses.replace(base, **values)
     except (ValueError, np.linalg.LinAlgError) as exc:
         raise ValueError(f"{filename}: {_one_line(exc)}") from None
+    try:
+        with np.errstate(all="ignore"):
+            finite = bool(np.all(np.isfinite(v.mass_matrix))) and bool(
+                np.all(np.isfinite(vehicle_coefficients(v)))
+            )
+    except (ValueError, np.linalg.LinAlgError):
+        finite = False
     if not finite:
         raise ValueError(
-            f"{filename}: vehicle coefficients overflow (a product of fields is not finite)"
+            f"{filename}: vehicle coefficients overflow (a product of fields such as "
+            "m x_G or z_G W is not finite)"
         )
     return v
 
