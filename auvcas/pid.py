@@ -39,6 +39,8 @@ PID_LAYOUT = controller_layout(
         ("theta_max", 1),  # pitch-command clamp [rad]
         ("delta0", 1),  # stern angle at the design point (feed-forward) [rad]
         ("theta0", 1),  # pitch at the design point (feed-forward) [rad]
+        ("aw", 1),  # back-calculation gain of the pitch integrator [s/(rad s)]
+        ("aw_z", 1),  # back-calculation gain of the depth integrator [m s/(rad s)]
     ],
 )
 
@@ -109,9 +111,17 @@ class PIDAutopilot:
         e = theta - theta_ref,   xi' = e
         delta = sat(delta0 - Kp e - Kd q - Ki xi)
 
-    ``z`` is positive down, so a positive depth error (too deep) asks for nose up.  Each
-    integrator is frozen while its output is clamped (conditional integration against
-    wind-up).  The gains are fixed (tuned at one speed); the law reads ``U`` only through
+    ``z`` is positive down, so a positive depth error (too deep) asks for nose up.
+    Anti-windup by back-calculation (Astrom & Hagglund): while an output is clamped, its
+    integrator is driven so that the unclamped output tracks the clamped one with time
+    constant ``T_t``::
+
+        xi'   = e   - (sat(u) - u) / (Ki T_t)
+        xi_z' = e_z + (theta_ref - theta_u) / (Kiz T_tz)
+
+    (``u``, ``theta_u`` the unclamped outputs).  Unlike conditional integration this keeps
+    the right-hand side continuous, so the adaptive CVODES backend does not chatter on the
+    clamp.  The gains are fixed (tuned at one speed); the law reads ``U`` only through
     the plant.  Controller state ``xc = (xi [rad s], xi_z [m s])``.
 
     Parameters
@@ -125,6 +135,9 @@ class PIDAutopilot:
         Pitch-command clamp [rad], in (0, pi/2).
     delta0, theta0 : float
         Feed-forward stern angle and pitch [rad] (the design trim; 0 for none).
+    tracking_time, tracking_time_z : float
+        Anti-windup tracking times ``T_t``, ``T_tz`` [s], > 0 (:meth:`tuned`: ``1/omega_n``
+        and ``1/omega_z``).
     design : PIDDesign or None
         How the gains were obtained (set by :meth:`tuned`).
     """
@@ -137,6 +150,8 @@ class PIDAutopilot:
     theta_max: float = 0.2
     delta0: float = 0.0
     theta0: float = 0.0
+    tracking_time: float = 1.0
+    tracking_time_z: float = 5.0
     design: PIDDesign | None = field(default=None, compare=False)
     name: str = field(default="pid", init=False)
 
@@ -147,6 +162,8 @@ class PIDAutopilot:
         if not tm < math.pi / 2:
             raise ValueError(f"theta_max must be < pi/2 rad, got {tm!r}")
         object.__setattr__(self, "theta_max", tm)
+        for f in ("tracking_time", "tracking_time_z"):
+            object.__setattr__(self, f, positive_float(f, getattr(self, f)))
 
     @classmethod
     def tuned(
@@ -265,7 +282,7 @@ class PIDAutopilot:
         achieved = np.roots([1, b2 * Kd - a22, b2 * Kp - a23, b2 * Ki])
         pid = cls(
             Kp=Kp, Ki=Ki, Kd=Kd, Kpz=Kpz, Kiz=Kiz, theta_max=theta_max, delta0=delta0,
-            theta0=float(point[2]),
+            theta0=float(point[2]), tracking_time=1 / omega_n, tracking_time_z=1 / omega_z,
         )  # fmt: skip
         full = np.linalg.eigvals(pid.closed_loop_matrix(plant))
         design = PIDDesign(
@@ -326,6 +343,7 @@ class PIDAutopilot:
         return PID_LAYOUT.pack(
             ctx=ctx.context(), Kp=self.Kp, Ki=self.Ki, Kd=self.Kd, Kpz=self.Kpz,
             Kiz=self.Kiz, theta_max=self.theta_max, delta0=self.delta0, theta0=self.theta0,
+            aw=_aw(self.Ki, self.tracking_time), aw_z=_aw(self.Kiz, self.tracking_time_z),
         )  # fmt: skip
 
     def law(self) -> ca.Function:
@@ -352,9 +370,9 @@ def pid_law() -> ca.Function:
     u = c.delta0 - c.Kp * e - c.Kd * q - c.Ki * xi
     limit = c.ctx.stern_limit
     delta = saturate(u, limit)
-    # conditional integration: freeze an integrator while its output is clamped
-    xi_dot = ca.if_else(ca.fabs(u) <= limit, e, 0)
-    xi_z_dot = ca.if_else(ca.fabs(theta_u) <= c.theta_max, e_z, 0)
+    # back-calculation anti-windup (continuous): zero while nothing is clamped
+    xi_dot = e - c.aw * (delta - u)
+    xi_z_dot = e_z + c.aw_z * (theta_ref - theta_u)
     return ca.Function(
         "pid_successive_loop",
         [t, x, xc, z_ref, U, p],
@@ -362,6 +380,11 @@ def pid_law() -> ca.Function:
         ["t", "x", "xc", "z_ref", "U", "p"],
         ["delta", "xc_dot", "theta_d"],
     )
+
+
+def _aw(Ki: float, T_t: float) -> float:
+    """Back-calculation gain ``1 / (Ki T_t)`` (0 without integral action)."""
+    return 0.0 if Ki == 0.0 else 1.0 / (Ki * T_t)
 
 
 def _sorted(z: np.ndarray) -> np.ndarray:

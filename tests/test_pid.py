@@ -117,12 +117,20 @@ def test_law_matches_formulas():
     assert theta_ref[0] == pytest.approx(th_u, abs=1e-15)
     assert delta[0] == pytest.approx(u, abs=1e-15)
     np.testing.assert_allclose(xc_dot, [e, e_z], atol=1e-15)
-    # far too deep: pitch command clamped nose-up, depth integrator frozen
-    delta, xc_dot, theta_ref = (
-        np.asarray(o).ravel() for o in law(0.0, [0, 0, 0, 50], xc, 0.0, 1.5, p)
-    )
-    assert theta_ref[0] == pid.theta_max and xc_dot[1] == 0.0
-    assert abs(delta[0]) <= v.stern_limit
+    # far too deep: pitch command clamped nose-up; back-calculation pulls xi_z so that the
+    # unclamped command tracks the clamp: xi_z' = e_z + (theta_max - theta_u) / (Kiz T_tz)
+    xs = [0.0, 0.0, -0.5, 50.0]  # and pitched nose-down by 0.5 rad
+    delta, xc_dot, theta_ref = (np.asarray(o).ravel() for o in law(0.0, xs, xc, 0.0, 1.5, p))
+    assert theta_ref[0] == pid.theta_max
+    th_u = pid.theta0 + pid.Kpz * 50.0 + pid.Kiz * xc[1]
+    want = 50.0 + (pid.theta_max - th_u) / (pid.Kiz * pid.tracking_time_z)
+    assert xc_dot[1] == pytest.approx(want, rel=1e-14)
+    # and the stern is saturated with xi' = e - (sat(u) - u) / (Ki T_t)
+    e = xs[2] - pid.theta_max
+    u = pid.delta0 - pid.Kp * e - pid.Ki * xc[0]
+    assert abs(u) > v.stern_limit and abs(delta[0]) == v.stern_limit
+    want = e - (delta[0] - u) / (pid.Ki * pid.tracking_time)
+    assert xc_dot[0] == pytest.approx(want, rel=1e-12)
 
 
 def test_remus_step_mission_settles():
@@ -131,6 +139,10 @@ def test_remus_step_mission_settles():
     pid = PIDAutopilot.tuned(v, 1.5)
     sc = auvcas.scenario("nominal", vehicle=v, surge=1.5, gain=(0.0, 0.0, 0.0))
     res = auvcas.simulate(sc, controller=pid, backend="rk4", dt=0.02)
+    # the anti-windup keeps the right-hand side continuous: CVODES (rtol 1e-10) runs it
+    # and agrees with RK4 (dt = 0.02: global error ~dt^4 ~ 1e-7 on these slow dynamics)
+    ref = auvcas.simulate(sc, controller=pid, backend="cvodes", dt=0.02, duration=200.0)
+    np.testing.assert_allclose(res.x[: ref.t.size], ref.x, atol=1e-5)
     m = mission_metrics(res)
     for s in m.steps:
         assert s.settling_time_s is not None and s.settling_time_s < 150.0, s
