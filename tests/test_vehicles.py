@@ -59,7 +59,7 @@ def test_registry_and_get_vehicle():
     assert set(PRESETS) == {"paper", "remus100"}
     assert get_vehicle("remus100") == remus100()
     assert get_vehicle("paper") == auvcas.paper_vehicle()
-    with pytest.raises(ValueError, match="unknown vehicle 'remus' ; presets|unknown vehicle"):
+    with pytest.raises(ValueError, match="unknown vehicle 'remus'; presets: paper, remus100"):
         get_vehicle("remus")
     with pytest.raises(ValueError, match="not found"):
         get_vehicle("/nonexistent/v.toml")
