@@ -27,8 +27,12 @@ from auvcas.control_base import (
     controller_layout,
     saturate,
 )
+from auvcas.foftsmc import FOFTSMC
 from auvcas.guidance import theta_d_expr
 from auvcas.layout import Layout
+from auvcas.names import ControllerName
+from auvcas.open_loop import OpenLoop
+from auvcas.pid import PIDAutopilot
 from auvcas.scenarios import Scenario, resolve_gain
 
 __all__ = [
@@ -41,7 +45,7 @@ __all__ = [
 ]
 
 #: Names accepted by :func:`make_controller`.
-CONTROLLER_NAMES: tuple[str, ...] = ("hinf", "foftsmc")
+CONTROLLER_NAMES: tuple[str, ...] = tuple(str(n) for n in ControllerName)
 
 
 #: Layout of :class:`HinfController`'s parameter vector: the context, then the gain.
@@ -128,34 +132,41 @@ def hinf_law() -> ca.Function:
 
 
 def make_controller(name: str, scenario: Scenario, gain: Any = None, **options: Any) -> Controller:
-    """Build a controller by name.
+    """Build a controller by name (:class:`auvcas.names.ControllerName`).
 
     Parameters
     ----------
-    name : {"hinf", "foftsmc"}
-        ``"hinf"``: :class:`HinfController` with ``gain`` or the scenario's gain.
-        ``"foftsmc"``: ``auvcas.foftsmc.FOFTSMC(**options)``.
+    name : {"hinf", "foftsmc", "pid", "open-loop"}
+        ``"hinf"``: :class:`HinfController` with ``gain`` or the scenario's LMI gain.
+        ``"foftsmc"``: :class:`auvcas.foftsmc.FOFTSMC` ``(**options)``.
+        ``"pid"``: :meth:`auvcas.pid.PIDAutopilot.tuned` for the scenario's controller
+        vehicle at its design speed ``(**options)``.
+        ``"open-loop"``: :class:`auvcas.open_loop.OpenLoop` ``(knots=...)``, the stern
+        angle held piecewise-constant from each knot.
     scenario : Scenario
-        Supplies the default gain of "hinf".
+        Supplies the default gain of "hinf" and the vehicle and speed of "pid".
     gain : sequence of 3 floats, optional
-        Gain K of "hinf" (ignored by "foftsmc").
+        Gain K of "hinf" (an error for the other controllers).
     **options
-        Constructor options of the FOFTSMC controller.
+        Constructor options of the chosen controller.
 
     Raises
     ------
     ValueError
-        Unknown name (message lists the valid ones), bad gain, or FOFTSMC not available.
+        Unknown name (the message lists the valid ones), bad gain or options.
     """
-    if name == "hinf":
+    if name not in CONTROLLER_NAMES:
+        raise ValueError(f"unknown controller {name!r}; valid names: {', '.join(CONTROLLER_NAMES)}")
+    if gain is not None and name != ControllerName.HINF:
+        raise ValueError(f"a gain applies to controller 'hinf' only, not {name!r}")
+    if name == ControllerName.HINF:
         if options:
             raise ValueError(f"controller 'hinf' takes no options, got {sorted(options)}")
-        K = resolve_gain(scenario) if gain is None else gain
-        return HinfController(K)
-    if name == "foftsmc":
-        try:
-            from auvcas.foftsmc import FOFTSMC
-        except ImportError:
-            raise ValueError("controller 'foftsmc' is not available") from None
+        return HinfController(resolve_gain(scenario) if gain is None else gain)
+    if name == ControllerName.FOFTSMC:
         return FOFTSMC(**options)
-    raise ValueError(f"unknown controller {name!r}; valid names: {', '.join(CONTROLLER_NAMES)}")
+    if name == ControllerName.PID:
+        return PIDAutopilot.tuned(scenario.controller_vehicle, scenario.surge, **options)
+    if "knots" not in options:
+        raise ValueError("controller 'open-loop' needs a stern profile (knots=...)")
+    return OpenLoop(options.pop("knots"), **options)

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from auvcas.names import RunStatus
 from auvcas.scenarios import DepthSchedule, DepthStep
 
 if TYPE_CHECKING:
@@ -212,3 +213,38 @@ def mission_metrics(result: SimulationResult) -> MissionMetrics:
     return mission_metrics_arrays(
         result.t, result.z, result.z_ref, result.delta, result.scenario.schedule, result.backend
     )
+
+
+#: A run is reported as unbounded (and given no metrics) when it leaves this envelope:
+#: pitch beyond +/-90 deg [rad] or depth error beyond 50 m.
+MAX_PITCH_RAD = float(np.pi / 2)
+MAX_DEPTH_ERROR_M = 50.0
+
+
+def envelope_violation(result: SimulationResult) -> str:
+    """Why a run left the envelope (:data:`MAX_PITCH_RAD`, :data:`MAX_DEPTH_ERROR_M`), or ``""``."""
+    theta = np.abs(result.x[:, 2])
+    err = np.abs(result.x[:, 3] - result.z_ref)
+    if theta.max() > MAX_PITCH_RAD:
+        k = int(np.argmax(theta > MAX_PITCH_RAD))
+        return f"pitch exceeds 90 deg in magnitude at t = {result.t[k]:.2f} s"
+    if err.max() > MAX_DEPTH_ERROR_M:
+        k = int(np.argmax(err > MAX_DEPTH_ERROR_M))
+        return f"depth error exceeds {MAX_DEPTH_ERROR_M:g} m at t = {result.t[k]:.2f} s"
+    return ""
+
+
+def run_status(result: SimulationResult) -> tuple[RunStatus, str, MissionMetrics | None]:
+    """How a finished run ended: status, reason, and its metrics when it stayed bounded.
+
+    ``unbounded`` (left the envelope, no metrics), ``settled`` (every step settled into its
+    2 % band) or ``not settled``.  A run that diverged never returns a result: its
+    :class:`auvcas.SimulationError` is the ``diverged`` status.
+    """
+    why = envelope_violation(result)
+    if why:
+        return RunStatus.UNBOUNDED, why, None
+    m = mission_metrics(result)
+    if m.worst_settling_time_s is None:
+        return RunStatus.NOT_SETTLED, "a depth step did not settle into its 2 % band", m
+    return RunStatus.SETTLED, "", m

@@ -22,12 +22,11 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-import tomllib
 
 from auvcas.scenarios import DepthSchedule, Scenario
 from auvcas.speed import SpeedProfile

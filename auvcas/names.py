@@ -43,6 +43,8 @@ class ControllerName(StrEnum):
 
     HINF = "hinf"
     FOFTSMC = "foftsmc"
+    PID = "pid"
+    OPEN_LOOP = "open-loop"
 
 
 class RunStatus(StrEnum):

@@ -23,6 +23,7 @@ import numpy as np
 
 from auvcas import _io
 from auvcas.errors import SimulationError
+from auvcas.metrics import MAX_DEPTH_ERROR_M, MAX_PITCH_RAD, run_status
 
 __all__ = [
     "SCENARIOS",
@@ -42,10 +43,6 @@ PLAIN = "ours, LMI as printed"
 
 #: Statuses of runs that stayed inside the envelope (and therefore have metrics).
 BOUNDED: tuple[str, ...] = ("settled", "not settled")
-
-#: A run is reported as unbounded (and given no metrics) when it leaves this envelope.
-MAX_PITCH_RAD = np.pi / 2
-MAX_DEPTH_ERROR_M = 50.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -126,22 +123,6 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def _classify(result: Any) -> tuple[str, str]:
-    """``("ok", "")`` or ``("unbounded", why)`` by the envelope of this module's constants."""
-    theta = np.abs(result.x[:, 2])
-    err = np.abs(result.x[:, 3] - result.z_ref)
-    if theta.max() > MAX_PITCH_RAD:
-        k = int(np.argmax(theta > MAX_PITCH_RAD))
-        return "unbounded", f"pitch exceeds 90 deg in magnitude at t = {result.t[k]:.2f} s"
-    if err.max() > MAX_DEPTH_ERROR_M:
-        k = int(np.argmax(err > MAX_DEPTH_ERROR_M))
-        return (
-            "unbounded",
-            f"depth error exceeds {MAX_DEPTH_ERROR_M:g} m at t = {result.t[k]:.2f} s",
-        )
-    return "ok", ""
-
-
 def run_reproduction(
     options: ReproduceOptions | None = None,
     progress: Callable[[str], None] | None = None,
@@ -163,7 +144,6 @@ def run_reproduction(
     from auvcas.controllers import HinfController
     from auvcas.foftsmc import FOFTSMC
     from auvcas.guidance import Guidance
-    from auvcas.metrics import mission_metrics
     from auvcas.paper import load_paper_values, paper_gain
     from auvcas.paper_audit import audit_paper_results
     from auvcas.scenarios import scenario
@@ -212,11 +192,7 @@ def run_reproduction(
         except SimulationError as exc:
             status, message = "diverged", str(exc)
         else:
-            status, message = _classify(res)
-            if status == "ok":
-                metrics = mission_metrics(res)
-                settled = metrics.worst_settling_time_s is not None
-                status = "settled" if settled else "not settled"
+            status, message, metrics = run_status(res)
         rec = RunRecord(
             scenario=name,
             controller=ctrl_name,

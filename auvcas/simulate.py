@@ -45,6 +45,7 @@ __all__ = [
     "BACKENDS",
     "DIVERGED_LIMIT",
     "MAX_STEPS",
+    "DivergenceError",
     "PLANT_LAYOUT",
     "ClosedLoop",
     "SimulationResult",
@@ -434,10 +435,25 @@ class SimulationResult:
         return atomic_write_text(path, "\n".join(lines) + "\n")
 
 
-def divergence_error(t: float) -> SimulationError:
+class DivergenceError(SimulationError):
+    """A run that diverged: a state entry reached :data:`DIVERGED_LIMIT` or became NaN,
+    or the stern command became non-finite.
+
+    Attributes
+    ----------
+    time : float
+        First sample time at which it was seen [s].
+    """
+
+    def __init__(self, message: str, time: float) -> None:
+        super().__init__(message)
+        self.time = time
+
+
+def divergence_error(t: float) -> DivergenceError:
     """The error of a run that diverged at time ``t`` [s] (also raised by the C loop)."""
-    return SimulationError(
-        f"simulation diverged (non-finite or |x| > {DIVERGED_LIMIT:g}) at t = {t:.6g} s"
+    return DivergenceError(
+        f"simulation diverged (non-finite or |x| > {DIVERGED_LIMIT:g}) at t = {t:.6g} s", t
     )
 
 
@@ -514,6 +530,10 @@ def _run_cvodes(
     opts = {"abstol": 1e-12, "reltol": 1e-10, "max_num_steps": 1_000_000}
     breaks = {b for b in sc.schedule.times if 0.0 < b < duration - _SNAP * dt}
     breaks |= {k for k, _ in sc.profile.knots if 0.0 < k < duration - _SNAP * dt}
+    # a controller whose command jumps at known times (open loop) restarts CVODES there
+    jumps = getattr(cl.controller, "breakpoints", None)
+    if callable(jumps):
+        breaks |= {b for b in jumps() if 0.0 < b < duration - _SNAP * dt}
     edges = [0.0, *sorted(breaks), duration]
     X_out = np.empty((t.size, cl.n_x))
     X_out[0] = cl.X0

@@ -19,18 +19,20 @@ import dataclasses
 import difflib
 import json
 import math
+import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import tomllib
 
 from auvcas.vehicle import Vehicle, vehicle_coefficients
+from auvcas.vehicles import GRAVITY, PRESETS, remus100
 
 __all__ = [
     "FIELD_DOCS",
     "dumps_vehicle",
+    "get_vehicle",
     "load_vehicle",
     "loads_vehicle",
     "template",
@@ -139,7 +141,6 @@ def vehicle_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>"
         if key == "base":
             if not isinstance(value, str):
                 raise ValueError(f"{where} must be a preset name (a string), got {_kind(value)}")
-            from auvcas.vehicles import PRESETS
 
             if value not in PRESETS:
                 raise ValueError(
@@ -275,7 +276,6 @@ def template() -> str:
     >>> loads_vehicle(template()) == remus100()
     True
     """
-    from auvcas.vehicles import GRAVITY, remus100
 
     src = "Prestero (2001) ch. 4"
     notes = {f: src for f in _REQUIRED}
@@ -297,3 +297,28 @@ def template() -> str:
         "",
     ]
     return "\n".join(head) + dumps_vehicle(remus100(), comments=notes)
+
+
+def get_vehicle(name_or_path: str | Path) -> Vehicle:
+    """A preset by name, or the vehicle of a TOML file (:func:`load_vehicle`).
+
+    Parameters
+    ----------
+    name_or_path : str or path
+        A key of :data:`PRESETS`, or the path of a ``.toml`` vehicle file.
+
+    Raises
+    ------
+    ValueError
+        One line: unknown preset (listing the valid ones), missing file, or a bad file.
+    """
+    if isinstance(name_or_path, str) and name_or_path in PRESETS:
+        return PRESETS[name_or_path]()
+    if not isinstance(name_or_path, str | Path):
+        raise ValueError(f"vehicle must be a preset name or a .toml path, got {name_or_path!r}")
+    path = Path(name_or_path)
+    if path.suffix.lower() != ".toml":
+        raise ValueError(
+            f"unknown vehicle {str(name_or_path)!r}; presets: {', '.join(PRESETS)} (or a FILE.toml)"
+        )
+    return load_vehicle(path)

@@ -1,7 +1,7 @@
 """Vehicle presets (the paper's normalised vehicle, REMUS 100) and how to pick one by name.
 
 :data:`PRESETS` maps a short name to a factory of :class:`~auvcas.vehicle.Vehicle`;
-:func:`get_vehicle` accepts such a name or the path of a TOML vehicle file
+:func:`auvcas.vehicle_file.get_vehicle` accepts such a name or the path of a TOML vehicle file
 (:mod:`auvcas.vehicle_file`), and :func:`preset_summary` gives the key numbers of a vehicle
 (mass, speeds, stern limit, net buoyancy, open-loop eigenvalues) for listings.
 """
@@ -10,14 +10,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from auvcas.vehicle import Vehicle, paper_vehicle
 
-__all__ = ["GRAVITY", "PRESETS", "get_vehicle", "preset_summary", "remus100"]
+__all__ = ["GRAVITY", "PRESETS", "preset_summary", "remus100"]
 
 #: Gravitational acceleration used to turn Prestero's weight into a mass [m/s^2].
 GRAVITY = 9.81
@@ -109,33 +108,6 @@ def remus100() -> Vehicle:
 
 #: Vehicle presets by name.
 PRESETS: dict[str, Callable[[], Vehicle]] = {"paper": paper_vehicle, "remus100": remus100}
-
-
-def get_vehicle(name_or_path: str | Path) -> Vehicle:
-    """A preset by name, or the vehicle of a TOML file (:func:`auvcas.vehicle_file.load_vehicle`).
-
-    Parameters
-    ----------
-    name_or_path : str or path
-        A key of :data:`PRESETS`, or the path of a ``.toml`` vehicle file.
-
-    Raises
-    ------
-    ValueError
-        One line: unknown preset (listing the valid ones), missing file, or a bad file.
-    """
-    if isinstance(name_or_path, str) and name_or_path in PRESETS:
-        return PRESETS[name_or_path]()
-    if not isinstance(name_or_path, str | Path):
-        raise ValueError(f"vehicle must be a preset name or a .toml path, got {name_or_path!r}")
-    path = Path(name_or_path)
-    if path.suffix.lower() != ".toml":
-        raise ValueError(
-            f"unknown vehicle {str(name_or_path)!r}; presets: {', '.join(PRESETS)} (or a FILE.toml)"
-        )
-    from auvcas.vehicle_file import load_vehicle
-
-    return load_vehicle(path)
 
 
 def preset_summary(v: Vehicle) -> dict[str, Any]:

@@ -98,8 +98,27 @@ def test_simulate_divergence_exit_1(capsys):
             "600",
         ]
     )
-    err = capsys.readouterr().err
-    assert rc == 1 and err.startswith("error: simulation diverged") and "at t =" in err
+    cap = capsys.readouterr()
+    assert rc == 3 and cap.err.startswith("warning: run diverged: simulation diverged")
+    assert len(cap.err.strip().splitlines()) == 1 and "at t =" in cap.err
+    assert "status: diverged at t =" in cap.out
+
+
+def test_runaway_paper_case1_gain_is_reported_not_passed_off(capsys):
+    """The paper's case-1 gain as printed loops the vehicle (issue 11 #9): status
+    unbounded on stderr and in the JSON, exit 3, the JSON still printed."""
+    rc = main(["simulate", "--scenario", "nominal", "--gain=3.2742,-10.7198,-0.6806", "--backend",
+               "rk4", "--duration", "60", "--json"])  # fmt: skip
+    cap = capsys.readouterr()
+    data = json.loads(cap.out)
+    assert rc == 3 and data["status"] == "unbounded" and "at t =" in data["status_reason"]
+    assert cap.err.startswith("warning: run unbounded:") and len(cap.err.splitlines()) == 1
+
+
+def test_settled_run_reports_status(capsys):
+    rc = main(["simulate", "--scenario", "perturbed", GAIN, "--backend", "rk4", "--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert rc == 0 and data["status"] == "settled" and data["backend"] == "rk4"
 
 
 @pytest.mark.parametrize("cmd", ["simulate", "codegen", "bench"])

@@ -20,7 +20,8 @@ from auvcas.cli import main
 from auvcas.model import DivingPlaneModel
 from auvcas.open_loop import OpenLoop
 from auvcas.trim import trim
-from auvcas.vehicles import PRESETS, get_vehicle, preset_summary, remus100
+from auvcas.vehicle_file import get_vehicle
+from auvcas.vehicles import PRESETS, preset_summary, remus100
 
 # Prestero (2001) ch. 4, retyped from the thesis tables (not from auvcas.vehicles)
 PRESTERO = {

@@ -56,6 +56,19 @@ def speed_profile(text: str):
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def finite_pair_list(parse):
+    """argparse type from a parser that raises ``ValueError`` with one line."""
+
+    def _type(text: str):
+        try:
+            return parse(text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(" ".join(str(exc).split())) from None
+
+    _type.__name__ = getattr(parse, "__name__", "value")
+    return _type
+
+
 def print_json(obj: Any) -> None:
     """Print one strict JSON object on stdout."""
     sys.stdout.write(_io.dumps(obj) + "\n")

@@ -15,7 +15,7 @@ def vehicle_type(text: str) -> Vehicle:
     A bad value becomes an ``argparse.ArgumentTypeError``, so the command exits with
     status 2 and one line naming the file, the field and what is wrong.
     """
-    from auvcas.vehicles import get_vehicle
+    from auvcas.vehicle_file import get_vehicle
 
     try:
         return get_vehicle(text)

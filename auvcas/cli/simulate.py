@@ -1,14 +1,27 @@
-"""``auvcas simulate``: run one scenario's closed loop and print its tracking metrics."""
+"""``auvcas simulate``: run one mission's closed loop and print its tracking metrics."""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import sys
 from pathlib import Path
 
-from auvcas.cli._common import positive, print_json, speed_profile, vector3
-from auvcas.names import BackendName, ControllerName, ScenarioName
+from auvcas.cli._common import finite_pair_list, positive, print_json, speed_profile, vector3
+from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
+from auvcas.controllers import make_controller
+from auvcas.metrics import run_status
+from auvcas.mission_file import apply_mission, load_mission
+from auvcas.names import DEFAULT_DT, BackendName, ControllerName, RunStatus, ScenarioName
+from auvcas.open_loop import parse_stern_profile
+from auvcas.scenarios import scenario
+from auvcas.simulate import DivergenceError, simulate
 
-HELP = "simulate a scenario's closed loop and print settling, overshoot and error per step"
+HELP = "simulate a mission's closed loop and print settling, overshoot and error per step"
+
+#: Exit status of a run that finished but left the envelope (unbounded) or diverged; the
+#: JSON (with ``--json``) is printed all the same.
+EXIT_RUNAWAY = 3
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -17,27 +30,31 @@ def register(sub: argparse._SubParsersAction) -> None:
         "simulate",
         help=HELP,
         description=(
-            "Simulate the depth mission of a scenario (2 m, 8 m, 6 m steps at 0, 200, 400 s) "
-            "with the backstepping guidance and a depth controller, and print per-step "
-            "settling time (2 % band), overshoot and steady-state error, plus IAE, control "
-            "energy and total variation of the stern angle."
+            "Simulate a depth mission (default: the paper's 2 m, 8 m, 6 m steps at 0, 200, "
+            "400 s) with the backstepping guidance and a depth controller, and print the run "
+            "status (settled / not settled / unbounded / diverged), per-step settling time "
+            "(2 %% band), overshoot and steady-state error (both in %% of the step size), "
+            "plus IAE, control energy and total variation of the stern angle. A run that is "
+            f"unbounded or diverged prints a warning on stderr and exits {EXIT_RUNAWAY}."
         ),
         epilog=(
             "A gain whose first entry is negative must be written with '=', e.g. "
-            "--gain=-3.04,23.5,15.3 (argparse reads a bare leading '-' as an option)."
+            "--gain=-3.04,23.5,15.3 (argparse reads a bare leading '-' as an option). "
+            "How auvcas reads the paper: docs/paper-reading.md."
         ),
     )
     p.add_argument(
         "--scenario",
         choices=[str(n) for n in ScenarioName],
-        required=True,
-        help="paper case: nominal, perturbed (D_i omega(t)) or uncertain (+ M Delta(t) N x)",
+        default=str(ScenarioName.NOMINAL),
+        help="paper case: nominal, perturbed (D_i omega(t)) or uncertain (+ M Delta(t) N x); "
+        "default nominal",
     )
     p.add_argument(
         "--controller",
         choices=[str(n) for n in ControllerName],
-        default="hinf",
-        help="depth controller (default hinf)",
+        default=str(ControllerName.HINF),
+        help="depth controller (default hinf); open-loop needs --stern-profile",
     )
     p.add_argument(
         "--gain",
@@ -47,6 +64,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="H-inf gain K (u = K e); default: from the LMI layer. Negative first entry: "
         "--gain=-3.04,23.5,15.3",
     )
+    add_vehicle_argument(p)
     p.add_argument(
         "--approach-angle",
         type=positive,
@@ -57,10 +75,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--surge",
         type=positive,
-        default=2.0,
+        default=None,
         metavar="U",
         help="design surge speed of the gain, and the run's constant speed unless "
-        "--speed-profile is given [m/s] (default 2)",
+        "--speed-profile is given [m/s] (default: the vehicle's nominal speed, 2 for paper)",
     )
     p.add_argument(
         "--speed-profile",
@@ -72,20 +90,40 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--surge)",
     )
     p.add_argument(
-        "--backend",
-        choices=[str(n) for n in BackendName],
-        default="c",
-        help="c (generated C, default), rk4 (CasADi) or cvodes (reference)",
+        "--stern-profile",
+        type=finite_pair_list(parse_stern_profile),
+        default=None,
+        metavar="t:delta,...",
+        help="open-loop stern angle: knots t [s]:delta [rad], held from each knot "
+        "(with --controller open-loop)",
     )
     p.add_argument(
-        "--dt", type=positive, default=0.01, metavar="S", help="time step [s] (default 0.01)"
+        "--mission",
+        type=finite_pair_list(load_mission),
+        default=None,
+        metavar="FILE.toml",
+        help="mission file: depth steps, speed profile, duration, dt, initial state (see "
+        "auvcas.mission_file); flags given here override it",
+    )
+    p.add_argument(
+        "--backend",
+        choices=[str(n) for n in BackendName],
+        default=str(BackendName.C),
+        help="c (generated C, default; rk4 when no C compiler), rk4 (CasADi) or cvodes (reference)",
+    )
+    p.add_argument(
+        "--dt",
+        type=positive,
+        default=None,
+        metavar="S",
+        help=f"time step [s] (default {DEFAULT_DT:g}, or the mission file's)",
     )
     p.add_argument(
         "--duration",
         type=positive,
-        default=600.0,
+        default=None,
         metavar="S",
-        help="mission length [s] (default 600)",
+        help="mission length [s] (default 600, or the mission file's)",
     )
     p.add_argument("--out", type=Path, default=None, metavar="DIR", help="write DIR/trajectory.csv")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
@@ -94,61 +132,98 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas simulate``."""
-    import dataclasses
-
-    from auvcas.controllers import make_controller
-    from auvcas.guidance import Guidance
-    from auvcas.metrics import mission_metrics
-    from auvcas.scenarios import scenario
-    from auvcas.simulate import simulate
-
-    if args.gain is not None and args.controller != "hinf":
+    if args.gain is not None and args.controller != ControllerName.HINF:
         raise ValueError(f"--gain applies to --controller hinf only, not {args.controller!r}")
-    if args.dt > args.duration:
-        raise ValueError(f"--dt ({args.dt:g} s) must not exceed --duration ({args.duration:g} s)")
-    overrides: dict = {"surge": args.surge, "duration": args.duration}
+    if (args.controller == ControllerName.OPEN_LOOP) != (args.stern_profile is not None):
+        raise ValueError("--stern-profile goes with --controller open-loop, and it needs one")
+    vehicle = vehicle_from_args(args)
+    sc = scenario(args.scenario, vehicle=vehicle, surge=args.surge or vehicle.nominal_speed)
+    dt = DEFAULT_DT
+    if args.mission is not None:
+        sc = apply_mission(sc, args.mission)
+        dt = args.mission.dt
+    overrides: dict = {}
+    if args.duration is not None:
+        overrides["duration"] = args.duration
     if args.speed_profile is not None:
         overrides["speed"] = args.speed_profile
     if args.approach_angle is not None:
-        overrides["guidance"] = dataclasses.replace(Guidance(), theta_I=args.approach_angle)
+        overrides["guidance"] = dataclasses.replace(sc.guidance, theta_I=args.approach_angle)
     if args.gain is not None:
         overrides["gain"] = args.gain
-    sc = scenario(args.scenario, **overrides)
-    controller = make_controller(args.controller, sc, gain=args.gain)
-    res = simulate(sc, controller, backend=args.backend, dt=args.dt, duration=args.duration)
-    metrics = mission_metrics(res)
+    sc = dataclasses.replace(sc, **overrides)
+    dt = args.dt if args.dt is not None else dt
+    if dt > sc.duration:
+        raise ValueError(f"--dt ({dt:g} s) must not exceed --duration ({sc.duration:g} s)")
+    options = {"knots": args.stern_profile} if args.stern_profile is not None else {}
+    controller = make_controller(args.controller, sc, gain=args.gain, **options)
+    try:
+        res = simulate(sc, controller, backend=args.backend, dt=dt)
+    except DivergenceError as exc:
+        return _diverged(args, sc, exc)
+    status, why, metrics = run_status(res)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         res.to_csv(args.out / "trajectory.csv")
+    runaway = status == RunStatus.UNBOUNDED
+    if runaway:
+        print(f"warning: run {status}: {why}", file=sys.stderr)
     if args.json:
-        out = metrics.to_dict()
+        out = metrics.to_dict() if metrics is not None else {"backend": res.backend}
         out.update(
             {
+                "status": str(status),
+                "status_reason": why or None,
                 "scenario": sc.name,
                 "controller": res.controller,
+                "vehicle": sc.vehicle.name,
                 "gain": None if res.gain is None else res.gain.tolist(),
                 "dt": res.dt,
-                "speed_profile": sc.profile.to_dict(),
                 "duration": float(res.t[-1]),
+                "speed_profile": sc.profile.to_dict(),
                 "final_state": res.x[-1].tolist(),
             }
         )
         print_json(out)
-        return 0
+        return EXIT_RUNAWAY if runaway else 0
     gain = "" if res.gain is None else f", K = {_fmt_list(res.gain)}"
-    print(f"scenario {sc.name}, controller {res.controller}{gain}, backend {res.backend}")
-    print(f"{'step':<14}{'settling [s]':>14}{'overshoot [%]':>15}{'SSE [%]':>10}")
-    for s in metrics.steps:
-        st = "not settled" if s.settling_time_s is None else f"{s.settling_time_s:.2f}"
-        label = f"{s.from_depth:g}->{s.to_depth:g} m"
-        print(f"{label:<14}{st:>14}{s.overshoot_pct:>15.3f}{s.sse_pct:>10.3f}")
     print(
-        f"IAE = {metrics.iae:.4g} m s, energy = {metrics.energy:.4g} rad^2 s, "
-        f"total variation = {metrics.total_variation:.4g} rad"
+        f"scenario {sc.name}, vehicle {sc.vehicle.name}, controller {res.controller}{gain}, "
+        f"backend {res.backend}"
     )
+    print(f"status: {status}" + (f" ({why})" if why else ""))
+    if metrics is not None:
+        print(f"{'step':<14}{'settling [s]':>14}{'overshoot [%]':>15}{'SSE [%]':>10}")
+        for s in metrics.steps:
+            st = "not settled" if s.settling_time_s is None else f"{s.settling_time_s:.2f}"
+            label = f"{s.from_depth:g}->{s.to_depth:g} m"
+            print(f"{label:<14}{st:>14}{s.overshoot_pct:>15.3f}{s.sse_pct:>10.3f}")
+        print(
+            f"IAE = {metrics.iae:.4g} m s, energy = {metrics.energy:.4g} rad^2 s, "
+            f"total variation = {metrics.total_variation:.4g} rad"
+        )
     if args.out is not None:
         print(f"wrote {args.out / 'trajectory.csv'}")
-    return 0
+    return EXIT_RUNAWAY if runaway else 0
+
+
+def _diverged(args: argparse.Namespace, sc, exc: DivergenceError) -> int:
+    print(f"warning: run {RunStatus.DIVERGED}: {exc}", file=sys.stderr)
+    if args.json:
+        print_json(
+            {
+                "status": str(RunStatus.DIVERGED),
+                "status_reason": str(exc),
+                "diverged_at_s": exc.time,
+                "scenario": sc.name,
+                "controller": args.controller,
+                "vehicle": sc.vehicle.name,
+                "steps": None,
+            }
+        )
+    else:
+        print(f"status: {RunStatus.DIVERGED} at t = {exc.time:.6g} s")
+    return EXIT_RUNAWAY
 
 
 def _fmt_list(values) -> str:
