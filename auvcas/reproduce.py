@@ -550,46 +550,43 @@ def results_dict(rep: Reproduction, rows: list[dict[str, Any]]) -> dict[str, Any
 
 
 def prepare_output_dir(out: str | os.PathLike) -> Path:
-    """Create ``out`` if needed and check that files can be written there.
+    """Check, before the (long) study starts, that the output set can be written to ``out``.
+
+    ``out`` must be new, empty, or an earlier auvcas set
+    (:func:`auvcas._io.check_output_folder`).
 
     Raises
     ------
     OSError
-        With a message naming the folder, if it is a file, cannot be created or is not
-        writable.  Called before the (long) study starts, so nothing is computed in vain.
+        With a message naming the folder.
     """
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise NotADirectoryError(f"output folder {str(out)!r} exists and is not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        _io.atomic_write_text(out / ".auvcas-write-test", "")
-        (out / ".auvcas-write-test").unlink()
-    except OSError as exc:
-        raise OSError(
-            f"cannot write into output folder {str(out)!r}: {exc.strerror or exc}"
-        ) from None
-    return out
+    return _io.check_output_folder(out)
 
 
 def write_outputs(rep: Reproduction, out: str | os.PathLike) -> list[Path]:
-    """Write all files of a reproduction into ``out`` (created if needed), atomically.
+    """Write all files of a reproduction into ``out`` as one set, atomically.
+
+    The set is written into a temporary sibling folder and swapped in whole, with a
+    ``manifest.json`` written last (:class:`auvcas._io.atomic_folder`): a killed run leaves
+    the previous set untouched, never a mix.
 
     Raises
     ------
     OSError
         If ``out`` cannot be created or written (the CLI turns it into ``error: ...``).
     """
-    out = prepare_output_dir(out)
     rows = table_rows(rep)
-    figures = write_figures(rep, out)
-    written = [out / f for f in figures]
-    for name, text in (
-        ("table2.csv", table_csv(rows)),
-        ("table2.md", table_markdown(rows)),
-        ("report.md", report_markdown(rep, rows, figures)),
-        ("results.json", _io.dumps(results_dict(rep, rows)) + "\n"),
-    ):
-        written.append(_io.atomic_write_text(out / name, text))
-    rep.files = [p.name for p in written]
-    return written
+    with _io.atomic_folder(out) as tmp:
+        figures = write_figures(rep, tmp)
+        names = list(figures)
+        for name, text in (
+            ("table2.csv", table_csv(rows)),
+            ("table2.md", table_markdown(rows)),
+            ("report.md", report_markdown(rep, rows, figures)),
+            ("results.json", _io.dumps(results_dict(rep, rows)) + "\n"),
+        ):
+            (tmp / name).write_text(text, encoding="utf-8")
+            names.append(name)
+    final = Path(out).absolute()
+    rep.files = [*names, _io.MANIFEST]
+    return [final / n for n in rep.files]

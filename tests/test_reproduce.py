@@ -24,6 +24,7 @@ EXPECTED_FILES = {
     "results.json",
     *(f"{s}_{kind}.png" for s in SCENARIOS for kind in ("hinf", "comparison")),
     "lmi_as_printed.png",
+    "manifest.json",
 }
 
 
@@ -143,3 +144,52 @@ def test_bad_argument_exits_2(tmp_path):
     proc = run_cli("reproduce", "--out", str(tmp_path), "--dt", "-1")
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1 and "--dt" in proc.stderr
+
+
+def test_output_set_is_swapped_in_whole(tmp_path, monkeypatch):
+    """A run that dies while writing leaves the earlier set as it was (issue 11 #11)."""
+    from auvcas import _io
+    from auvcas.reproduce import write_outputs
+
+    out = tmp_path / "out"
+    with _io.atomic_folder(out) as tmp:
+        (tmp / "report.md").write_text("old report")
+    assert _io.verify_manifest(out)
+    before = sorted(p.name for p in out.iterdir())
+
+    class Boom(Exception):
+        pass
+
+    def fail(*a, **k):
+        raise Boom
+
+    monkeypatch.setattr("auvcas.reproduce.table_rows", lambda rep: [])
+    monkeypatch.setattr("auvcas.reproduce.write_figures", fail)
+    with pytest.raises(Boom):
+        write_outputs(object(), out)  # dies before any file of the new set is complete
+    assert sorted(p.name for p in out.iterdir()) == before
+    assert (out / "report.md").read_text() == "old report" and _io.verify_manifest(out)
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out.tmp-")]  # cleaned
+
+
+def test_output_folder_with_foreign_files_is_refused(tmp_path):
+    (tmp_path / "mine.txt").write_text("user data")
+    run = run_cli("reproduce", "--out", str(tmp_path))
+    assert run.returncode == 1 and "did not write" in run.stderr
+    assert len(run.stderr.strip().splitlines()) == 1
+    assert (tmp_path / "mine.txt").read_text() == "user data"  # loses nothing
+
+
+def test_sigterm_mid_set_leaves_no_partial_set(tmp_path):
+    """SIGTERM inside the block: the temporary folder is removed, nothing is swapped in."""
+    code = (
+        "import os, signal, sys; from auvcas import _io\n"
+        "with _io.atomic_folder(sys.argv[1]) as tmp:\n"
+        "    (tmp / 'a.txt').write_text('x')\n"
+        "    os.kill(os.getpid(), signal.SIGTERM)\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code, str(tmp_path / "set")],
+                         capture_output=True, text=True, check=False)  # fmt: skip
+    assert run.returncode != 0
+    assert not (tmp_path / "set").exists()
+    assert list(tmp_path.iterdir()) == []  # no .set.tmp-* left behind
