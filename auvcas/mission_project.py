@@ -27,7 +27,7 @@ from auvcas.errors import CodegenError
 from auvcas.model import model_family
 from auvcas.scenarios import Scenario
 from auvcas.scenarios import scenario as make_scenario
-from auvcas.simulate import DIVERGED_LIMIT, ClosedLoop, build_closed_loop, simulate
+from auvcas.simulate import DIVERGED_LIMIT, ClosedLoop, build_closed_loop, check_steps, simulate
 
 __all__ = [
     "MissionProject",
@@ -192,6 +192,7 @@ def write_mission_project(
     """
     sc = make_scenario("nominal") if scenario is None else scenario
     dt = positive_float("dt", dt)
+    check_steps(dt, sc.duration)
     n = round(sc.duration / dt)
     if n < 1 or abs(n - sc.duration / dt) > 1e-9 * n:
         raise ValueError(f"duration {sc.duration:g} s must be a whole number of steps dt={dt!r}")

@@ -17,10 +17,17 @@ returns one :class:`SimulationResult`.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
+import io
 import math
+import os
+import re
+import sys
+import tempfile
 import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -70,8 +77,10 @@ PLANT_LAYOUT = Layout(
 )
 
 #: Most integration steps (or output samples) one run may take; checked before anything
-#: is allocated (each step keeps ~50 bytes of results).
-MAX_STEPS = 100_000_000
+#: is allocated.  Each step keeps ~80 bytes of results (states, stern angle, theta_D,
+#: speeds), so the limit bounds a run's memory to about 1 GB (a 600-s mission at dt = 0.01
+#: s is 60 000 steps; 10^7 allows dt = 6e-5 s).
+MAX_STEPS = 10_000_000
 
 #: Relative tolerance (in units of dt) used to decide that a time lies on a breakpoint.
 _SNAP = 1e-6
@@ -548,9 +557,10 @@ def _run_cvodes(
         integ = ca.integrator("cl_cvodes", "cvodes", dae, a, np.array(tout), opts)
         par = np.concatenate([[z_seg, Ua, slope, a], cl.pc, cl.pp])
         try:
-            xf = np.asarray(integ(x0=x_cur, p=par)["xf"])
+            with _c_stderr() as said:  # SUNDIALS prints its own line; we say it once
+                xf = np.asarray(integ(x0=x_cur, p=par)["xf"])
         except RuntimeError as exc:
-            raise SimulationError(_cvodes_reason(exc, a, b)) from None
+            raise SimulationError(_cvodes_reason(str(exc) + "\n" + said.text, a, b)) from None
         xf = xf.reshape(cl.n_x, len(tout)).T
         X_out[idx] = xf[: idx.size]
         x_cur = xf[-1]
@@ -562,13 +572,48 @@ def _run_cvodes(
     return X_out, np.asarray(outs[0]).ravel(), np.asarray(outs[1]).ravel(), z_ref, U
 
 
-def _cvodes_reason(exc: RuntimeError, a: float, b: float) -> str:
-    """One line: where CVODES stopped and its flag (e.g. CV_TOO_MUCH_WORK)."""
-    import re
+class _Captured:
+    text = ""
 
-    text = str(exc)
+
+@contextlib.contextmanager
+def _c_stderr() -> Iterator[_Captured]:
+    """Capture what C code (SUNDIALS) writes to file descriptor 2 while the block runs.
+
+    Process-wide for the duration of one CVODES segment: output of other threads to fd 2
+    in that window goes to the capture too (and is re-emitted on success).
+    """
+    box = _Captured()
+    py = io.StringIO()  # CasADi's Python bindings print through sys.stderr
+    try:
+        saved = os.dup(2)
+    except OSError:  # no stderr at all
+        with contextlib.redirect_stderr(py):
+            yield box
+        box.text = py.getvalue()
+        return
+    with tempfile.TemporaryFile() as tmp:
+        if sys.stderr is not None:
+            sys.stderr.flush()
+        os.dup2(tmp.fileno(), 2)
+        ok = False
+        try:
+            with contextlib.redirect_stderr(py):
+                yield box
+            ok = True
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            box.text = tmp.read().decode("utf-8", errors="replace") + py.getvalue()
+            if ok and box.text and sys.stderr is not None:
+                sys.stderr.write(box.text)
+
+
+def _cvodes_reason(text: str, a: float, b: float) -> str:
+    """One line: where CVODES stopped and its flag (e.g. CV_TOO_MUCH_WORK)."""
     flag = re.search(r"(CV_[A-Z_]+)", text)
-    at = re.search(r"t\s*=\s*([-+0-9.eE]+)", text)
+    at = re.search(r"At t\s*=\s*([-+0-9.eE]+)", text)
     where = f"at t = {float(at.group(1)):.6g} s" if at else f"on [{a:g}, {b:g}] s"
     what = flag.group(1) if flag else (text.strip().splitlines() or ["unknown failure"])[-1]
     return f"CVODES failed {where} ({what}); the run probably diverged"

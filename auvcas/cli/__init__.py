@@ -10,6 +10,7 @@ bad arguments or values -> exit 2 with a one-line message; domain failures
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
@@ -57,8 +58,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     prog = f"auvcas {args.command}"
+    if sys.stdout is None or getattr(sys.stdout, "closed", False):
+        print(f"{prog}: error: standard output is closed", file=sys.stderr)
+        return 2
     try:
-        return int(args.func(args) or 0)
+        rc = int(args.func(args) or 0)
+        sys.stdout.flush()
+        return rc
+    except BrokenPipeError:
+        # the reader went away (e.g. `auvcas ... --json | head -c1`): stop quietly, and keep
+        # Python from complaining again when it flushes stdout at exit
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
     except AuvcasError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
@@ -66,7 +78,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)

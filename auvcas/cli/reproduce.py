@@ -59,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``auvcas reproduce``."""
     from pathlib import Path
 
+    from auvcas.names import MISSION_DURATION
     from auvcas.reproduce import (
         ReproduceOptions,
         prepare_output_dir,
@@ -66,7 +67,9 @@ def run(args: argparse.Namespace) -> int:
         table_rows,
         write_outputs,
     )
+    from auvcas.simulate import check_steps
 
+    check_steps(args.dt, MISSION_DURATION)  # before any design or run: a clear exit 2
     out = prepare_output_dir(Path(args.out))
     t0 = time.perf_counter()
 
