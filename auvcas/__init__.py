@@ -8,13 +8,13 @@ simulation through CasADi integrators and generated C.
 
 from __future__ import annotations
 
-from auvcas import explore, lmi
+from auvcas import design, explore, lmi, tradeoff
 from auvcas.certificate import Certificate, hinf_norm
 from auvcas.controllers import HinfController, make_controller
 from auvcas.errors import AuvcasError, CodegenError, SimulationError, SynthesisError
 from auvcas.foftsmc import FOFTSMC
 from auvcas.fractional import OustaloupFilter
-from auvcas.lmi import AnalysisResult, SynthesisResult
+from auvcas.lmi import AnalysisResult, SynthesisResult, Theorem
 from auvcas.metrics import (
     MissionMetrics,
     StepMetrics,
@@ -37,6 +37,9 @@ __all__ = [
     "audit_paper_results",
     "hinf_norm",
     "lmi",
+    "design",
+    "tradeoff",
+    "Theorem",
     "explore",
     "STATE_LABELS",
     "AuvcasError",

@@ -7,12 +7,18 @@ feedthrough ``D_o = (0, W_u, 0)`` that python-control's ``system_norm`` rejects)
 :func:`lmi_margin` evaluates the smallest eigenvalue of a symmetric block in numpy, and
 :class:`Certificate` collects the evidence that accompanies every gain returned by
 :mod:`auvcas.lmi`: LMI margins, closed-loop eigenvalues, ``||K||_2`` and the closed-loop
-norm, plus, for Theorem 4, the norm on sampled uncertainties ``Delta``.
+norm, plus, for Theorem 4, the norm on sampled uncertainties ``Delta``.  A certificate
+names the system it certifies (:class:`ClosedLoopSystem`: ``A_cl, B_w, C_z, D_zw`` in the
+plant's own coordinates x) and reports every gain on both loops, ``A + B K`` and, for a gain
+applied to ``e = T x``, ``A + B K T`` (:class:`LoopCheck`); each must be Hurwitz.  It also
+runs a PBH stabilisability test (:func:`uncontrollable_modes`) and refuses a gain that does
+nothing (``B K = 0``) unless the open loop already meets the bound.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -20,10 +26,14 @@ import numpy as np
 
 __all__ = [
     "Certificate",
+    "ClosedLoopSystem",
+    "LoopCheck",
+    "closed_loop_system",
     "hinf_norm",
     "lmi_margin",
     "sample_deltas",
     "sampled_delta_hinf",
+    "uncontrollable_modes",
 ]
 
 #: Relative tolerance of the certificate test ``closed_loop_hinf <= alpha (1 + HINF_RTOL)``:
@@ -213,21 +223,191 @@ def sampled_delta_hinf(
     return worst
 
 
+def uncontrollable_modes(
+    A: np.ndarray, B: np.ndarray, *, min_real: float = 0.0, rtol: float = 1e-9
+) -> np.ndarray:
+    """Eigenvalues ``lambda`` of A with ``Re lambda >= min_real`` not reachable from B (PBH).
+
+    A mode is unreachable when ``[A - lambda I, B]`` loses rank, judged by its smallest
+    singular value ``<= rtol * max(1, ||[A, B]||_2)``.  ``(A, B)`` is stabilisable iff the
+    result for ``min_real = 0`` is empty; a decay rate ``r`` needs it empty for
+    ``min_real = -r``.  With ``B = 0`` every mode is returned.
+
+    Examples
+    --------
+    >>> uncontrollable_modes(np.diag([1.0, -1.0]), np.array([[0.0], [1.0]])).real.tolist()
+    [1.0]
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    n = A.shape[0]
+    scale = max(1.0, float(np.linalg.norm(np.hstack([A, B]), 2)))
+    out = []
+    for lam in np.linalg.eigvals(A):
+        if lam.real < min_real:
+            continue
+        M = np.hstack([A - lam * np.eye(n), B.astype(complex)])
+        if np.linalg.svd(M, compute_uv=False)[-1] <= rtol * scale:
+            out.append(lam)
+    return np.array(out, dtype=complex)
+
+
+@dataclass(frozen=True)
+class ClosedLoopSystem:
+    """The system a certificate is about: ``x' = A_cl x + B_w w``, ``z = C_z x + D_zw w``.
+
+    In the plant's coordinates ``x = (w, q, theta)``.  For a state-feedback gain applied as
+    ``u = K T x`` with effort weight ``rho``: ``A_cl = A + B K T``, ``B_w = D_i``,
+    ``C_z = [C; rho K T]``, ``D_zw = [D_o; 0]`` (without the effort rows when ``rho = 0``).
+
+    Attributes
+    ----------
+    A_cl : numpy.ndarray, shape (n, n)
+        Closed-loop state matrix [1/s].
+    B_w : numpy.ndarray, shape (n, n_w)
+        Disturbance input matrix.
+    C_z : numpy.ndarray, shape (p_z, n)
+        Performance output matrix.
+    D_zw : numpy.ndarray, shape (p_z, n_w)
+        Disturbance feedthrough.
+    loop : str
+        Its name, ``"A + B K"``, ``"A + B K T"`` or ``"A"`` (open loop, Theorem 2).
+    """
+
+    A_cl: np.ndarray
+    B_w: np.ndarray
+    C_z: np.ndarray
+    D_zw: np.ndarray
+    loop: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict ``{A_cl, B_w, C_z, D_zw, loop}``."""
+        return {
+            "A_cl": self.A_cl,
+            "B_w": self.B_w,
+            "C_z": self.C_z,
+            "D_zw": self.D_zw,
+            "loop": self.loop,
+        }
+
+
+def closed_loop_system(
+    A: Any,
+    B: Any,
+    C: Any,
+    K: Any,
+    Di: Any,
+    Do: Any,
+    *,
+    T: Any = None,
+    effort_weight: float = 0.0,
+) -> ClosedLoopSystem:
+    """The closed loop of ``u = K T x`` (``T = I`` when None) as a :class:`ClosedLoopSystem`.
+
+    Parameters
+    ----------
+    A, B, C : array_like
+        Plant (Eq. 12), shapes (n, n), (n, m), (p, n).
+    K : array_like, shape (m, n)
+        Gain [rad per state unit].
+    Di, Do : array_like
+        Disturbance matrices (Eq. 19), shapes (n, n_w), (p, n_w).
+    T : array_like, shape (n, n), optional
+        Coordinates the gain acts in (``e = T x``); None: ``u = K x``.
+    effort_weight : float
+        rho >= 0 of the performance output ``z = [C x; rho u]`` (0: ``z = C x``, Eq. 20).
+    """
+    A, B, C = (np.asarray(M, dtype=float) for M in (A, B, C))
+    K = np.atleast_2d(np.asarray(K, dtype=float))
+    Di, Do = np.asarray(Di, dtype=float), np.asarray(Do, dtype=float)
+    KT = K if T is None else K @ np.asarray(T, dtype=float)
+    Cz, Dzw = C, Do
+    if effort_weight:
+        Cz = np.vstack([C, effort_weight * KT])
+        Dzw = np.vstack([Do, np.zeros((K.shape[0], Di.shape[1]))])
+    return ClosedLoopSystem(
+        A_cl=A + B @ KT, B_w=Di, C_z=Cz, D_zw=Dzw, loop="A + B K" if T is None else "A + B K T"
+    )
+
+
+@dataclass(frozen=True)
+class LoopCheck:
+    """Eigenvalues and H-infinity norm of one closed loop of a gain.
+
+    Attributes
+    ----------
+    name : str
+        ``"A + B K"`` (the SPEC sign convention ``u = K x``) or ``"A + B K T"`` (the gain
+        applied to ``e = T x``, the loop the guidance controller closes).
+    eigenvalues : numpy.ndarray of complex
+        Eigenvalues of that matrix [1/s].
+    hinf : float
+        ``||C_z (sI - A_cl)^-1 B_w + D_zw||_inf`` of that loop (``inf`` when not Hurwitz).
+    """
+
+    name: str
+    eigenvalues: np.ndarray
+    hinf: float
+
+    @property
+    def max_real_part(self) -> float:
+        """Largest real part of the eigenvalues [1/s]."""
+        return float(np.max(self.eigenvalues.real))
+
+    @property
+    def hurwitz(self) -> bool:
+        """All eigenvalues in the open left half-plane."""
+        return self.max_real_part < 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (eigenvalues as ``[re, im]`` pairs)."""
+        return {
+            "eigenvalues": [[float(e.real), float(e.imag)] for e in self.eigenvalues],
+            "max_real_part": self.max_real_part,
+            "hurwitz": self.hurwitz,
+            "hinf": self.hinf,
+        }
+
+
+def _loop_check(sys_: ClosedLoopSystem) -> LoopCheck:
+    return LoopCheck(
+        name=sys_.loop,
+        eigenvalues=np.linalg.eigvals(sys_.A_cl).astype(complex),
+        hinf=hinf_norm(sys_.A_cl, sys_.B_w, sys_.C_z, sys_.D_zw),
+    )
+
+
+#: JSON key of a loop name.
+LOOP_KEYS = {"A + B K": "A_plus_BK", "A + B K T": "A_plus_BKT", "A": "A"}
+
+
 @dataclass(frozen=True)
 class Certificate:
     """Evidence for an LMI result, recomputed in numpy at the returned variables.
 
     Attributes
     ----------
+    system : ClosedLoopSystem
+        The system the LMI certifies (``||.||_inf <= alpha``), in x-coordinates; its
+        ``loop`` names it (``"A + B K T"`` for a design in guidance-error coordinates,
+        ``"A + B K"`` for the paper's LMI on (A, B), ``"A"`` for the Theorem-2 analysis).
     closed_loop_hinf : float
-        Independent H-infinity norm (:func:`hinf_norm`) of the closed loop from the
-        disturbance to the output, ``||C (sI - A - B K)^-1 D_i + D_o||_inf`` (Eq. 20); for
-        the Theorem-2 analysis the open-loop ``||C (sI - A)^-1 B||_inf`` (Eq. 13).
-        ``inf`` when the loop is unstable.
+        Independent H-infinity norm (:func:`hinf_norm`) of ``system``:
+        ``||C_z (sI - A_cl)^-1 B_w + D_zw||_inf`` (Eq. 20 with the performance output).
+        ``inf`` when ``A_cl`` is not Hurwitz.  Must not exceed alpha.
+    hinf_dynamic : float
+        ``||C_z (sI - A_cl)^-1 B_w||_inf``: the part of the norm the feedback shapes (no
+        feedthrough).
+    feedthrough_norm : float
+        ``||D_zw||_2``: a lower bound of ``closed_loop_hinf`` (its value at w -> inf) that no
+        gain can change.
     stable : bool
-        All ``eigenvalues`` have negative real part.
+        Every loop in ``loops`` (and ``system``) is Hurwitz.
     eigenvalues : numpy.ndarray of complex
-        Closed-loop eigenvalues of ``A + B K`` (open-loop of A for the analysis) [1/s].
+        Eigenvalues of ``system.A_cl`` (the loop named ``system.loop``) [1/s].
+    loops : dict of str to LoopCheck
+        Every loop of the gain: ``"A + B K"`` always, ``"A + B K T"`` when the gain acts in
+        coordinates ``e = T x``; all must be Hurwitz.  Empty for the analysis.
     lmi_margin : float
         Smallest of ``lmi_margins`` (>= 0: every block holds; the problems impose eps > 0).
     lmi_margins : dict of str to float
@@ -235,26 +415,29 @@ class Certificate:
         (semi)definite, e.g. ``"X > 0"`` -> ``min eig X``, ``"Eq. 21 < 0"`` ->
         ``-max eig`` of the Eq. 21 matrix.
     alpha : float
-        The bound the result claims (``closed_loop_hinf`` must not exceed it).
+        The bound the result claims.
     gain_norm : float or None
         ``||K||_2`` (None for the analysis, which has no gain).
     max_gain : float or None
         The requested bound on ``||K||_2`` (None when unconstrained).
     sampled_delta_worst_hinf : float or None
-        Theorem 4 only: worst closed-loop norm over the sampled ``Delta``
-        (:func:`sample_deltas`), which must not exceed alpha.
+        Theorem 4 only: worst norm of ``system`` with ``A_cl + M Delta N`` over the sampled
+        ``Delta`` (:func:`sample_deltas`), which must not exceed alpha.
     sampled_delta_count : int or None
         How many ``Delta`` were sampled.
-    eigenvalues_without_guidance : numpy.ndarray or None
-        For a design in guidance-error coordinates (:mod:`auvcas.lmi`): eigenvalues of the
-        plain ``A + B K`` (SPEC sign convention), which must also be Hurwitz.
+    stabilisable : bool or None
+        PBH test of the design plant (None for the analysis).
     failures : tuple of str
         Human-readable reasons the certificate failed (empty when it passed).
     """
 
+    system: ClosedLoopSystem
     closed_loop_hinf: float
+    hinf_dynamic: float
+    feedthrough_norm: float
     stable: bool
     eigenvalues: np.ndarray
+    loops: dict[str, LoopCheck]
     lmi_margin: float
     lmi_margins: dict[str, float]
     alpha: float
@@ -262,7 +445,7 @@ class Certificate:
     max_gain: float | None = None
     sampled_delta_worst_hinf: float | None = None
     sampled_delta_count: int | None = None
-    eigenvalues_without_guidance: np.ndarray | None = None
+    stabilisable: bool | None = None
     failures: tuple[str, ...] = field(default=())
 
     @property
@@ -270,56 +453,76 @@ class Certificate:
         """True when every check holds (``failures`` is empty)."""
         return not self.failures
 
+    @property
+    def loop(self) -> str:
+        """Name of the certified loop (``system.loop``)."""
+        return self.system.loop
+
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict (SPEC section 10 keys first; eigenvalues as ``[re, im]`` pairs)."""
+        """JSON-ready dict (SPEC section 10 keys first; eigenvalues as ``[re, im]`` pairs).
+
+        ``closed_loop_hinf`` and ``eigenvalues`` are those of ``loop`` (= ``system.loop``);
+        ``loops`` holds both ``A_plus_BK`` and (when applicable) ``A_plus_BKT``.
+        """
         return {
             "closed_loop_hinf": self.closed_loop_hinf,
             "stable": self.stable,
             "eigenvalues": [[float(e.real), float(e.imag)] for e in self.eigenvalues],
             "lmi_margin": self.lmi_margin,
+            "loop": self.loop,
+            "hinf_dynamic": self.hinf_dynamic,
+            "feedthrough_norm": self.feedthrough_norm,
+            "loops": {LOOP_KEYS.get(k, k): v.to_dict() for k, v in self.loops.items()},
             "lmi_margins": dict(self.lmi_margins),
             "alpha": self.alpha,
             "gain_norm": self.gain_norm,
             "max_gain": self.max_gain,
             "sampled_delta_worst_hinf": self.sampled_delta_worst_hinf,
             "sampled_delta_count": self.sampled_delta_count,
-            "eigenvalues_without_guidance": (
-                None
-                if self.eigenvalues_without_guidance is None
-                else [[float(e.real), float(e.imag)] for e in self.eigenvalues_without_guidance]
-            ),
+            "stabilisable": self.stabilisable,
             "passed": self.passed,
             "failures": list(self.failures),
         }
 
 
+#: A gain "does nothing" when ``||B K T||_2 <= ZERO_GAIN_RTOL * max(1, ||A||_2)``.
+ZERO_GAIN_RTOL = 1e-9
+
+
 def build_certificate(
     *,
-    eigenvalues: np.ndarray,
-    closed_loop_hinf: float,
+    system: ClosedLoopSystem,
     lmi_blocks: dict[str, tuple[np.ndarray, float]],
     alpha: float,
+    loops: Sequence[ClosedLoopSystem] = (),
     gain_norm: float | None = None,
     max_gain: float | None = None,
-    sampled_delta_worst_hinf: float | None = None,
-    sampled_delta_count: int | None = None,
-    eigenvalues_without_guidance: np.ndarray | None = None,
+    deltas: tuple[np.ndarray, np.ndarray, list[np.ndarray]] | None = None,
+    plant: tuple[np.ndarray, np.ndarray] | None = None,
+    decay_rate: float = 0.0,
 ) -> Certificate:
-    """Assemble a :class:`Certificate` and decide whether it passes.
+    """Compute the evidence for ``system`` and decide whether it passes.
 
     Parameters
     ----------
-    eigenvalues : numpy.ndarray
-        Closed-loop (or open-loop) eigenvalues.
-    closed_loop_hinf : float
-        Independent norm of the loop.
+    system : ClosedLoopSystem
+        The system whose norm alpha bounds.
     lmi_blocks : dict of str to (matrix, sign)
         Each matrix must satisfy ``sign * matrix >= 0`` (sign +1 for ``> 0`` blocks, -1
         for ``< 0`` blocks); its margin is ``min eig(sign * matrix)``.
-    alpha, gain_norm, max_gain, sampled_delta_worst_hinf, sampled_delta_count
-        As in :class:`Certificate`.
-    eigenvalues_without_guidance : numpy.ndarray, optional
-        As in :class:`Certificate`; must be Hurwitz when given.
+    alpha : float
+        Claimed bound.
+    loops : sequence of ClosedLoopSystem
+        Every loop of the gain (``A + B K``, ``A + B K T``); each must be Hurwitz.
+    gain_norm, max_gain : float, optional
+        ``||K||_2`` and its requested bound.
+    deltas : (M, N, list of Delta), optional
+        Theorem 4: the bound must hold for ``A_cl + M Delta N`` on each sampled Delta.
+    plant : (A, B), optional
+        Design plant for the PBH test (stabilisable at ``decay_rate``) and the zero-gain
+        rule: a gain with ``B K T = 0`` is refused unless the open loop meets the bound.
+    decay_rate : float
+        r >= 0 [1/s] for the PBH test (modes with ``Re >= -r`` must be reachable).
     """
     margins: dict[str, float] = {}
     failures: list[str] = []
@@ -330,37 +533,66 @@ def build_certificate(
         scale = max(1.0, float(np.max(np.abs(L))))
         if margin < -LMI_ATOL * scale:
             failures.append(f"LMI block {name} violated: min eigenvalue {margin:.3e}")
-    eigenvalues = np.asarray(eigenvalues, dtype=complex)
+    eigenvalues = np.linalg.eigvals(system.A_cl).astype(complex)
+    cl = hinf_norm(system.A_cl, system.B_w, system.C_z, system.D_zw)
+    dyn = hinf_norm(system.A_cl, system.B_w, system.C_z)
+    d_norm = float(np.linalg.norm(system.D_zw, 2)) if system.D_zw.size else 0.0
     stable = bool(np.all(eigenvalues.real < 0.0))
     if not stable:
-        failures.append(f"not Hurwitz: max real part {float(np.max(eigenvalues.real)):.6g}")
-    if eigenvalues_without_guidance is not None:
-        eigenvalues_without_guidance = np.asarray(eigenvalues_without_guidance, dtype=complex)
-        worst_re = float(np.max(eigenvalues_without_guidance.real))
-        if not worst_re < 0.0:
-            failures.append(f"A + B K (without guidance coupling) not Hurwitz: {worst_re:.6g}")
+        failures.append(
+            f"{system.loop} not Hurwitz: max real part {float(np.max(eigenvalues.real)):.6g}"
+        )
+    checks: dict[str, LoopCheck] = {}
+    for lp in loops:
+        chk = _loop_check(lp)
+        checks[lp.loop] = chk
+        if not chk.hurwitz and lp.loop != system.loop:
+            stable = False
+            failures.append(f"{lp.loop} not Hurwitz: max real part {chk.max_real_part:.6g}")
     bound = alpha * (1.0 + HINF_RTOL)
-    if not closed_loop_hinf <= bound:
-        failures.append(f"H-inf norm {closed_loop_hinf:.9g} exceeds alpha = {alpha:.9g}")
+    if not cl <= bound:
+        failures.append(f"H-inf norm {cl:.9g} of {system.loop} exceeds alpha = {alpha:.9g}")
     if gain_norm is not None and max_gain is not None and gain_norm > max_gain * (1 + GAIN_RTOL):
         failures.append(f"||K||_2 = {gain_norm:.6g} exceeds max_gain = {max_gain:.6g}")
-    if sampled_delta_worst_hinf is not None and not sampled_delta_worst_hinf <= bound:
-        failures.append(
-            f"sampled-Delta H-inf norm {sampled_delta_worst_hinf:.9g} exceeds alpha = {alpha:.9g}"
-        )
+    worst, count = None, None
+    if deltas is not None:
+        M, N, ds = deltas
+        worst = sampled_delta_hinf(system.A_cl, M, N, system.B_w, system.C_z, system.D_zw, ds)
+        count = len(ds)
+        if not worst <= bound:
+            failures.append(f"sampled-Delta H-inf norm {worst:.9g} exceeds alpha = {alpha:.9g}")
+    stabilisable = None
+    if plant is not None:
+        A, B = plant
+        bad = uncontrollable_modes(A, B, min_real=-decay_rate)
+        stabilisable = bad.size == 0
+        if not stabilisable:
+            failures.append(
+                f"(A, B) not stabilisable (PBH): modes {np.round(bad, 6).tolist()} unreachable"
+            )
+        scale = max(1.0, float(np.linalg.norm(A, 2)))
+        if float(np.linalg.norm(system.A_cl - A, 2)) <= ZERO_GAIN_RTOL * scale:
+            ol = hinf_norm(A, system.B_w, system.C_z, system.D_zw)
+            if not ol <= bound:
+                failures.append(
+                    f"the gain does nothing (B K = 0) and the open loop misses the bound "
+                    f"(H-inf {ol:.6g} > alpha = {alpha:.6g})"
+                )
     return Certificate(
-        closed_loop_hinf=float(closed_loop_hinf),
+        system=system,
+        closed_loop_hinf=float(cl),
+        hinf_dynamic=float(dyn),
+        feedthrough_norm=d_norm,
         stable=stable,
         eigenvalues=eigenvalues,
+        loops=checks,
         lmi_margin=min(margins.values()) if margins else math.nan,
         lmi_margins=margins,
         alpha=float(alpha),
         gain_norm=None if gain_norm is None else float(gain_norm),
         max_gain=None if max_gain is None else float(max_gain),
-        sampled_delta_worst_hinf=(
-            None if sampled_delta_worst_hinf is None else float(sampled_delta_worst_hinf)
-        ),
-        sampled_delta_count=sampled_delta_count,
-        eigenvalues_without_guidance=eigenvalues_without_guidance,
+        sampled_delta_worst_hinf=None if worst is None else float(worst),
+        sampled_delta_count=count,
+        stabilisable=stabilisable,
         failures=tuple(failures),
     )

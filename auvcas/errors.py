@@ -15,7 +15,34 @@ class AuvcasError(RuntimeError):
 
 
 class SynthesisError(AuvcasError):
-    """An LMI problem did not end with status ``optimal`` or its certificate failed."""
+    """An LMI problem did not end with status ``optimal`` or its certificate failed.
+
+    Parameters
+    ----------
+    message : str
+        One line for the user (names the theorem and the status).
+    status : str
+        Machine-readable reason: a cvxpy/solver status (``"infeasible"``,
+        ``"infeasible_inaccurate"``, ``"unbounded"``, ...), ``"solver_error"`` (the solver
+        stopped without a status), ``"certificate_failed"`` (the numpy re-check rejected the
+        solver's point), ``"unstabilisable"`` (an unstable / too slow mode is not reachable
+        from B, PBH test) or ``"running_loop_unstable"`` (the loop the gain closes,
+        ``A + B K T``, is not Hurwitz).  Read this field; do not parse the message.
+    theorem : str or None
+        The theorem whose LMI failed (an :class:`auvcas.lmi.Theorem`, a ``str``), or None.
+    """
+
+    def __init__(self, message: str, *, status: str = "error", theorem: str | None = None):
+        super().__init__(message)
+        self.status = str(status)
+        self.theorem = theorem
+
+    def __reduce__(self):  # picklable across processes despite the keyword-only fields
+        return (_synthesis_error, (str(self), self.status, self.theorem))
+
+
+def _synthesis_error(message: str, status: str, theorem: str | None) -> SynthesisError:
+    return SynthesisError(message, status=status, theorem=theorem)
 
 
 class SimulationError(AuvcasError):

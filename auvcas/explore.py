@@ -3,7 +3,7 @@
 The notebooks in ``notebooks/`` and the scripts in ``scripts/`` hold no logic of their own;
 everything they compute is here.  :func:`surge_sweep` linearises the plant (Eq. 12) at a
 list of surge speeds and designs the scenario's H-infinity gain at each (Theorems 3-4 via
-:func:`auvcas.lmi.design`), returning failed designs as data (a row with ``status`` and
+:func:`auvcas.design.design`), returning failed designs as data (a row with ``status`` and
 ``error``) instead of raising, so that what breaks as ``U -> 0`` (``B`` scales with ``U^2``:
 the stern plane loses authority and the default gain bound cannot meet the decay rate) is
 shown rather than hidden.  :meth:`SpeedDesign.closed_loop` gives the loop the controller
@@ -19,7 +19,6 @@ final state with the Python RK4 backend.  Plot functions return figures and neve
 
 from __future__ import annotations
 
-import re
 import shutil
 import statistics
 import subprocess
@@ -54,8 +53,6 @@ __all__ = [
     "save_figure",
     "surge_sweep",
 ]
-
-_STATUS = re.compile(r"status '([^']+)'")
 
 
 # --------------------------------------------------------------------------- surge sweep
@@ -126,10 +123,8 @@ class SpeedDesign:
 
     def transform(self) -> np.ndarray:
         """``T`` with ``e = T x`` of the design's coordinates (identity without guidance)."""
-        from auvcas.lmi import guidance_transform
-
-        U = None if self.result is None else self.result.extras.get("guidance_surge")
-        return np.eye(3) if U is None else guidance_transform(3, U)
+        T = None if self.result is None else self.result.T
+        return np.eye(3) if T is None else np.asarray(T, dtype=float)
 
     def closed_loop_matrix(self) -> np.ndarray:
         """State matrix of the loop in x = (w, q, theta): ``A + B K T`` [1/s].
@@ -144,22 +139,31 @@ class SpeedDesign:
         return self.plant.A + self.plant.B @ self.K.reshape(1, 3) @ self.transform()
 
     def closed_loop(self) -> Any:
-        """The closed loop ``omega -> theta`` as a ``control.StateSpace`` (x coordinates).
+        """The certified system ``omega -> z`` as a ``control.StateSpace`` (x coordinates).
 
-        ``(A + B K T, D_i, C, D_o)``; its H-infinity norm is the one alpha bounds (the
-        design's coordinates ``e = T x`` are a similarity transform, which leaves the
-        transfer function unchanged).
+        ``certificate.system``: ``(A_cl, B_w, C_z, D_zw)`` with ``A_cl = A + B K T``,
+        ``C_z = [C; rho K T]`` (outputs theta and rho delta; theta alone when rho = 0); its
+        H-infinity norm is the one alpha bounds.
+
+        Raises
+        ------
+        ValueError
+            If the design failed (there is no gain).
         """
         import control
 
-        nw = self.Di.shape[1]
+        if self.result is None:
+            raise ValueError(f"no gain at U = {self.surge:g} m/s (status {self.status!r})")
+        sys_ = self.result.certificate.system
+        nw = sys_.B_w.shape[1]
+        outputs = ["theta"] + (["rho delta"] if sys_.C_z.shape[0] > 1 else [])
         return control.ss(
-            self.closed_loop_matrix(),
-            self.Di,
-            self.plant.C,
-            self.Do,
+            sys_.A_cl,
+            sys_.B_w,
+            sys_.C_z,
+            sys_.D_zw,
             inputs=[f"omega{i + 1}" for i in range(nw)],
-            outputs=["theta"],
+            outputs=outputs,
             states=["w", "q", "theta"],
         )
 
@@ -177,6 +181,7 @@ class SpeedDesign:
             "beta": self.beta,
             "certified_hinf": self.certified_hinf,
             "gain_norm": self.gain_norm,
+            "effort_weight": None if self.result is None else self.result.effort_weight,
             "guidance_surge": None
             if self.result is None
             else self.result.extras.get("guidance_surge"),
@@ -316,14 +321,6 @@ class SurgeSweep:
         }
 
 
-def _status_of(exc: SynthesisError) -> str:
-    text = str(exc)
-    if "certificate failed" in text:
-        return "certificate_failed"
-    match = _STATUS.search(text)
-    return match.group(1) if match else "error"
-
-
 def _design_data(scenario: str, plant: LinearPlant) -> tuple[np.ndarray, np.ndarray]:
     from auvcas.disturbance import DisturbanceModel
 
@@ -344,10 +341,10 @@ def surge_sweep(
 ) -> SurgeSweep:
     """Linearise (Eq. 12) and design the scenario's gain (Theorems 3-4) at each surge speed.
 
-    Each design is :func:`auvcas.lmi.design` (guidance-error coordinates, scenario defaults
+    Each design is :func:`auvcas.design.design` (guidance-error coordinates, scenario defaults
     ``max_gain = 20``, ``decay_rate = 0.1`` 1/s unless overridden) on the Jacobian at the
     origin.  A design that raises :class:`~auvcas.errors.SynthesisError` becomes a row
-    with ``status`` (the solver status the error names) and ``error`` (its message).
+    with ``status`` (the error's ``.status`` field) and ``error`` (its message).
 
     Parameters
     ----------
@@ -358,7 +355,7 @@ def surge_sweep(
     vehicle : Vehicle, optional
         Default :func:`auvcas.paper_vehicle`.
     max_gain, decay_rate : float, optional
-        Override the scenario defaults of :func:`auvcas.lmi.design`.
+        Override the scenario defaults of :func:`auvcas.design.design`.
     method : {"jacobian", "paper"}
         Linearisation method.
 
@@ -379,14 +376,14 @@ def surge_sweep(
     >>> [r.status for r in sweep.rows]
     ['infeasible', 'optimal']
     """
-    from auvcas import lmi
+    from auvcas import design as policy
 
     if isinstance(surges, str | bytes) or len(surges) == 0:
         raise ValueError(f"surges must be a non-empty sequence of speeds, got {surges!r}")
     speeds = [positive_float("surge", U) for U in surges]
-    if scenario not in lmi.SCENARIOS:
-        raise ValueError(f"scenario must be one of {list(lmi.SCENARIOS)}, got {scenario!r}")
-    defaults = lmi.SCENARIO_DEFAULTS[scenario]
+    if scenario not in policy.SCENARIOS:
+        raise ValueError(f"scenario must be one of {list(policy.SCENARIOS)}, got {scenario!r}")
+    defaults = policy.SCENARIO_DEFAULTS[scenario]
     mg = defaults["max_gain"] if max_gain is None else positive_float("max_gain", max_gain)
     dr = defaults["decay_rate"] if decay_rate is None else finite_float("decay_rate", decay_rate)
     model = DivingPlaneModel(paper_vehicle() if vehicle is None else vehicle)
@@ -395,10 +392,10 @@ def surge_sweep(
         plant = model.linearize(surge=U, method=method)
         Di, Do = _design_data(scenario, plant)
         try:
-            res = lmi.design(scenario, plant, max_gain=mg, decay_rate=dr)
+            res = policy.design(scenario, plant, max_gain=mg, decay_rate=dr)
             status, error = res.status, None
         except SynthesisError as exc:
-            res, status, error = None, _status_of(exc), str(exc)
+            res, status, error = None, exc.status, str(exc)
         rows.append(
             SpeedDesign(
                 surge=U,

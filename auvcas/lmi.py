@@ -1,45 +1,64 @@
 """The paper's LMI results (Theorems 2-4) as cvxpy problems with certificates (SPEC sections 4-5).
 
-``analyze_nominal`` is the bounded-real analysis of Theorem 2 (Eq. 18); the syntheses
-``synthesize_nominal``, ``synthesize_perturbed`` (Theorem 3, Eq. 21) and
-``synthesize_uncertain`` (Theorem 4, Eq. 24, last block ``-beta I``) return a state-feedback
-gain ``K = W X^-1`` for ``u = K x`` (``A + B K`` Hurwitz).  Each problem is built once per
-shape and option set with cvxpy ``Parameter`` s for the plant data (DPP), so re-solving at
-another surge speed only re-fills the parameters.  Strict inequalities carry an explicit
-margin ``eps``, blocks are symmetrised, only solver status ``optimal`` is accepted, and every
-returned result carries a :class:`~auvcas.certificate.Certificate` recomputed in numpy
-(LMI margins, closed-loop eigenvalues, ``||K||_2``, the closed-loop H-infinity norm by an
-independent Hamiltonian method; for Theorem 4 also on sampled uncertainties).  A result is
-never returned when its certificate fails: :class:`~auvcas.errors.SynthesisError` is raised.
+:func:`analyze_nominal` is the bounded-real analysis of Theorem 2 (Eq. 18); the syntheses
+:func:`synthesize_nominal`, :func:`synthesize_perturbed` (Theorem 3, Eq. 21) and
+:func:`synthesize_uncertain` (Theorem 4, Eq. 24, last block ``-beta I``) return a
+state-feedback gain ``K = W X^-1``.  This module holds the theorems only: which disturbance
+a scenario uses, the default gain bound and effort weight, and the guidance coordinates are
+policy, in :mod:`auvcas.design`.
 
-Scenario defaults (:func:`design`, :data:`SCENARIO_DEFAULTS`).  Minimising alpha without a
-bound on the gain drives ``||K||`` to ~1e6 (the infimum sits at ``alpha -> ||D_o||``), so the
-syntheses accept ``max_gain``, an LMI constraint that guarantees ``||K||_2 <= max_gain``:
-with a scalar ``lam > 0``, ``X >= lam I`` and ``[[max_gain^2 lam I, W], [W^T, X]] >= 0`` give
-``K K^T = W X^-2 W^T <= W X^-1 W^T / lam <= max_gain^2 I``.  The scenario defaults use
-``max_gain = 20`` for all three scenarios (the paper's printed gains have ``||K||_2`` of 11.2
-(case 1, whose loop is unstable), 28.2 (case 2) and 17.0 (case 3)), with ``decay_rate = 0.1``
-1/s (closed-loop poles left of -0.1; inactive at U = 2, where the poles already lie left of
--1.5, but a guard at other speeds).  The minimisation of alpha then puts ``||K||_2`` just below
-the bound (~19-19.8), a realistic size, and the pitch loop is fast compared with the guidance.
+The LMI blocks are written once, in :mod:`auvcas.lmi_blocks`; the cvxpy problem and the
+numpy re-check of the certificate both call them.  Each problem is built once per shape and
+option set with cvxpy ``Parameter`` s for the plant data (DPP), so re-solving at another
+surge speed only re-fills the parameters; the built problems live in a per-thread cache
+keyed on (shape, options) values, so concurrent designs from several threads never share a
+problem (:func:`clear_caches` empties every thread's cache).  Strict inequalities carry an
+explicit margin ``eps``, blocks are symmetrised, only solver status ``optimal`` is accepted,
+and every returned result carries a :class:`~auvcas.certificate.Certificate` recomputed in
+numpy (LMI margins, eigenvalues of both loops, ``||K||_2``, the H-infinity norm of the
+certified system by an independent Hamiltonian method, PBH stabilisability; for Theorem 4
+also on sampled uncertainties).  A result is never returned when its certificate fails.
 
-Guidance-error coordinates (``guidance_surge``, on in :func:`design`).  The controller
-(Eqs. 9-10) feeds back ``e = (w, q, theta - theta_D)`` and ``theta_D`` contains
-``atan(w / U)`` (Theorem 1), so the linear loop it actually closes is ``A + B K T`` with
-``T = [[1, 0, 0], [0, 1, 0], [-1/U, 0, 1]]``, not ``A + B K``.  Gains designed on (A, B) alone
-put most weight on pitch (the LMI's output) and little on q, and ``A + B K T`` is then
-unstable for every realistic size (measured at U = 2: max real part +0.3 to +1.1 for
-``||K||_2`` of 12 to 30; the nonlinear mission does not settle).  With ``guidance_surge = U``
-the same LMIs are solved for the plant written in the coordinates ``e = T x``
-(``T A T^-1, T B, C T^-1, T D_i, T M, N T^-1``), so the certificate is about the loop the
-controller really closes; the plain ``A + B K`` (SPEC sign convention) is checked to be
-Hurwitz as well.  At U = 2 the defaults give ``K ~ (9.1, 2.9, 16.6)``, ``||K||_2 ~ 19``,
-and, in the nonlinear missions of all three scenarios (``auvcas.simulate``, rk4), 2 %
-settling in 48-60 s per depth step with overshoot <= 0.25 %.
+Failures are typed: :class:`~auvcas.errors.SynthesisError` carries ``status`` (e.g.
+``"infeasible"``, ``"solver_error"``, ``"uncontrollable"``, ``"certificate_failed"``,
+``"running_loop_unstable"``) and ``theorem`` (a :class:`Theorem`).
+
+Coordinates (``T``).  A gain may act on ``e = T x`` instead of x (the guidance error of
+:mod:`auvcas.design`); the loop it closes is then ``A + B K T``.  With ``T`` given the LMIs
+are solved for the plant in e-coordinates (``T A T^-1, T B, C T^-1, T D_i, T M, N T^-1``),
+so the certified system *is* that loop; with ``transform_plant=False`` they are solved for
+(A, B) as given (the paper's LMI) and ``A + B K T`` must still be Hurwitz.  The certificate
+reports both loops, ``A + B K`` and ``A + B K T``, and requires both to be Hurwitz.
+
+Effort channel (``effort_weight`` rho).  The performance output ``z = [C x; rho u]``
+(``C_z = [C; 0]``, ``D_zu = [0; rho I]``, ``D_zw = [D_o; 0]``) enters Eq. 21/24 through
+``C_z X + D_zu W`` in place of ``C X``, the standard state-feedback H-infinity form, which
+keeps it an LMI.  ``effort_weight = 0`` (the default here) is the paper's Eq. 21 / 24.
+
+Gain bound (``max_gain``).  Minimising alpha without a bound on the gain drives ``||K||``
+to ~1e6 with the paper's output (the infimum sits at ``alpha -> ||D_o||``), so the
+syntheses accept ``max_gain``: with a scalar ``lam > 0``, ``X >= lam I`` and
+``[[max_gain^2 lam I, W], [W^T, X]] >= 0`` give ``||K||_2 <= max_gain``.
+
+Centring (``alpha_slack``).  The minimum of alpha is degenerate: near it, alpha improves
+only in the 3rd-4th digit while ``||K||`` grows without bound (measured at U = 2 m/s for
+Theorem 4 with the effort channel: alpha 0.03364 at ``max_gain = 20``, 0.03347 unbounded,
+``||K||_2`` 13 -> 418), so the minimiser rides the gain bound whatever its value.  With
+``alpha_slack`` the synthesis first minimises alpha (``alpha_min``) and then returns the
+point an interior-point feasibility solve finds at ``alpha = (1 + slack) alpha_min`` (the
+paper's YALMIP way, at a level we chose), which sits inside the gain bound.
+
+Scaling.  ``B`` is proportional to U^2 (Eq. 12), so at U <= 0.1 m/s its entries are ~1e-3
+and the interior-point solver stalls (``solver_error``).  The problem is solved for the
+input scaled to ``||B||_2 = 1`` (``B / s``, ``W s``, the gain bound ``max_gain s``, the
+effort weight ``rho / s``), which is the same LMI set; the certificate is evaluated in the
+original units.
 """
 
 from __future__ import annotations
 
+import enum
+import threading
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -47,13 +66,15 @@ from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
+from auvcas import lmi_blocks
 from auvcas._validate import finite_float, positive_float
 from auvcas.certificate import (
     Certificate,
+    ClosedLoopSystem,
     build_certificate,
-    hinf_norm,
+    closed_loop_system,
     sample_deltas,
-    sampled_delta_hinf,
+    uncontrollable_modes,
 )
 from auvcas.errors import SynthesisError
 
@@ -61,15 +82,14 @@ if TYPE_CHECKING:  # cvxpy is imported on first use: it costs ~1.4 s at import t
     import cvxpy as cp
 
 __all__ = [
-    "SCENARIOS",
-    "SCENARIO_DEFAULTS",
+    "DEFAULT_EPS",
     "AnalysisResult",
     "Objective",
     "Solver",
     "SynthesisResult",
+    "Theorem",
     "analyze_nominal",
-    "design",
-    "guidance_transform",
+    "clear_caches",
     "synthesize_nominal",
     "synthesize_perturbed",
     "synthesize_uncertain",
@@ -78,15 +98,30 @@ __all__ = [
 Solver = Literal["CLARABEL", "SCS"]
 Objective = Literal["min_alpha", "feasibility"]
 
-#: Scenario names accepted by :func:`design`.
-SCENARIOS: tuple[str, ...] = ("nominal", "perturbed", "uncertain")
 
-#: Defaults :func:`design` applies per scenario (see the module docstring for the reasons).
-SCENARIO_DEFAULTS: dict[str, dict[str, float]] = {
-    "nominal": {"max_gain": 20.0, "decay_rate": 0.1},
-    "perturbed": {"max_gain": 20.0, "decay_rate": 0.1},
-    "uncertain": {"max_gain": 20.0, "decay_rate": 0.1},
-}
+class Theorem(enum.StrEnum):
+    """Which LMI of the paper a result solves (the value is the human-readable name)."""
+
+    #: Bounded-real analysis, Eq. 18 (no gain).
+    ANALYSIS = "Theorem 2, Eq. 18"
+    #: Eq. 21 with ``D_i = B``, ``D_o = 0`` (the nominal gain; SPEC section 4).
+    NOMINAL = "Theorem 3, Eq. 21 with D_i = B, D_o = 0"
+    #: Eq. 21 with the disturbance matrices.
+    PERTURBED = "Theorem 3, Eq. 21"
+    #: Eq. 24, last block ``-beta I``.
+    UNCERTAIN = "Theorem 4, Eq. 24"
+
+    @property
+    def equation(self) -> str:
+        """``"Eq. 18"``, ``"Eq. 21"`` or ``"Eq. 24"``."""
+        return self.value.split(", ")[1][:6]
+
+
+# Old names (kept: they are plain strings equal to the enum members).
+THEOREM_2 = Theorem.ANALYSIS
+THEOREM_3 = Theorem.PERTURBED
+THEOREM_3_NOMINAL = Theorem.NOMINAL
+THEOREM_4 = Theorem.UNCERTAIN
 
 #: Solver settings: Clarabel's defaults (feasibility/gap tolerances ~1e-8); SCS, a
 #: first-order method, is asked for tighter residuals than its 1e-4 default.  SCS is a
@@ -99,11 +134,6 @@ SOLVER_OPTIONS: dict[str, dict[str, float]] = {
 
 #: Default margin for strict inequalities: ``X >= eps I``, ``LMI <= -eps I``, ``alpha >= eps``.
 DEFAULT_EPS = 1e-7
-
-THEOREM_2 = "Theorem 2, Eq. 18"
-THEOREM_3 = "Theorem 3, Eq. 21"
-THEOREM_3_NOMINAL = "Theorem 3, Eq. 21 with D_i = B, D_o = 0"
-THEOREM_4 = "Theorem 4, Eq. 24"
 
 
 # --------------------------------------------------------------------------- results
@@ -125,9 +155,9 @@ class AnalysisResult:
         Wall-clock seconds of ``problem.solve`` (includes cvxpy's compilation on the first
         solve of a shape).
     certificate : Certificate
-        Evidence recomputed in numpy; ``closed_loop_hinf`` is the open-loop norm here.
-    theorem : str
-        ``"Theorem 2, Eq. 18"``.
+        Evidence recomputed in numpy; its system is the open loop ``(A, B, C, 0)``.
+    theorem : Theorem
+        ``Theorem.ANALYSIS`` (``"Theorem 2, Eq. 18"``).
     solver : str
         Solver used.
     """
@@ -137,18 +167,19 @@ class AnalysisResult:
     status: str
     solve_time: float
     certificate: Certificate
-    theorem: str = THEOREM_2
+    theorem: Theorem = Theorem.ANALYSIS
     solver: str = "CLARABEL"
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict: ``P, alpha, beta (None), certificate, status, theorem, ...``."""
+        """JSON-ready dict: ``P, alpha, beta (None), certificate, system, status, ...``."""
         return {
             "P": self.P,
             "alpha": self.alpha,
             "beta": None,
             "certificate": self.certificate.to_dict(),
+            "system": self.certificate.system.to_dict(),
             "status": self.status,
-            "theorem": self.theorem,
+            "theorem": str(self.theorem),
             "solver": self.solver,
             "solve_time": self.solve_time,
         }
@@ -161,17 +192,19 @@ class SynthesisResult:
     Attributes
     ----------
     K : numpy.ndarray, shape (m, n) (``(1, 3)`` for the diving plane)
-        Gain of ``u = K x`` [rad per state unit]; ``A + B K`` is Hurwitz.
+        Gain of ``u = K e`` with ``e = T x`` (``u = K x`` when ``T`` is None)
+        [rad per state unit].  ``A + B K`` and ``A + B K T`` are Hurwitz.
     X : numpy.ndarray, shape (n, n)
-        ``X = P^-1 > 0``.
+        ``X = P^-1 > 0`` in the coordinates the LMI was solved in.
     W : numpy.ndarray, shape (m, n)
         ``W = K X``.
     alpha : float
-        Certified bound on the closed-loop ``||G_yw||_inf`` (Eq. 20 / 22).
+        Certified bound on ``||C_z (sI - A_cl)^-1 B_w + D_zw||_inf`` of
+        ``certificate.system`` (Eq. 20 / 22 with the performance output).
     beta : float or None
         Theorem 4's Young-inequality scalar (None for Theorem 3).
-    theorem : str
-        E.g. ``"Theorem 3, Eq. 21"``.
+    theorem : Theorem
+        Which LMI was solved.
     status : str
         Solver status (always ``"optimal"`` for a returned result).
     solve_time : float
@@ -185,9 +218,22 @@ class SynthesisResult:
     solver : str
         Solver used.
     objective : str
-        ``"min_alpha"`` or ``"feasibility"`` (alpha fixed by the caller).
+        ``"min_alpha"`` or ``"feasibility"`` (alpha fixed by the caller, no objective).
     eps : float
         Margin of the strict inequalities.
+    effort_weight : float
+        rho of the performance output ``z = [C x; rho u]`` (0: the paper's ``z = C x``).
+    T : numpy.ndarray or None
+        Coordinates of the gain (``e = T x``), None for ``u = K x``.
+    transform_plant : bool
+        Whether the LMI was solved in e-coordinates (True) or on (A, B) as given.
+    alpha_min : float or None
+        With ``alpha_slack``: the minimum of alpha found first (``alpha`` is then
+        ``(1 + alpha_slack) alpha_min``).
+    alpha_slack : float or None
+        The centring slack used (None: alpha is the minimum itself).
+    extras : dict
+        Additional JSON fields set by the caller (e.g. :mod:`auvcas.design`).
     """
 
     K: np.ndarray
@@ -195,7 +241,7 @@ class SynthesisResult:
     W: np.ndarray
     alpha: float
     beta: float | None
-    theorem: str
+    theorem: Theorem
     status: str
     solve_time: float
     max_gain: float | None
@@ -204,25 +250,51 @@ class SynthesisResult:
     solver: str = "CLARABEL"
     objective: str = "min_alpha"
     eps: float = DEFAULT_EPS
+    effort_weight: float = 0.0
+    T: np.ndarray | None = None
+    transform_plant: bool = True
+    alpha_min: float | None = None
+    alpha_slack: float | None = None
     extras: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def system(self) -> ClosedLoopSystem:
+        """The certified system (``certificate.system``)."""
+        return self.certificate.system
+
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict of the ``design`` command: ``K, alpha, beta, certificate`` + extras."""
+        """JSON-ready dict of the ``design`` command.
+
+        ``K, alpha, beta, certificate`` (SPEC section 10), ``system`` (``A_cl, B_w, C_z,
+        D_zw`` and the ``loop`` they describe), the split of alpha into ``hinf_dynamic``
+        and ``feedthrough_norm``, both loops (``loops.A_plus_BK``, ``loops.A_plus_BKT``),
+        the options, and ``extras``.
+        """
+        cert = self.certificate
         return {
             "K": self.K,
             "alpha": self.alpha,
             "beta": self.beta,
-            "certificate": self.certificate.to_dict(),
+            "certificate": cert.to_dict(),
+            "system": cert.system.to_dict(),
+            "hinf_dynamic": cert.hinf_dynamic,
+            "feedthrough_norm": cert.feedthrough_norm,
+            "loops": cert.to_dict()["loops"],
             "X": self.X,
             "W": self.W,
-            "theorem": self.theorem,
+            "theorem": str(self.theorem),
             "status": self.status,
             "solver": self.solver,
             "objective": self.objective,
             "solve_time": self.solve_time,
             "max_gain": self.max_gain,
             "decay_rate": self.decay_rate,
+            "effort_weight": self.effort_weight,
             "eps": self.eps,
+            "T": self.T,
+            "transform_plant": self.transform_plant,
+            "alpha_min": self.alpha_min,
+            "alpha_slack": self.alpha_slack,
             **self.extras,
         }
 
@@ -259,6 +331,18 @@ def _plant(plant: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return A, B, C
 
 
+@dataclass(frozen=True)
+class _Options:
+    max_gain: float | None
+    decay_rate: float | None
+    eps: float
+    solver: str
+    objective: str
+    alpha: float | None
+    effort_weight: float
+    alpha_slack: float | None = None
+
+
 def _options(
     max_gain: float | None,
     decay_rate: float | None,
@@ -266,7 +350,9 @@ def _options(
     solver: str,
     objective: str,
     alpha: float | None,
-) -> tuple[float | None, float | None, float, str, str, float | None]:
+    effort_weight: float = 0.0,
+    alpha_slack: float | None = None,
+) -> _Options:
     mg = None if max_gain is None else positive_float("max_gain", max_gain)
     dr = None if decay_rate is None else finite_float("decay_rate", decay_rate)
     if dr is not None and dr < 0:
@@ -284,10 +370,27 @@ def _options(
         a = positive_float("alpha", alpha)
     elif alpha is not None:
         raise ValueError("alpha is only used with objective='feasibility'")
-    return mg, dr, e, s, objective, a
+    rho = finite_float("effort_weight", effort_weight)
+    if rho < 0:
+        raise ValueError(f"effort_weight must be >= 0, got {effort_weight!r}")
+    sl = None
+    if alpha_slack is not None:
+        sl = positive_float("alpha_slack", alpha_slack)
+        if objective != "min_alpha":
+            raise ValueError("alpha_slack is only used with objective='min_alpha'")
+    return _Options(mg, dr, e, s, objective, a, rho, sl)
 
 
-# ------------------------------------------------------------------ problem builders
+def _transform(T: Any, n: int) -> np.ndarray | None:
+    if T is None:
+        return None
+    T = _matrix("T", T, (n, n))
+    if np.linalg.cond(T) > 1e12:
+        raise ValueError(f"T must be invertible, got condition number {np.linalg.cond(T):.3g}")
+    return T
+
+
+# ------------------------------------------------------------------ problem cache
 
 
 @dataclass
@@ -300,11 +403,44 @@ class _Built:
     solves: int = 0
 
 
-_CACHE: dict[tuple, _Built] = {}
+_LOCAL = threading.local()
+_REGISTRY: list[dict[tuple, _Built]] = []
+_REGISTRY_LOCK = threading.Lock()
+
+
+def _cache() -> dict[tuple, _Built]:
+    """This thread's problem cache (a cvxpy problem holds its solution: never share it)."""
+    cache = getattr(_LOCAL, "cache", None)
+    if cache is None:
+        cache = _LOCAL.cache = {}
+        with _REGISTRY_LOCK:
+            _REGISTRY.append(cache)
+    return cache
+
+
+def clear_caches() -> None:
+    """Forget every built cvxpy problem, in every thread (the next solve rebuilds them)."""
+    with _REGISTRY_LOCK:
+        for cache in _REGISTRY:
+            cache.clear()
+
+
+def _get(key: tuple, builder, *args) -> _Built:
+    cache = _cache()
+    built = cache.get(key)
+    if built is None:
+        built = builder(*args)
+        if not built.problem.is_dpp():  # pragma: no cover - a construction bug
+            raise AssertionError(f"LMI problem {key} is not DPP")
+        cache[key] = built
+    return built
 
 
 def _sym(L: cp.Expression) -> cp.Expression:
     return 0.5 * (L + L.T)
+
+
+# ------------------------------------------------------------------ problem builders
 
 
 def _build_analysis(n: int, m: int, p: int) -> _Built:
@@ -316,33 +452,32 @@ def _build_analysis(n: int, m: int, p: int) -> _Built:
     eps = cp.Parameter(nonneg=True, name="eps")
     P = cp.Variable((n, n), symmetric=True, name="P")
     alpha = cp.Variable(name="alpha")
-    L = cp.bmat(
-        [
-            [A.T @ P + P @ A, P @ B, C.T],
-            [B.T @ P, -alpha * np.eye(m), np.zeros((m, p))],
-            [C, np.zeros((p, m)), -alpha * np.eye(p)],
-        ]
-    )
+    L = lmi_blocks.eq18(A, B, C, P, alpha, bmat=cp.bmat)
     size = n + m + p
     cons = [P >> eps * np.eye(n), _sym(L) << -eps * np.eye(size), alpha >= eps]
     prob = cp.Problem(cp.Minimize(alpha), cons)
-    return _Built(prob, {"A": A, "B": B, "C": C, "eps": eps}, {"P": P, "alpha": alpha, "L": L})
+    return _Built(prob, {"A": A, "B": B, "C": C, "eps": eps}, {"P": P, "alpha": alpha})
 
 
 def _build_synthesis(
-    n: int, m: int, p: int, nw: int, nq: int, gain_bound: bool, objective: str
+    n: int, m: int, p: int, nw: int, nq: int, gain_bound: bool, objective: str, effort: bool
 ) -> _Built:
-    """Theorem 3 (``nq = 0``) or Theorem 4 (``nq > 0``) with optional gain bound."""
+    """Theorem 3 (``nq = 0``) or Theorem 4 (``nq > 0``), optional gain bound / effort rows."""
     import cvxpy as cp
 
+    pz = p + m if effort else p
     A = cp.Parameter((n, n), name="A")
     B = cp.Parameter((n, m), name="B")
-    C = cp.Parameter((p, n), name="C")
+    Cz = cp.Parameter((pz, n), name="Cz")
     Di = cp.Parameter((n, nw), name="Di")
-    Do = cp.Parameter((p, nw), name="Do")
+    Dzw = cp.Parameter((pz, nw), name="Dzw")
     eps = cp.Parameter(nonneg=True, name="eps")
     rate = cp.Parameter(nonneg=True, name="rate")
-    params = {"A": A, "B": B, "C": C, "Di": Di, "Do": Do, "eps": eps, "rate": rate}
+    params = {"A": A, "B": B, "Cz": Cz, "Di": Di, "Dzw": Dzw, "eps": eps, "rate": rate}
+    Dzu = None
+    if effort:
+        Dzu = cp.Parameter((pz, m), name="Dzu")
+        params["Dzu"] = Dzu
     X = cp.Variable((n, n), symmetric=True, name="X")
     W = cp.Variable((m, n), name="W")
     variables: dict[str, Any] = {"X": X, "W": W}
@@ -352,19 +487,11 @@ def _build_synthesis(
     else:
         alpha = cp.Parameter(pos=True, name="alpha")
         params["alpha"] = alpha
-    AXBW = A @ X + B @ W
-    s11 = AXBW + AXBW.T + 2 * rate * X
     cons = [X >> eps * np.eye(n)]
     if objective == "min_alpha":
         cons.append(alpha >= eps)
     if nq == 0:
-        L = cp.bmat(
-            [
-                [s11, Di, (C @ X).T],
-                [Di.T, -alpha * np.eye(nw), Do.T],
-                [C @ X, Do, -alpha * np.eye(p)],
-            ]
-        )
+        L = lmi_blocks.eq21(A, B, Cz, Dzu, Di, Dzw, X, W, alpha, rate=rate, bmat=cp.bmat)
     else:
         MMt = cp.Parameter((n, n), name="MMt")
         N = cp.Parameter((nq, n), name="N")
@@ -372,25 +499,16 @@ def _build_synthesis(
         beta = cp.Variable(name="beta")
         variables["beta"] = beta
         cons.append(beta >= eps)
-        NX = N @ X
-        L = cp.bmat(
-            [
-                [s11 + beta * MMt, Di, (C @ X).T, NX.T],
-                [Di.T, -alpha * np.eye(nw), Do.T, np.zeros((nw, nq))],
-                [C @ X, Do, -alpha * np.eye(p), np.zeros((p, nq))],
-                [NX, np.zeros((nq, nw)), np.zeros((nq, p)), -beta * np.eye(nq)],
-            ]
+        L = lmi_blocks.eq24(
+            A, B, Cz, Dzu, Di, Dzw, MMt, N, X, W, alpha, beta, rate=rate, bmat=cp.bmat
         )
-    size = L.shape[0]
-    cons.append(_sym(L) << -eps * np.eye(size))
-    variables["L"] = L
+    cons.append(_sym(L) << -eps * np.eye(L.shape[0]))
     if gain_bound:
         kappa_sq = cp.Parameter(pos=True, name="kappa_sq")
         params["kappa_sq"] = kappa_sq
         lam = cp.Variable(name="lam")
         variables["lam"] = lam
-        G = cp.bmat([[kappa_sq * lam * np.eye(m), W], [W.T, X]])
-        variables["G"] = G
+        G = lmi_blocks.gain_bound(W, X, lam, kappa_sq, bmat=cp.bmat)
         # Margins here too (stronger than needed), so solver residuals cannot break the bound.
         cons += [
             lam >= eps,
@@ -401,17 +519,7 @@ def _build_synthesis(
     return _Built(cp.Problem(obj, cons), params, variables)
 
 
-def _get(key: tuple, builder, *args) -> _Built:
-    built = _CACHE.get(key)
-    if built is None:
-        built = builder(*args)
-        if not built.problem.is_dpp():  # pragma: no cover - a construction bug
-            raise AssertionError(f"LMI problem {key} is not DPP")
-        _CACHE[key] = built
-    return built
-
-
-def _solve(built: _Built, solver: str, theorem: str) -> tuple[str, float]:
+def _solve(built: _Built, solver: str, theorem: Theorem, hint: str = "") -> tuple[str, float]:
     import cvxpy as cp
 
     t0 = time.perf_counter()
@@ -421,7 +529,9 @@ def _solve(built: _Built, solver: str, theorem: str) -> tuple[str, float]:
             built.problem.solve(solver=solver, **SOLVER_OPTIONS[solver])
     except cp.SolverError as exc:
         raise SynthesisError(
-            f"{theorem}: solver {solver} failed (status 'solver_error'): {exc}"
+            f"{theorem}: solver {solver} failed (status 'solver_error'): {exc}{hint}",
+            status="solver_error",
+            theorem=theorem,
         ) from None
     elapsed = time.perf_counter() - t0
     built.solves += 1
@@ -429,15 +539,19 @@ def _solve(built: _Built, solver: str, theorem: str) -> tuple[str, float]:
     if status != cp.OPTIMAL:
         raise SynthesisError(
             f"{theorem}: LMI not solved, solver {solver} status '{status}' "
-            "(only 'optimal' is accepted)"
+            f"(only 'optimal' is accepted){hint}",
+            status=status,
+            theorem=theorem,
         )
     return status, elapsed
 
 
-def _value(var: cp.Expression) -> np.ndarray:
+def _value(var: cp.Expression, theorem: Theorem) -> np.ndarray:
     val = var.value
     if val is None:  # pragma: no cover - cvxpy sets values when status is optimal
-        raise SynthesisError("solver returned no values")
+        raise SynthesisError(
+            f"{theorem}: solver returned no values", status="solver_error", theorem=theorem
+        )
     return np.array(val, dtype=float)
 
 
@@ -465,171 +579,216 @@ def analyze_nominal(
     Returns
     -------
     AnalysisResult
-        P, alpha and a passing certificate.
+        P, alpha and a passing certificate (system: the open loop ``(A, B, C, 0)``).
 
     Raises
     ------
     SynthesisError
         Status other than ``optimal`` (e.g. infeasible when A is not Hurwitz), or the
-        certificate failed.  The message names the theorem and the status.
+        certificate failed; ``.status`` and ``.theorem`` say which.
     ValueError
         Bad shapes, non-finite matrices or options.
     """
     A, B, C = _plant(plant)
-    _, _, e, s, _, _ = _options(None, None, eps, solver, "min_alpha", None)
+    o = _options(None, None, eps, solver, "min_alpha", None)
+    theorem = Theorem.ANALYSIS
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
     built = _get(("thm2", n, m, p), _build_analysis, n, m, p)
     built.params["A"].value = A
     built.params["B"].value = B
     built.params["C"].value = C
-    built.params["eps"].value = e
-    status, elapsed = _solve(built, s, THEOREM_2)
-    P = _value(built.vars["P"])
+    built.params["eps"].value = o.eps
+    status, elapsed = _solve(built, o.solver, theorem)
+    P = _value(built.vars["P"], theorem)
     P = 0.5 * (P + P.T)
-    alpha = float(_value(built.vars["alpha"]))
-    L = np.block(
-        [
-            [A.T @ P + P @ A, P @ B, C.T],
-            [B.T @ P, -alpha * np.eye(m), np.zeros((m, p))],
-            [C, np.zeros((p, m)), -alpha * np.eye(p)],
-        ]
-    )
+    alpha = float(_value(built.vars["alpha"], theorem))
     cert = build_certificate(
-        eigenvalues=np.linalg.eigvals(A),
-        closed_loop_hinf=hinf_norm(A, B, C),
-        lmi_blocks={"P > 0": (P, 1.0), "Eq. 18 < 0": (L, -1.0)},
+        system=ClosedLoopSystem(A, B, C, np.zeros((p, m)), loop="A"),
+        lmi_blocks={"P > 0": (P, 1.0), "Eq. 18 < 0": (lmi_blocks.eq18(A, B, C, P, alpha), -1.0)},
         alpha=alpha,
     )
     if not cert.passed:
         raise SynthesisError(
-            f"{THEOREM_2}: certificate failed (solver status '{status}'): "
-            + "; ".join(cert.failures)
+            f"{theorem}: certificate failed (solver status '{status}'): "
+            + "; ".join(cert.failures),
+            status="certificate_failed",
+            theorem=theorem,
         )
     return AnalysisResult(
-        P=P, alpha=alpha, status=status, solve_time=elapsed, certificate=cert, solver=s
+        P=P, alpha=alpha, status=status, solve_time=elapsed, certificate=cert, solver=o.solver
     )
 
 
 # ------------------------------------------------------------------ Theorems 3 and 4
 
 
+def _check_controllable(A: np.ndarray, B: np.ndarray, rate: float, theorem: Theorem) -> None:
+    """Refuse a plant with an unreachable mode (PBH) before solving anything."""
+    bad = uncontrollable_modes(A, B, min_real=-np.inf)
+    if bad.size == 0:
+        return
+    modes = ", ".join(f"{lam.real:.4g}{lam.imag:+.4g}j" for lam in bad)
+    why = "B = 0: no input authority" if not np.any(B) else "PBH test"
+    if np.any(bad.real >= -rate):
+        at = f" at decay rate {rate:g} 1/s" if rate else ""
+        raise SynthesisError(
+            f"{theorem}: plant not stabilisable{at} ({why}): mode(s) {modes} cannot be moved "
+            "by state feedback "
+            "(status 'unstabilisable')",
+            status="unstabilisable",
+            theorem=theorem,
+        )
+    raise SynthesisError(
+        f"{theorem}: plant not controllable ({why}): mode(s) {modes} unreachable from B; a "
+        "gain would be arbitrary in those directions (status 'uncontrollable')",
+        status="uncontrollable",
+        theorem=theorem,
+    )
+
+
+def _low_authority_hint(B: np.ndarray, o: _Options) -> str:
+    """Explanation appended to an infeasible / failed solve."""
+    b = float(np.linalg.norm(B, 2))
+    parts = [f"; ||B||_2 = {b:.3g} (B grows with U^2, Eq. 12)"]
+    if o.max_gain is not None:
+        parts.append(
+            f": with ||K||_2 <= {o.max_gain:g} the feedback can shift the poles by at most "
+            f"~||B|| ||K|| = {b * o.max_gain:.3g} 1/s"
+        )
+        if o.decay_rate:
+            parts.append(f" (decay_rate {o.decay_rate:g} 1/s requested)")
+    return "".join(parts)
+
+
 def _synthesize(
-    theorem: str,
+    theorem: Theorem,
     A: np.ndarray,
     B: np.ndarray,
     C: np.ndarray,
     Di: np.ndarray,
     Do: np.ndarray,
-    MMt: np.ndarray | None,
     M: np.ndarray | None,
     N: np.ndarray | None,
+    o: _Options,
     *,
-    max_gain: float | None,
-    decay_rate: float | None,
-    eps: float,
-    solver: str,
-    objective: str,
-    alpha: float | None,
     n_delta: int,
-    guidance_surge: float | None = None,
+    T: np.ndarray | None,
+    transform_plant: bool,
 ) -> SynthesisResult:
-    mg, dr, e, s, obj, a_fixed = _options(max_gain, decay_rate, eps, solver, objective, alpha)
-    A_plain, B_plain = A, B
-    T = None
-    if guidance_surge is not None:
-        T = guidance_transform(A.shape[0], guidance_surge)
+    r = 0.0 if o.decay_rate is None else o.decay_rate
+    _check_controllable(A, B, r, theorem)
+    # The plant the LMI is solved for (e-coordinates when T is given and transform_plant).
+    Ad, Bd, Cd, Did, Md, Nd = A, B, C, Di, M, N
+    if T is not None and transform_plant:
         Ti = np.linalg.inv(T)
-        A, B, C, Di = T @ A @ Ti, T @ B, C @ Ti, T @ Di
+        Ad, Bd, Cd, Did = T @ A @ Ti, T @ B, C @ Ti, T @ Di
         if M is not None:
-            M, N = T @ M, N @ Ti
-            MMt = M @ M.T
+            Md, Nd = T @ M, N @ Ti
     n, m, p, nw = A.shape[0], B.shape[1], C.shape[0], Di.shape[1]
     nq = 0 if N is None else N.shape[0]
-    key = ("synth", n, m, p, nw, nq, mg is not None, obj)
-    built = _get(key, _build_synthesis, n, m, p, nw, nq, mg is not None, obj)
-    pr = built.params
-    pr["A"].value, pr["B"].value, pr["C"].value = A, B, C
-    pr["Di"].value, pr["Do"].value = Di, Do
-    pr["eps"].value = e
-    pr["rate"].value = 0.0 if dr is None else dr
-    if nq:
-        pr["MMt"].value, pr["N"].value = MMt, N
-    if mg is not None:
-        pr["kappa_sq"].value = mg * mg
-    if a_fixed is not None:
-        pr["alpha"].value = a_fixed
-    status, elapsed = _solve(built, s, theorem)
+    effort = o.effort_weight > 0
+    Cz = np.vstack([Cd, np.zeros((m, n))]) if effort else Cd
+    Dzu = np.vstack([np.zeros((p, m)), o.effort_weight * np.eye(m)]) if effort else None
+    Dzw = np.vstack([Do, np.zeros((m, nw))]) if effort else Do
 
-    X = _value(built.vars["X"])
+    # Input scaling (module docstring): solve for B / s, W s; the same LMI set.
+    s = float(np.linalg.norm(Bd, 2))
+    hint = _low_authority_hint(B, o)
+
+    def solve(objective: str, alpha_fixed: float | None) -> tuple[_Built, str, float]:
+        bound = o.max_gain is not None
+        key = ("synth", n, m, p, nw, nq, bound, objective, effort)
+        built = _get(key, _build_synthesis, n, m, p, nw, nq, bound, objective, effort)
+        pr = built.params
+        pr["A"].value, pr["B"].value, pr["Cz"].value = Ad, Bd / s, Cz
+        pr["Di"].value, pr["Dzw"].value = Did, Dzw
+        pr["eps"].value = o.eps
+        pr["rate"].value = r
+        if effort:
+            pr["Dzu"].value = Dzu / s
+        if nq:
+            pr["MMt"].value, pr["N"].value = Md @ Md.T, Nd
+        if bound:
+            pr["kappa_sq"].value = (o.max_gain * s) ** 2
+        if alpha_fixed is not None:
+            pr["alpha"].value = alpha_fixed
+        status, elapsed = _solve(built, o.solver, theorem, hint)
+        return built, status, elapsed
+
+    built, status, elapsed = solve(o.objective, o.alpha)
+    alpha_min = None
+    if o.alpha_slack is not None:
+        # Centring (module docstring): a feasibility solve at alpha = (1 + slack) alpha_min.
+        alpha_min = float(_value(built.vars["alpha"], theorem))
+        built, status, elapsed2 = solve("feasibility", (1.0 + o.alpha_slack) * alpha_min)
+        elapsed += elapsed2
+
+    X = _value(built.vars["X"], theorem)
     X = 0.5 * (X + X.T)
-    W = _value(built.vars["W"]).reshape(m, n)
-    alpha_v = a_fixed if a_fixed is not None else float(_value(built.vars["alpha"]))
-    beta_v = float(_value(built.vars["beta"])) if nq else None
+    W = _value(built.vars["W"], theorem).reshape(m, n) / s
+    if o.alpha is not None:
+        alpha_v = o.alpha
+    elif alpha_min is not None:
+        alpha_v = float(built.params["alpha"].value)
+    else:
+        alpha_v = float(_value(built.vars["alpha"], theorem))
+    beta_v = float(_value(built.vars["beta"], theorem)) if nq else None
     try:
         K = np.linalg.solve(X, W.T).T  # K = W X^-1 (X symmetric)
     except np.linalg.LinAlgError:
-        raise SynthesisError(f"{theorem}: returned X is singular") from None
+        raise SynthesisError(
+            f"{theorem}: returned X is singular", status="certificate_failed", theorem=theorem
+        ) from None
 
-    # Numpy re-evaluation of every LMI block at the returned variables.
-    r = 0.0 if dr is None else dr
-    AXBW = A @ X + B @ W
-    s11 = AXBW + AXBW.T + 2 * r * X
+    # Numpy re-evaluation of the same LMI blocks (lmi_blocks) at the returned variables,
+    # in the original input units.
     if nq:
-        s11 = s11 + beta_v * MMt
-        NX = N @ X
-        L = np.block(
-            [
-                [s11, Di, (C @ X).T, NX.T],
-                [Di.T, -alpha_v * np.eye(nw), Do.T, np.zeros((nw, nq))],
-                [C @ X, Do, -alpha_v * np.eye(p), np.zeros((p, nq))],
-                [NX, np.zeros((nq, nw)), np.zeros((nq, p)), -beta_v * np.eye(nq)],
-            ]
-        )
+        L = lmi_blocks.eq24(Ad, Bd, Cz, Dzu, Did, Dzw, Md @ Md.T, Nd, X, W, alpha_v, beta_v, rate=r)
     else:
-        L = np.block(
-            [
-                [s11, Di, (C @ X).T],
-                [Di.T, -alpha_v * np.eye(nw), Do.T],
-                [C @ X, Do, -alpha_v * np.eye(p)],
-            ]
-        )
-    eq = theorem.split(", ")[1].split(" ")[0:2]
+        L = lmi_blocks.eq21(Ad, Bd, Cz, Dzu, Did, Dzw, X, W, alpha_v, rate=r)
     blocks: dict[str, tuple[np.ndarray, float]] = {
         "X > 0": (X, 1.0),
-        f"{' '.join(eq)} < 0": (L, -1.0),
+        f"{theorem.equation} < 0": (L, -1.0),
     }
     if nq:
         blocks["beta > 0"] = (np.array([[beta_v]]), 1.0)
-    if mg is not None:
-        lam = float(_value(built.vars["lam"]))
+    if o.max_gain is not None:
+        lam = float(_value(built.vars["lam"], theorem))  # unchanged by the input scaling
         blocks["gain bound: X - lam I >= 0"] = (X - lam * np.eye(n), 1.0)
         blocks["gain bound: [[max_gain^2 lam I, W], [W^T, X]] >= 0"] = (
-            np.block([[mg * mg * lam * np.eye(m), W], [W.T, X]]),
+            lmi_blocks.gain_bound(W, X, lam, o.max_gain**2),
             1.0,
         )
-    Acl = A + B @ K
-    cl_norm = hinf_norm(Acl, Di, C, Do)
-    worst, count = None, None
-    if nq:
-        deltas = [np.zeros((M.shape[1], nq))] + sample_deltas(M.shape[1], nq, n_random=n_delta)
-        worst = sampled_delta_hinf(Acl, M, N, Di, C, Do, deltas)
-        count = len(deltas)
+    # The certified system, in x-coordinates: the loop the LMI was solved for.
+    T_cert = T if (T is not None and transform_plant) else None
+    system = closed_loop_system(A, B, C, K, Di, Do, T=T_cert, effort_weight=o.effort_weight)
+    loops = [closed_loop_system(A, B, C, K, Di, Do, effort_weight=o.effort_weight)]
+    if T is not None:
+        loops.append(closed_loop_system(A, B, C, K, Di, Do, T=T, effort_weight=o.effort_weight))
     cert = build_certificate(
-        eigenvalues=np.linalg.eigvals(Acl),
-        closed_loop_hinf=cl_norm,
+        system=system,
         lmi_blocks=blocks,
         alpha=alpha_v,
+        loops=loops,
         gain_norm=float(np.linalg.norm(K, 2)),
-        max_gain=mg,
-        sampled_delta_worst_hinf=worst,
-        sampled_delta_count=count,
-        eigenvalues_without_guidance=(
-            None if T is None else np.linalg.eigvals(A_plain + B_plain @ K)
+        max_gain=o.max_gain,
+        deltas=(
+            None
+            if not nq
+            else (M, N, [np.zeros((M.shape[1], nq))] + sample_deltas(M.shape[1], nq, n_delta))
         ),
+        plant=(A, B),
+        decay_rate=r,
     )
     if not cert.passed:
+        running = "A + B K T" if T is not None else "A + B K"
+        unstable_run = running in cert.loops and not cert.loops[running].hurwitz
+        code = "running_loop_unstable" if unstable_run else "certificate_failed"
         raise SynthesisError(
-            f"{theorem}: certificate failed (solver status '{status}'): " + "; ".join(cert.failures)
+            f"{theorem}: certificate failed (solver status '{status}', status '{code}'): "
+            + "; ".join(cert.failures),
+            status=code,
+            theorem=theorem,
         )
     return SynthesisResult(
         K=K,
@@ -640,44 +799,49 @@ def _synthesize(
         theorem=theorem,
         status=status,
         solve_time=elapsed,
-        max_gain=mg,
-        decay_rate=dr,
+        max_gain=o.max_gain,
+        decay_rate=o.decay_rate,
         certificate=cert,
-        solver=s,
-        objective=obj,
-        eps=e,
-        extras={
-            "coordinates": (
-                "x = (w, q, theta)"
-                if T is None
-                else f"e = (w, q, theta - w/U), U = {guidance_surge:g} m/s (guidance_surge)"
-            ),
-            "guidance_surge": guidance_surge,
-        },
+        solver=o.solver,
+        objective=o.objective,
+        eps=o.eps,
+        effort_weight=o.effort_weight,
+        T=T,
+        transform_plant=transform_plant,
+        alpha_min=alpha_min,
+        alpha_slack=o.alpha_slack,
     )
 
 
-def guidance_transform(n: int, surge: float) -> np.ndarray:
-    """``T`` with ``e = T x = (w, q, theta - w/U)``: the linearised guidance error (Theorem 1).
-
-    ``theta_D = theta_I tanh(K_z z_E) + atan(w/U)``; its w-dependent part linearises to
-    ``w / U``, so the feedback ``u = K e`` closes ``A + B K T`` (module docstring).
-
-    Parameters
-    ----------
-    n : int
-        State dimension (must be 3: w, q, theta).
-    surge : float
-        Surge speed U [m/s], > 0.
-
-    Returns
-    -------
-    numpy.ndarray, shape (3, 3)
-    """
-    if n != 3:
-        raise ValueError(f"guidance_surge needs the 3-state (w, q, theta) plant, got n = {n}")
-    U = positive_float("guidance_surge", surge)
-    return np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0 / U, 0.0, 1.0]])
+_COMMON_PARAMS = """max_gain : float, optional
+        Guaranteed bound on ``||K||_2`` (LMI constraint; module docstring).  None: no bound
+        (then alpha's minimisation drives ``||K||`` to very large values).
+    decay_rate : float, optional
+        r >= 0 [1/s]: adds ``2 r X`` to the (1, 1) block, so the certified loop's poles lie
+        left of ``-r``.
+    eps : float
+        Margin of the strict inequalities.
+    solver : {"CLARABEL", "SCS"}
+        cvxpy solver (Clarabel default; SCS is a first-order fallback, less accurate).
+    objective : {"min_alpha", "feasibility"}
+        Minimise alpha, or (as the paper did with YALMIP) find any feasible point at the
+        given ``alpha`` with no objective.
+    alpha : float, optional
+        Required with ``objective="feasibility"``.
+    effort_weight : float
+        rho >= 0: performance output ``z = [C x; rho u]`` (module docstring); 0 (default)
+        is the paper's ``z = C x``.
+    alpha_slack : float, optional
+        With ``objective="min_alpha"``: after minimising alpha (``alpha_min``), return the
+        central point of a feasibility solve at ``alpha = (1 + alpha_slack) alpha_min``
+        (module docstring, "Centring").  None (default): the minimiser itself.
+    T : array_like, shape (n, n), optional
+        The gain acts on ``e = T x``: ``u = K T x`` closes ``A + B K T`` (module
+        docstring).  None: ``u = K x``.
+    transform_plant : bool
+        With ``T``: solve the LMI for the plant in e-coordinates (default; the certified
+        system is ``A + B K T``), or for (A, B) as given (certified system ``A + B K``;
+        ``A + B K T`` must still be Hurwitz)."""
 
 
 def synthesize_nominal(
@@ -689,36 +853,23 @@ def synthesize_nominal(
     solver: Solver = "CLARABEL",
     objective: Objective = "min_alpha",
     alpha: float | None = None,
-    guidance_surge: float | None = None,
+    effort_weight: float = 0.0,
+    alpha_slack: float | None = None,
+    T: Any = None,
+    transform_plant: bool = True,
 ) -> SynthesisResult:
     """Nominal-scenario gain: the Theorem-3 LMI (Eq. 21) with ``D_i := B``, ``D_o := 0``.
 
     Theorem 2 is analysis only (SPEC section 4); the nominal gain bounds the closed-loop
-    ``||C (sI - A - B K)^-1 B||_inf < alpha`` (input-disturbance to pitch).
+    ``||C_z (sI - A_cl)^-1 B||_inf < alpha`` (input disturbance to the performance output)
+    of the certified loop (``certificate.system``: ``A + B K T`` with ``T``, else
+    ``A + B K``).
 
     Parameters
     ----------
     plant : LinearPlant or object with ``A, B, C``
         Design plant of Eq. 12.
-    max_gain : float, optional
-        Guaranteed bound on ``||K||_2`` (LMI constraint; module docstring).  None: no bound
-        (then alpha's minimisation drives ``||K||`` to very large values).
-    decay_rate : float, optional
-        r >= 0 [1/s]: adds ``2 r X`` to the (1, 1) block, so the closed-loop poles lie left
-        of ``-r``.
-    eps : float
-        Margin of the strict inequalities.
-    solver : {"CLARABEL", "SCS"}
-        cvxpy solver (Clarabel default; SCS is a first-order fallback, less accurate).
-    objective : {"min_alpha", "feasibility"}
-        Minimise alpha, or (as the paper did) find any feasible point at the given ``alpha``.
-    alpha : float, optional
-        Required with ``objective="feasibility"``.
-    guidance_surge : float, optional
-        U [m/s]: design in the guidance-error coordinates ``e = (w, q, theta - w/U)``
-        (module docstring); K is then the gain of ``u = K e``, X and W belong to those
-        coordinates, and the certificate is about ``A + B K T`` (plus ``A + B K`` Hurwitz).
-        None (default): the paper's LMI on (A, B) as given.
+    {common}
 
     Returns
     -------
@@ -728,15 +879,17 @@ def synthesize_nominal(
     Raises
     ------
     SynthesisError
-        Solver status not ``optimal`` (infeasible, inaccurate, unbounded) or a failed
-        certificate; the message names the theorem and the status.
+        Solver status not ``optimal`` (infeasible, inaccurate, solver_error), an
+        uncontrollable / unstabilisable plant, or a failed certificate; ``.status`` and
+        ``.theorem`` say which (the message names both).
     ValueError
         Bad shapes, non-finite matrices or options.
     """
     A, B, C = _plant(plant)
+    o = _options(max_gain, decay_rate, eps, solver, objective, alpha, effort_weight, alpha_slack)
     Do = np.zeros((C.shape[0], B.shape[1]))
     return _synthesize(
-        THEOREM_3_NOMINAL,
+        Theorem.NOMINAL,
         A,
         B,
         C,
@@ -744,15 +897,10 @@ def synthesize_nominal(
         Do,
         None,
         None,
-        None,
-        max_gain=max_gain,
-        decay_rate=decay_rate,
-        eps=eps,
-        solver=solver,
-        objective=objective,
-        alpha=alpha,
+        o,
         n_delta=0,
-        guidance_surge=guidance_surge,
+        T=_transform(T, A.shape[0]),
+        transform_plant=bool(transform_plant),
     )
 
 
@@ -767,13 +915,18 @@ def synthesize_perturbed(
     solver: Solver = "CLARABEL",
     objective: Objective = "min_alpha",
     alpha: float | None = None,
-    guidance_surge: float | None = None,
+    effort_weight: float = 0.0,
+    alpha_slack: float | None = None,
+    T: Any = None,
+    transform_plant: bool = True,
 ) -> SynthesisResult:
     """Theorem 3 (Eq. 21): X > 0, W, alpha with ``K = W X^-1``.
 
     ``[[(A X + B W)^T + A X + B W, D_i, (C X)^T], [D_i^T, -alpha I, D_o^T],
     [C X, D_o, -alpha I]] < 0`` guarantees ``||C (sI - A - B K)^-1 D_i + D_o||_inf < alpha``
-    (Eq. 20) and ``A + B K`` Hurwitz.
+    (Eq. 20) and ``A + B K`` Hurwitz; with ``effort_weight`` rho, ``C X`` becomes
+    ``[C X; rho W]`` and ``D_o`` becomes ``[D_o; 0]`` (output ``z = [C x; rho u]``).
+    With ``T`` the bound is about ``A + B K T`` (``certificate.system``).
 
     Parameters
     ----------
@@ -783,8 +936,7 @@ def synthesize_perturbed(
         Input disturbance matrix (e.g. ``DisturbanceModel().Di``).
     Do : array_like, shape (p, nw)
         Output disturbance matrix (e.g. ``DisturbanceModel().Do``; rank-deficient is fine).
-    max_gain, decay_rate, eps, solver, objective, alpha, guidance_surge
-        As in :func:`synthesize_nominal`.
+    {common}
 
     Returns
     -------
@@ -793,7 +945,8 @@ def synthesize_perturbed(
     Raises
     ------
     SynthesisError
-        Status not ``optimal`` or failed certificate (message names theorem and status).
+        Status not ``optimal``, uncontrollable plant or failed certificate (``.status``,
+        ``.theorem``).
     ValueError
         Bad shapes, non-finite matrices or options.
     """
@@ -801,8 +954,9 @@ def synthesize_perturbed(
     n, p = A.shape[0], C.shape[0]
     Di = _matrix("Di", Di, (n, None))
     Do = _matrix("Do", Do, (p, Di.shape[1]))
+    o = _options(max_gain, decay_rate, eps, solver, objective, alpha, effort_weight, alpha_slack)
     return _synthesize(
-        THEOREM_3,
+        Theorem.PERTURBED,
         A,
         B,
         C,
@@ -810,15 +964,10 @@ def synthesize_perturbed(
         Do,
         None,
         None,
-        None,
-        max_gain=max_gain,
-        decay_rate=decay_rate,
-        eps=eps,
-        solver=solver,
-        objective=objective,
-        alpha=alpha,
+        o,
         n_delta=0,
-        guidance_surge=guidance_surge,
+        T=_transform(T, n),
+        transform_plant=bool(transform_plant),
     )
 
 
@@ -835,8 +984,11 @@ def synthesize_uncertain(
     solver: Solver = "CLARABEL",
     objective: Objective = "min_alpha",
     alpha: float | None = None,
+    effort_weight: float = 0.0,
+    alpha_slack: float | None = None,
     n_delta: int = 24,
-    guidance_surge: float | None = None,
+    T: Any = None,
+    transform_plant: bool = True,
 ) -> SynthesisResult:
     """Theorem 4 (Eq. 24): robust gain for ``A + M Delta N``, ``||Delta||_2 <= 1``.
 
@@ -845,7 +997,8 @@ def synthesize_uncertain(
     [N X, 0, 0, -beta I]] < 0``.  The last block is ``-beta I`` as Young's inequality and
     the Schur complement give (Appendix C); the paper's Algorithm 3 / Eq. C.5 print
     ``-alpha I`` there (SPEC section 6).  The certificate also checks the bound on the
-    ``2^q`` sign vertices of a diagonal Delta and ``n_delta`` random ``||Delta|| <= 1``.
+    ``2^q`` sign vertices of a diagonal Delta and ``n_delta`` random ``||Delta|| <= 1``
+    (for ``A_cl + M Delta N`` of the certified loop, in x-coordinates).
 
     Parameters
     ----------
@@ -857,8 +1010,7 @@ def synthesize_uncertain(
         Uncertainty input matrix (``UncertaintyModel().M`` = I).
     N : array_like, shape (q, n)
         Uncertainty output matrix (``UncertaintyModel().N``, paper Case 3).
-    max_gain, decay_rate, eps, solver, objective, alpha, guidance_surge
-        As in :func:`synthesize_nominal`.
+    {common}
     n_delta : int
         Number of random Delta in the certificate (besides the vertices and Delta = 0).
 
@@ -870,7 +1022,8 @@ def synthesize_uncertain(
     Raises
     ------
     SynthesisError
-        Status not ``optimal`` or failed certificate (message names theorem and status).
+        Status not ``optimal``, uncontrollable plant or failed certificate (``.status``,
+        ``.theorem``).
     ValueError
         Bad shapes, non-finite matrices or options.
     """
@@ -884,107 +1037,23 @@ def synthesize_uncertain(
         raise ValueError(f"M and N must be non-empty, got shapes {M.shape} and {N.shape}")
     if not isinstance(n_delta, int) or n_delta < 0:
         raise ValueError(f"n_delta must be an integer >= 0, got {n_delta!r}")
+    o = _options(max_gain, decay_rate, eps, solver, objective, alpha, effort_weight, alpha_slack)
     return _synthesize(
-        THEOREM_4,
+        Theorem.UNCERTAIN,
         A,
         B,
         C,
         Di,
         Do,
-        M @ M.T,
         M,
         N,
-        max_gain=max_gain,
-        decay_rate=decay_rate,
-        eps=eps,
-        solver=solver,
-        objective=objective,
-        alpha=alpha,
+        o,
         n_delta=n_delta,
-        guidance_surge=guidance_surge,
+        T=_transform(T, n),
+        transform_plant=bool(transform_plant),
     )
 
 
-# ------------------------------------------------------------------ scenario front
-
-
-def design(
-    scenario: str,
-    plant: Any,
-    *,
-    disturbance: Any = None,
-    uncertainty: Any = None,
-    max_gain: float | None = None,
-    decay_rate: float | None = None,
-    guidance: bool = True,
-    **options: Any,
-) -> SynthesisResult:
-    """Gain of a paper scenario with the documented defaults (SPEC section 4).
-
-    ``"nominal"`` -> :func:`synthesize_nominal`; ``"perturbed"`` ->
-    :func:`synthesize_perturbed` with ``DisturbanceModel()`` (or ``disturbance``) ``.Di``,
-    ``.Do``; ``"uncertain"`` -> :func:`synthesize_uncertain` with those and
-    ``UncertaintyModel()`` (or ``uncertainty``) ``.M``, ``.N``.  ``max_gain`` and
-    ``decay_rate`` default to :data:`SCENARIO_DEFAULTS` (``max_gain = 20``,
-    ``decay_rate = 0.1`` 1/s: gains of the paper's size, see the module docstring), and the
-    design is made in the guidance-error coordinates at the plant's surge speed
-    (``guidance=True``, ``guidance_surge = plant.surge``), so that ``u = K e`` with
-    ``e = (w, q, theta - theta_D)`` is certified for the loop the controller closes.
-    The cvxpy problems are built once per shape and reused, and the result is
-    deterministic.
-
-    Parameters
-    ----------
-    scenario : {"nominal", "perturbed", "uncertain"}
-        Paper scenario.
-    plant : LinearPlant
-        Design plant (e.g. ``model.linearize(surge=2.0)``).
-    disturbance : DisturbanceModel, optional
-        Disturbance data (default ``DisturbanceModel()``).
-    uncertainty : UncertaintyModel, optional
-        Uncertainty data (default ``UncertaintyModel()``).
-    max_gain, decay_rate : float, optional
-        Override the scenario defaults.
-    guidance : bool
-        Design in guidance-error coordinates at ``plant.surge`` (default True; False gives
-        the paper's LMI on (A, B) as given, whose gains do not track with the guidance).
-    **options
-        Passed on: ``eps``, ``solver``, ``objective``, ``alpha`` (and ``n_delta``).
-
-    Returns
-    -------
-    SynthesisResult
-
-    Raises
-    ------
-    ValueError
-        Unknown scenario or bad options.
-    SynthesisError
-        Infeasible / not optimal / failed certificate.
-    """
-    from auvcas.disturbance import DisturbanceModel, UncertaintyModel
-
-    if scenario not in SCENARIOS:
-        raise ValueError(f"scenario must be one of {list(SCENARIOS)}, got {scenario!r}")
-    defaults = SCENARIO_DEFAULTS[scenario]
-    mg = defaults["max_gain"] if max_gain is None else max_gain
-    dr = defaults["decay_rate"] if decay_rate is None else decay_rate
-    if guidance:
-        surge = getattr(plant, "surge", None)
-        if surge is None:
-            raise ValueError("design(guidance=True) needs plant.surge (a LinearPlant)")
-        options.setdefault("guidance_surge", surge)
-    if scenario == "nominal":
-        return synthesize_nominal(plant, max_gain=mg, decay_rate=dr, **options)
-    dist = DisturbanceModel() if disturbance is None else disturbance
-    if scenario == "perturbed":
-        return synthesize_perturbed(plant, dist.Di, dist.Do, max_gain=mg, decay_rate=dr, **options)
-    unc = UncertaintyModel() if uncertainty is None else uncertainty
-    return synthesize_uncertain(
-        plant, dist.Di, dist.Do, unc.M, unc.N, max_gain=mg, decay_rate=dr, **options
-    )
-
-
-def clear_cache() -> None:
-    """Forget the built cvxpy problems (the next solve of each shape rebuilds them)."""
-    _CACHE.clear()
+for _f in (synthesize_nominal, synthesize_perturbed, synthesize_uncertain):
+    _f.__doc__ = _f.__doc__.replace("{common}", _COMMON_PARAMS)
+del _f

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from auvcas import lmi
+from auvcas import design, lmi
 from auvcas.model import DivingPlaneModel
 from auvcas.vehicle import paper_vehicle
 
@@ -30,7 +30,7 @@ class SolveTiming:
     Attributes
     ----------
     name : str
-        ``"Theorem 2"`` (analysis) or a scenario name (its :func:`auvcas.lmi.design`).
+        ``"Theorem 2"`` (analysis) or a scenario name (its :func:`auvcas.design.design`).
     first_solve_s : float
         ``problem.solve`` seconds of the first solve (includes compilation).
     first_call_s : float
@@ -93,11 +93,11 @@ def time_solves(
         raise ValueError("surges must contain at least one speed")
     model = DivingPlaneModel(paper_vehicle())
     plants = [model.linearize(surge=float(u)) for u in surges]
-    lmi.clear_cache()
+    lmi.clear_caches()
     out: list[SolveTiming] = []
     jobs: list[tuple[str, Any]] = [("Theorem 2", lambda p: lmi.analyze_nominal(p))]
-    for scen in lmi.SCENARIOS:
-        jobs.append((scen, lambda p, s=scen: lmi.design(s, p)))
+    for scen in design.SCENARIOS:
+        jobs.append((scen, lambda p, s=scen: design.design(s, p)))
     for name, job in jobs:
         solves, calls = [], []
         for plant in plants:

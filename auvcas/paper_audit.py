@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from auvcas import lmi_blocks
 from auvcas.certificate import hinf_norm
 from auvcas.disturbance import DisturbanceModel, UncertaintyModel
 from auvcas.paper import load_paper_values, paper_plant_matrices
@@ -174,44 +175,6 @@ def _max_eig(L: np.ndarray) -> float:
     return float(np.linalg.eigvalsh(0.5 * (L + L.T))[-1])
 
 
-def _eq18(A: np.ndarray, B: np.ndarray, C: np.ndarray, P: np.ndarray, alpha: float) -> np.ndarray:
-    m, p = B.shape[1], C.shape[0]
-    return np.block(
-        [
-            [A.T @ P + P @ A, P @ B, C.T],
-            [B.T @ P, -alpha * np.eye(m), np.zeros((m, p))],
-            [C, np.zeros((p, m)), -alpha * np.eye(p)],
-        ]
-    )
-
-
-def _eq21(A, B, C, Di, Do, X, W, alpha) -> np.ndarray:
-    nw, p = Di.shape[1], C.shape[0]
-    S = A @ X + B @ W
-    return np.block(
-        [
-            [S + S.T, Di, (C @ X).T],
-            [Di.T, -alpha * np.eye(nw), Do.T],
-            [C @ X, Do, -alpha * np.eye(p)],
-        ]
-    )
-
-
-def _eq24(A, B, C, Di, Do, M, N, X, W, alpha, last) -> np.ndarray:
-    nw, p, q = Di.shape[1], C.shape[0], N.shape[0]
-    beta_mm = last["beta"] * M @ M.T
-    S = A @ X + B @ W
-    NX = N @ X
-    return np.block(
-        [
-            [S + S.T + beta_mm, Di, (C @ X).T, NX.T],
-            [Di.T, -alpha * np.eye(nw), Do.T, np.zeros((nw, q))],
-            [C @ X, Do, -alpha * np.eye(p), np.zeros((p, q))],
-            [NX, np.zeros((q, nw)), np.zeros((q, p)), -last["block"] * np.eye(q)],
-        ]
-    )
-
-
 def format_values(values: Any, digits: int = 4) -> str:
     """``(a, b+cj, ...)``: real or complex numbers (eigenvalues, gains) for report sentences.
 
@@ -271,11 +234,11 @@ def audit_paper_results(disturbance: DisturbanceModel | None = None) -> PaperAud
         if case == "nominal":
             Di, Do = B, np.zeros((1, 1))
             for reading, P in (("P = X", X), ("P = X^-1", np.linalg.inv(X))):
-                lam = _max_eig(_eq18(A, B, C, P, alpha))
+                lam = _max_eig(lmi_blocks.eq18(A, B, C, P, alpha))
                 checks.append(
                     LMICheck(f"Eq. 18 with {reading}", lam, lam < 0, "printed alpha, A, B, C")
                 )
-            lam = _max_eig(_eq21(A, B, C, Di, Do, X, W, alpha))
+            lam = _max_eig(lmi_blocks.eq21(A, B, C, None, Di, Do, X, W, alpha))
             checks.append(
                 LMICheck(
                     "Eq. 21 with D_i = B, D_o = 0 (our nominal synthesis form)",
@@ -286,7 +249,7 @@ def audit_paper_results(disturbance: DisturbanceModel | None = None) -> PaperAud
             )
         elif case == "perturbed":
             Di, Do = dist.Di, dist.Do
-            lam = _max_eig(_eq21(A, B, C, Di, Do, X, W, alpha))
+            lam = _max_eig(lmi_blocks.eq21(A, B, C, None, Di, Do, X, W, alpha))
             checks.append(LMICheck("Eq. 21", lam, lam < 0, dist_note))
         else:
             Di, Do = dist.Di, dist.Do
@@ -296,7 +259,9 @@ def audit_paper_results(disturbance: DisturbanceModel | None = None) -> PaperAud
                 ("Eq. 24 (last block -beta I)", beta),
                 ("Algorithm 3 / Eq. C.5 (last block -alpha I)", alpha),
             ):
-                L = _eq24(A, B, C, Di, Do, M, N, X, W, alpha, {"beta": beta, "block": block})
+                L = lmi_blocks.eq24(
+                    A, B, C, None, Di, Do, M @ M.T, N, X, W, alpha, beta, last=block
+                )
                 lam = _max_eig(L)
                 checks.append(LMICheck(name, lam, lam < 0, dist_note + "; printed beta, M, N"))
         cl = hinf_norm(A + B @ K, Di, C, Do)

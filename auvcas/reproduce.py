@@ -37,7 +37,7 @@ __all__ = [
 SCENARIOS: tuple[str, ...] = ("nominal", "perturbed", "uncertain")
 
 #: Gain source of the runs whose gain solves the paper's LMIs exactly as printed, i.e. for
-#: u = K x, although the controller applies K to e = (w, q, theta - theta_D) (see lmi.design).
+#: u = K x, although the controller applies K to e = (w, q, theta - theta_D) (see auvcas.design).
 PLAIN = "ours, LMI as printed"
 
 #: Statuses of runs that stayed inside the envelope (and therefore have metrics).
@@ -159,8 +159,8 @@ def run_reproduction(
     -------
     Reproduction
     """
-    from auvcas import lmi
     from auvcas.controllers import HinfController
+    from auvcas.design import design
     from auvcas.foftsmc import FOFTSMC
     from auvcas.guidance import Guidance
     from auvcas.metrics import mission_metrics
@@ -184,8 +184,11 @@ def run_reproduction(
     designs, plain_designs = {}, {}
     for name in SCENARIOS:
         t0 = time.perf_counter()
-        designs[name] = lmi.design(name, scenarios[name].plant)
-        plain_designs[name] = lmi.design(name, scenarios[name].plant, guidance=False)
+        designs[name] = design(name, scenarios[name].plant)
+        # The LMIs as printed: z = C x (effort_weight 0), the minimiser itself, u = K x.
+        plain_designs[name] = design(
+            name, scenarios[name].plant, guidance=False, effort_weight=0.0, alpha_slack=None
+        )
         say(
             f"designed {name:9s} gain K = {np.round(designs[name].K.ravel(), 4).tolist()} "
             f"(alpha = {designs[name].alpha:.4g}, {time.perf_counter() - t0:.2f} s)"
@@ -401,7 +404,7 @@ def _step_table(rep: Reproduction) -> str:
 
 def _loop_eigs(rep: Reproduction, K: Any) -> np.ndarray:
     """Eigenvalues of the loop the controller really closes, A + B K T (e = T x, Eq. 15)."""
-    from auvcas.lmi import guidance_transform
+    from auvcas.design import guidance_transform
 
     T = guidance_transform(3, rep.plant.surge)
     return np.linalg.eigvals(rep.plant.A + rep.plant.B @ np.atleast_2d(K) @ T)
@@ -415,7 +418,7 @@ def _design_line(rep: Reproduction, name: str, d: Any) -> str:
     return (
         f"- **{name}** ({d.theorem}): K = {_matrix(d.K)}, alpha = {d.alpha:.4g}{beta}, "
         f"||K||₂ = {cert.gain_norm:.3g} (max_gain {d.max_gain:g}, "
-        f"decay rate {d.decay_rate:g} 1/s); "
+        f"decay rate {d.decay_rate:g} 1/s, effort weight rho = {d.effort_weight:g}); "
         f"certificate {'passed' if cert.passed else 'FAILED'}: independent closed-loop H∞ "
         f"= {cert.closed_loop_hinf:.4g} ≤ alpha, LMI margin = {cert.lmi_margin:.3g}; "
         f"eig(A + B K T) = {format_values(_loop_eigs(rep, d.K), digits=3)}"
@@ -428,7 +431,7 @@ def _design_section(rep: Reproduction) -> str:
     return f"""The controller applies K to the error e = (w, q, theta − theta_D), and theta_D
 contains atan(w/U) ≈ w/U (Eq. 15), so the loop it closes near the origin is A + B K T with
 T = [[1, 0, 0], [0, 1, 0], [−1/U, 0, 1]], not the A + B K of Eqs. 19–22. Our default design
-(`auvcas.lmi.design`) therefore solves Eqs. 21/24 for the plant in e-coordinates, so that the
+(`auvcas.design.design`) therefore solves Eqs. 21/24 for the plant in e-coordinates, so that the
 certificate is about the loop that runs (**ours**). For comparison we also solve the LMIs exactly
 as printed, for u = K x (**{PLAIN}**), and run those gains in the same closed loop.
 

@@ -255,7 +255,7 @@ def resolve_gain(sc: Scenario) -> np.ndarray:
         from auvcas.errors import SynthesisError
 
         try:
-            from auvcas import lmi
+            from auvcas.design import design
         except ImportError as exc:
             raise SynthesisError(
                 f"no gain given and the LMI layer is not available ({exc}); pass gain=..."
@@ -263,12 +263,12 @@ def resolve_gain(sc: Scenario) -> np.ndarray:
         import inspect
 
         kwargs: dict[str, Any] = {}
-        params = inspect.signature(lmi.design).parameters
+        params = inspect.signature(design).parameters
         if "disturbance" in params and sc.disturbance is not None:
             kwargs["disturbance"] = sc.disturbance
         if "uncertainty" in params and sc.uncertainty is not None:
             kwargs["uncertainty"] = sc.uncertainty
-        K = np.asarray(lmi.design(sc.name, sc.plant, **kwargs).K, dtype=float).reshape(3)
+        K = np.asarray(design(sc.name, sc.plant, **kwargs).K, dtype=float).reshape(3)
         K.setflags(write=False)
         _GAINS[key] = K
     return _GAINS[key]

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from auvcas import _io, explore
 from auvcas.cli._common import ArgumentParser
-from auvcas.lmi import SCENARIOS
+from auvcas.design import SCENARIOS
 
 
 def _speeds(text: str) -> list[float]:

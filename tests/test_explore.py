@@ -63,8 +63,8 @@ def test_failed_design_is_a_row_not_an_exception(sweep):
 
 
 def test_paper_speed_gain_matches_lmi_design(sweep, model):
-    # Truth: a direct call of auvcas.lmi.design at U = 2 (deterministic solver) -> identical.
-    direct = auvcas.lmi.design("perturbed", model.linearize(surge=2.0))
+    # Truth: a direct call of auvcas.design.design at U = 2 (deterministic solver) -> identical.
+    direct = auvcas.design.design("perturbed", model.linearize(surge=2.0))
     np.testing.assert_allclose(sweep.rows[2].K, direct.K.ravel(), rtol=1e-9)
     assert sweep.max_gain == 20.0 and sweep.decay_rate == 0.1  # documented scenario defaults
     assert sweep.rows[2].gain_norm <= sweep.max_gain * (1 + 1e-6)
@@ -72,16 +72,23 @@ def test_paper_speed_gain_matches_lmi_design(sweep, model):
 
 def test_certified_alpha_bounds_independent_norms(sweep):
     for row in sweep.rows[1:]:
-        cl = row.closed_loop()  # x coordinates, A + B K T: not the certificate's e coordinates
-        # Truth 1: eigenvalues are invariant under the similarity e = T x (1e-9: rounding)
+        # The loop written out by hand: e = (w, q, theta - w/U) (Theorem 1), u = K e, and the
+        # performance output z = [theta; rho u] (auvcas.design default effort channel).
+        U, K = row.surge, row.K.reshape(1, 3)
+        T = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0 / U, 0.0, 1.0]])
+        A_cl = row.plant.A + row.plant.B @ K @ T
+        rho = row.result.effort_weight
+        Cz = np.vstack([row.plant.C, rho * K @ T])
+        Dzw = np.vstack([row.Do, np.zeros((1, row.Do.shape[1]))])
+        # Truth 1: the certificate's eigenvalues are those of this loop (1e-9: rounding)
         cert_eigs = np.sort_complex(row.result.certificate.eigenvalues)
-        np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(cl.A)), cert_eigs, atol=1e-9)
-        # Truth 2: the transfer function is invariant too -> same norm (1e-8: bisection rtol)
-        norm_x = auvcas.hinf_norm(cl.A, cl.B, cl.C, cl.D)
+        np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(A_cl)), cert_eigs, atol=1e-9)
+        # Truth 2: its norm equals the certificate's (1e-8: bisection rtol) and alpha bounds it
+        norm_x = auvcas.hinf_norm(A_cl, row.Di, Cz, Dzw)
         assert norm_x == pytest.approx(row.certified_hinf, rel=1e-8)
         assert norm_x <= row.alpha * (1 + 1e-6)  # the LMI's bound (certificate tolerance)
         # Truth 3: python-control frequency grid: a lower bound, close on 4000 points/7 decades
-        peak = explore.frequency_peak(cl).peak
+        peak = explore.frequency_peak(row.closed_loop()).peak
         assert peak <= norm_x * (1 + 1e-9)
         assert peak >= norm_x * (1 - 1e-3)
     assert "False" not in sweep.certificate_table()
@@ -162,7 +169,8 @@ def test_plots_return_figures(sweep):
         explore.plot_bode(sweep.closed_loops()),
     ]
     assert [len(f.axes) for f in figs[:2]] == [4, 2]
-    assert len(figs[2].axes) == 6  # magnitude and phase for each of the 3 inputs omega
+    # magnitude and phase for each of the 3 inputs omega and 2 outputs (theta, rho delta)
+    assert len(figs[2].axes) == 12
     with pytest.raises(ValueError, match="at least one"):
         explore.plot_bode({})
     with pytest.raises(ValueError, match="at least one"):

@@ -63,7 +63,10 @@ def test_surge_sweep_script(tmp_path):
         assert A[0, 0] / U == pytest.approx(rows[1]["A"][0][0] / rows[1]["surge"], rel=1e-12)
         # independent closed loop: e = (w, q, theta - w/U) written out by hand (Theorem 1)
         T = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0 / U, 0.0, 1.0]])
-        norm = auvcas.hinf_norm(A + B @ K @ T, dist.Di, C, dist.Do)
+        # performance output z = [theta; rho delta], delta = K T x (auvcas.design default)
+        rho = r["effort_weight"]
+        Cz, Dzw = np.vstack([C, rho * K @ T]), np.vstack([dist.Do, np.zeros((1, 3))])
+        norm = auvcas.hinf_norm(A + B @ K @ T, dist.Di, Cz, Dzw)
         assert norm <= r["alpha"] * (1 + 1e-6)  # certified bound (certificate tolerance)
         assert norm == pytest.approx(r["certified_hinf"], rel=1e-8)  # same norm, other coords
         assert r["gain_norm"] <= data["max_gain"] * (1 + 1e-6)

@@ -10,19 +10,34 @@ HELP = "synthesise a certified H-infinity gain K (LMI of Theorem 3 or 4) for a s
 
 DESCRIPTION = """\
 Solve the scenario's LMI (cvxpy + Clarabel) at surge speed U and print the gain K of
-u = K e, alpha, beta and the certificate recomputed in numpy (LMI margins, closed-loop
-eigenvalues, ||K||_2, closed-loop H-infinity norm by an independent Hamiltonian method,
-and for 'uncertain' the norm on sampled Delta).
+u = K e, alpha (and its split into the dynamic part and the feedthrough floor), beta, the
+system the certificate is about (A_cl, B_w, C_z, D_zw) and the certificate recomputed in
+numpy (LMI margins, eigenvalues of both loops A + B K and A + B K T, ||K||_2, closed-loop
+H-infinity norm by an independent Hamiltonian method, and for 'uncertain' the norm on
+sampled Delta).
 
   nominal    Theorem-3 LMI (Eq. 21) with D_i = B, D_o = 0
   perturbed  Theorem 3, Eq. 21, with our D_i, D_o (g1 = g2 = 0.01, eps = 0.001, W_u = 0.01)
   uncertain  Theorem 4, Eq. 24 (last block -beta I), M = I and N as printed
 
-Defaults: --max-gain 20 (an LMI constraint guaranteeing ||K||_2 <= 20; the paper's gains
-have ||K||_2 of about 17 to 28; without a bound the minimisation of alpha drives ||K|| to
-~1e6), decay rate 0.1 1/s (closed-loop poles left of -0.1), and the design is made in the
-guidance-error coordinates e = (w, q, theta - w/U), because theta_D contains atan(w/U):
-gains designed on (A, B) alone do not stabilise the loop the controller actually closes.
+Defaults (auvcas.design.SCENARIO_DEFAULTS): --max-gain 20 (an LMI constraint guaranteeing
+||K||_2 <= 20; the paper's gains have ||K||_2 of about 17 to 28), decay rate 0.1 1/s
+(closed-loop poles left of -0.1), performance output z = [C x; rho u] with --effort-weight
+1 (from the trade-off study, see --sweep; 0 gives the paper's z = C x), alpha taken 5 %
+above its minimum and the gain from a central feasible point there (the minimiser itself
+rides the gain bound), and the design is made in the guidance-error coordinates
+e = (w, q, theta - w/U), because theta_D contains atan(w/U): gains designed on (A, B)
+alone do not stabilise the loop the controller actually closes (A + B K T).
+
+Paper mode: --feasibility-alpha A solves the LMI at the given alpha with no objective, as
+the paper did with YALMIP, in the paper's form (on (A, B) as printed, z = C x, no gain
+bound, no decay rate, unless given); the running loop A + B K T must still be Hurwitz.
+
+--sweep effort-weight=LO:HI:N runs the trade-off study over N effort weights from LO to HI
+for all three scenarios (add --simulate for the mission columns: peak stern angle,
+settling time, time at the stern limit; ~0.5 s per run) and prints a table; with --out DIR
+it writes DIR/tradeoff.json and DIR/tradeoff.png.
+
 An infeasible request (e.g. --max-gain 1e-9) exits 1 with 'error: ...' naming the solver
 status.
 """
@@ -39,8 +54,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--scenario",
         choices=("nominal", "perturbed", "uncertain"),
-        required=True,
-        help="paper scenario",
+        default=None,
+        help="paper scenario (required unless --sweep)",
     )
     p.add_argument(
         "--surge", type=positive, default=2.0, metavar="U", help="surge speed U [m/s] (default 2)"
@@ -60,6 +75,30 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="closed-loop poles left of -R [1/s], R >= 0 (default 0.1)",
     )
     p.add_argument(
+        "--effort-weight",
+        type=finite,
+        default=None,
+        metavar="RHO",
+        help="rho of z = [C x; rho u], >= 0 (default 1; 0: the paper's z = C x)",
+    )
+    p.add_argument(
+        "--feasibility-alpha",
+        type=positive,
+        default=None,
+        metavar="A",
+        help="paper mode: solve the printed LMI at alpha = A with no objective",
+    )
+    p.add_argument(
+        "--sweep",
+        default=None,
+        metavar="effort-weight=LO:HI:N",
+        help="trade-off study over N effort weights (all scenarios)",
+    )
+    p.add_argument(
+        "--simulate", action="store_true", help="with --sweep: also run the missions (rk4)"
+    )
+    p.add_argument("--out", default=None, metavar="DIR", help="with --sweep: write tradeoff.*")
+    p.add_argument(
         "--solver",
         choices=("CLARABEL", "SCS"),
         default="CLARABEL",
@@ -68,26 +107,74 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--plain",
         action="store_true",
-        help="design on (A, B) as given, without the guidance-error coordinates",
+        help="a gain for u = K x (no guidance coordinates; certified on A + B K)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.set_defaults(func=run)
 
 
+def _lmi_options(args: argparse.Namespace) -> dict:
+    opts: dict = {"solver": args.solver}
+    if args.max_gain is not None:
+        opts["max_gain"] = args.max_gain
+    if args.decay_rate is not None:
+        opts["decay_rate"] = args.decay_rate
+    if args.effort_weight is not None:
+        opts["effort_weight"] = args.effort_weight
+    if args.feasibility_alpha is not None:
+        opts.update(objective="feasibility", alpha=args.feasibility_alpha)
+        for key, paper in (("max_gain", None), ("decay_rate", None), ("effort_weight", 0.0)):
+            opts.setdefault(key, paper)
+    return opts
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from auvcas.tradeoff import effort_sweep, parse_sweep
+
+    try:
+        weights = parse_sweep(args.sweep)
+    except ValueError as exc:
+        raise ValueError(f"--sweep: {exc}") from None
+    if args.effort_weight is not None or args.feasibility_alpha is not None:
+        raise ValueError("--sweep cannot be combined with --effort-weight or --feasibility-alpha")
+    opts = _lmi_options(args)
+    sw = effort_sweep(weights, surge=args.surge, simulate=args.simulate, **opts)
+    if args.out is not None:
+        sw.write(args.out)
+    if args.json:
+        print_json(sw.to_dict())
+    else:
+        print(f"effort-weight trade-off at U = {args.surge:g} m/s (* = default rho)")
+        print(sw.table())
+        if args.out is not None:
+            print(f"wrote {args.out}/tradeoff.json, {args.out}/tradeoff.png")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas design``."""
-    from auvcas import lmi
+    # Bad combinations raise ValueError: main() prints one line and exits 2.
+    if args.sweep is not None:
+        return _sweep(args)
+    if args.scenario is None:
+        raise ValueError("the following arguments are required: --scenario (or give --sweep)")
+    if args.out is not None or args.simulate:
+        raise ValueError("--out and --simulate go with --sweep")
+    if args.effort_weight is not None and args.effort_weight < 0:
+        raise ValueError(f"--effort-weight must be >= 0, got {args.effort_weight:g}")
+
+    from auvcas import design
     from auvcas.model import DivingPlaneModel
     from auvcas.vehicle import paper_vehicle
 
     plant = DivingPlaneModel(paper_vehicle()).linearize(surge=args.surge)
-    res = lmi.design(
+    paper_mode = args.feasibility_alpha is not None
+    res = design.design(
         args.scenario,
         plant,
-        max_gain=args.max_gain,
-        decay_rate=args.decay_rate,
-        solver=args.solver,
         guidance=not args.plain,
+        coordinates="x" if paper_mode else "e",
+        **_lmi_options(args),
     )
     if args.json:
         out = res.to_dict()
@@ -97,17 +184,26 @@ def run(args: argparse.Namespace) -> int:
     cert = res.certificate
     print(f"scenario {args.scenario}, surge U = {plant.surge:g} m/s, {res.theorem}")
     print(f"coordinates: {res.extras.get('coordinates')}")
-    print(f"solver {res.solver}: status {res.status}, {res.solve_time:.3f} s")
+    print(
+        f"solver {res.solver}: status {res.status}, objective {res.objective}, "
+        f"{res.solve_time:.3f} s"
+    )
     print(format_matrix("K", res.K))
-    print(f"alpha = {res.alpha:.6g}")
+    extra = "" if res.alpha_min is None else f" (minimum {res.alpha_min:.6g}, +{res.alpha_slack:g})"
+    print(f"alpha = {res.alpha:.6g}{extra}, effort weight rho = {res.effort_weight:g}")
+    print(
+        f"  dynamic part ||C_z (sI - A_cl)^-1 B_w||_inf = {cert.hinf_dynamic:.6g}, "
+        f"feedthrough ||D_zw|| = {cert.feedthrough_norm:.6g}"
+    )
     print(f"beta = {'-' if res.beta is None else f'{res.beta:.6g}'}")
     print(
-        f"certificate: {'passed' if cert.passed else 'FAILED'}; closed-loop H-inf norm "
+        f"certificate: {'passed' if cert.passed else 'FAILED'} for {cert.loop}; H-inf norm "
         f"{cert.closed_loop_hinf:.6g} <= alpha; ||K||_2 = {cert.gain_norm:.4g}"
         + ("" if res.max_gain is None else f" <= {res.max_gain:g}")
     )
-    eig = ", ".join(f"{e.real:.4g}{e.imag:+.4g}j" for e in cert.eigenvalues)
-    print(f"closed-loop eigenvalues: {eig}")
+    for name, chk in cert.loops.items():
+        eig = ", ".join(f"{e.real:.4g}{e.imag:+.4g}j" for e in chk.eigenvalues)
+        print(f"eigenvalues of {name}: {eig}")
     print(f"min LMI margin: {cert.lmi_margin:.3e}")
     if cert.sampled_delta_worst_hinf is not None:
         print(
