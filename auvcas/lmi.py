@@ -505,18 +505,59 @@ def _build_synthesis(
     cons.append(_sym(L) << -eps * np.eye(L.shape[0]))
     if gain_bound:
         kappa_sq = cp.Parameter(pos=True, name="kappa_sq")
-        params["kappa_sq"] = kappa_sq
+        SSt = cp.Parameter((n, n), PSD=True, name="SSt")  # state scaling S S^T (Scaling)
+        params.update(kappa_sq=kappa_sq, SSt=SSt)
         lam = cp.Variable(name="lam")
         variables["lam"] = lam
         G = lmi_blocks.gain_bound(W, X, lam, kappa_sq, bmat=cp.bmat)
         # Margins here too (stronger than needed), so solver residuals cannot break the bound.
         cons += [
             lam >= eps,
-            X - lam * np.eye(n) >> eps * np.eye(n),
+            X - lam * SSt >> eps * np.eye(n),
             _sym(G) >> eps * np.eye(m + n),
         ]
     obj = cp.Minimize(alpha) if objective == "min_alpha" else cp.Minimize(0)
     return _Built(cp.Problem(obj, cons), params, variables)
+
+
+def _build_diagnosis(n: int, m: int, nq: int, gain_bound: bool) -> _Built:
+    """The alpha -> infinity limit of Eq. 21 / 24: can any K meet the rest at all?
+
+    ``maximise t`` subject to ``trace X = 1``, ``X >= t I``, ``-sigma >= t I`` (Eq. 21) or
+    ``-[[sigma + beta M M^T, (N X)^T], [N X, -beta I]] >= t I`` (Eq. 24), and the gain-bound
+    blocks ``>= t I``.  The constraints are homogeneous, so the normalisation loses nothing
+    and the problem always has an optimum ``t*``: the alpha-LMI is feasible for some alpha
+    iff ``t* > 0``.
+    """
+    import cvxpy as cp
+
+    A = cp.Parameter((n, n), name="A")
+    B = cp.Parameter((n, m), name="B")
+    rate = cp.Parameter(nonneg=True, name="rate")
+    params: dict[str, Any] = {"A": A, "B": B, "rate": rate}
+    X = cp.Variable((n, n), symmetric=True, name="X")
+    W = cp.Variable((m, n), name="W")
+    t = cp.Variable(name="t")
+    S = A @ X + B @ W
+    sigma = S + S.T + 2 * rate * X
+    cons = [cp.trace(X) == 1, X - t * np.eye(n) >> 0]
+    if nq:
+        MMt = cp.Parameter((n, n), name="MMt")
+        N = cp.Parameter((nq, n), name="N")
+        params.update(MMt=MMt, N=N)
+        beta = cp.Variable(name="beta")
+        L = cp.bmat([[sigma + beta * MMt, (N @ X).T], [N @ X, -beta * np.eye(nq)]])
+        cons += [beta >= 0, -_sym(L) - t * np.eye(n + nq) >> 0]
+    else:
+        cons.append(-_sym(sigma) - t * np.eye(n) >> 0)
+    if gain_bound:
+        kappa_sq = cp.Parameter(pos=True, name="kappa_sq")
+        SSt = cp.Parameter((n, n), PSD=True, name="SSt")
+        params.update(kappa_sq=kappa_sq, SSt=SSt)
+        lam = cp.Variable(name="lam")
+        G = lmi_blocks.gain_bound(W, X, lam, kappa_sq, bmat=cp.bmat)
+        cons += [lam >= 0, X - lam * SSt - t * np.eye(n) >> 0, _sym(G) - t * np.eye(m + n) >> 0]
+    return _Built(cp.Problem(cp.Maximize(t), cons), params, {"t": t})
 
 
 def _solve(built: _Built, solver: str, theorem: Theorem, hint: str = "") -> tuple[str, float]:
@@ -646,6 +687,23 @@ def _check_controllable(A: np.ndarray, B: np.ndarray, rate: float, theorem: Theo
     )
 
 
+def _state_scaling(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Diagonal ``S`` (powers of 2) balancing ``[[A, B], [0, 0]]``, and ``S^-1``.
+
+    LAPACK's ``gebal`` balancing (:func:`scipy.linalg.matrix_balance`, no permutation) of the
+    plant with its input column(s); ``e~ = S e`` is a congruence of the LMI (``X~ = S X S^T``,
+    ``W~ = W S^T``), so the feasible set is the same.
+    """
+    from scipy.linalg import matrix_balance
+
+    n, m = B.shape
+    H = np.zeros((n + m, n + m))
+    H[:n, :n], H[:n, n:] = A, B
+    _, d = matrix_balance(H, permute=False, separate=True)
+    scale = d[0][:n]  # H_bal = D^-1 H D with D = diag(scale)
+    return np.diag(1.0 / scale), np.diag(scale)
+
+
 def _low_authority_hint(B: np.ndarray, o: _Options) -> str:
     """Explanation appended to an infeasible / failed solve."""
     b = float(np.linalg.norm(B, 2))
@@ -691,8 +749,12 @@ def _synthesize(
     Dzu = np.vstack([np.zeros((p, m)), o.effort_weight * np.eye(m)]) if effort else None
     Dzw = np.vstack([Do, np.zeros((m, nw))]) if effort else Do
 
-    # Input scaling (module docstring): solve for B / s, W s; the same LMI set.
-    s = float(np.linalg.norm(Bd, 2))
+    # Scaling (module docstring): input u = s u~ and state e~ = S e, the same LMI set.
+    S, Si = _state_scaling(Ad, Bd)
+    As, Bs, Dis = S @ Ad @ Si, S @ Bd, S @ Did
+    Czs = Cz @ Si
+    Ms, Ns = (None, None) if M is None else (S @ Md, Nd @ Si)
+    s = float(np.linalg.norm(Bs, 2))
     hint = _low_authority_hint(B, o)
 
     def solve(objective: str, alpha_fixed: float | None) -> tuple[_Built, str, float]:
@@ -700,22 +762,61 @@ def _synthesize(
         key = ("synth", n, m, p, nw, nq, bound, objective, effort)
         built = _get(key, _build_synthesis, n, m, p, nw, nq, bound, objective, effort)
         pr = built.params
-        pr["A"].value, pr["B"].value, pr["Cz"].value = Ad, Bd / s, Cz
-        pr["Di"].value, pr["Dzw"].value = Did, Dzw
+        pr["A"].value, pr["B"].value, pr["Cz"].value = As, Bs / s, Czs
+        pr["Di"].value, pr["Dzw"].value = Dis, Dzw
         pr["eps"].value = o.eps
         pr["rate"].value = r
         if effort:
             pr["Dzu"].value = Dzu / s
         if nq:
-            pr["MMt"].value, pr["N"].value = Md @ Md.T, Nd
+            pr["MMt"].value, pr["N"].value = Ms @ Ms.T, Ns
         if bound:
             pr["kappa_sq"].value = (o.max_gain * s) ** 2
+            pr["SSt"].value = S @ S.T
         if alpha_fixed is not None:
             pr["alpha"].value = alpha_fixed
         status, elapsed = _solve(built, o.solver, theorem, hint)
         return built, status, elapsed
 
-    built, status, elapsed = solve(o.objective, o.alpha)
+    try:
+        built, status, elapsed = solve(o.objective, o.alpha)
+    except SynthesisError as exc:
+        if o.objective != "min_alpha":
+            raise
+        # Why did it fail?  The alpha -> infinity limit settles feasibility cleanly.
+        bound = o.max_gain is not None
+        diag = _get(("diag", n, m, nq, bound), _build_diagnosis, n, m, nq, bound)
+        dp = diag.params
+        dp["A"].value, dp["B"].value, dp["rate"].value = As, Bs / s, r
+        if nq:
+            dp["MMt"].value, dp["N"].value = Ms @ Ms.T, Ns
+        if bound:
+            dp["kappa_sq"].value, dp["SSt"].value = (o.max_gain * s) ** 2, S @ S.T
+        try:
+            _solve(diag, o.solver, theorem)
+        except SynthesisError:
+            raise exc from None
+        t_star = float(diag.vars["t"].value)
+        what = (
+            (f"decay rate {r:g} 1/s" if r else "stability")
+            + (f" with ||K||_2 <= {o.max_gain:g}" if bound else "")
+            + (" and robustness to M Delta N" if nq else "")
+        )
+        if t_star <= o.eps:
+            raise SynthesisError(
+                f"{theorem}: LMI infeasible (status 'infeasible', solver said "
+                f"'{exc.status}'): {what} cannot be certified for any alpha; the "
+                f"alpha -> inf limit has best margin {t_star:.3g} <= eps = {o.eps:g}"
+                f"{hint}",
+                status="infeasible",
+                theorem=theorem,
+            ) from None
+        raise SynthesisError(
+            f"{exc} [{what} alone is feasible (alpha -> inf limit margin {t_star:.3g}); the "
+            "minimisation of alpha failed numerically]",
+            status=exc.status,
+            theorem=theorem,
+        ) from None
     alpha_min = None
     if o.alpha_slack is not None:
         # Centring (module docstring): a feasibility solve at alpha = (1 + slack) alpha_min.
@@ -723,9 +824,10 @@ def _synthesize(
         built, status, elapsed2 = solve("feasibility", (1.0 + o.alpha_slack) * alpha_min)
         elapsed += elapsed2
 
-    X = _value(built.vars["X"], theorem)
+    Xs = _value(built.vars["X"], theorem)
+    X = Si @ (0.5 * (Xs + Xs.T)) @ Si.T  # back to the design coordinates
     X = 0.5 * (X + X.T)
-    W = _value(built.vars["W"], theorem).reshape(m, n) / s
+    W = _value(built.vars["W"], theorem).reshape(m, n) @ Si.T / s
     if o.alpha is not None:
         alpha_v = o.alpha
     elif alpha_min is not None:
