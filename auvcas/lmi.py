@@ -48,11 +48,17 @@ Theorem 4 with the effort channel: alpha 0.03364 at ``max_gain = 20``, 0.03347 u
 point an interior-point feasibility solve finds at ``alpha = (1 + slack) alpha_min`` (the
 paper's YALMIP way, at a level we chose), which sits inside the gain bound.
 
-Scaling.  ``B`` is proportional to U^2 (Eq. 12), so at U <= 0.1 m/s its entries are ~1e-3
-and the interior-point solver stalls (``solver_error``).  The problem is solved for the
-input scaled to ``||B||_2 = 1`` (``B / s``, ``W s``, the gain bound ``max_gain s``, the
-effort weight ``rho / s``), which is the same LMI set; the certificate is evaluated in the
-original units.
+Scaling and failures.  ``B`` is proportional to U^2 (Eq. 12), so at U <= 0.1 m/s its
+entries are ~1e-3 and Clarabel used to stop with ``solver_error``.  The input is scaled by
+the power of two nearest ``||B||_2`` (exact in floating point; ``B / s``, ``W s``, gain bound
+``max_gain s``, effort weight ``rho / s``); when a solve fails, it is repeated once with the
+state balanced as well (``e~ = S e``, S from LAPACK balancing of ``[A, B]``; a congruence
+``X~ = S X S^T``, ``W~ = W S^T`` with the eps margins mapped too, so the feasible set and
+the margins in the original coordinates are unchanged).  If the minimisation still fails,
+its alpha -> infinity limit (``_build_diagnosis``, a normalised problem that always has an
+optimum) decides: no strictly feasible point means status ``"infeasible"`` with the best
+margin and ``||B||`` in the message; otherwise the solver's status is kept with the note
+that the rest is feasible.  The certificate is always evaluated in the original units.
 """
 
 from __future__ import annotations
@@ -123,7 +129,8 @@ THEOREM_3 = Theorem.PERTURBED
 THEOREM_3_NOMINAL = Theorem.NOMINAL
 THEOREM_4 = Theorem.UNCERTAIN
 
-#: Solver settings: Clarabel's defaults (feasibility/gap tolerances ~1e-8); SCS, a
+#: Solver settings: Clarabel's defaults (feasibility/gap tolerances ~1e-8; tightening
+#: ``tol_feas`` to 1e-9 turned 6 of 40 random Theorem-3 problems 'optimal_inaccurate'); SCS, a
 #: first-order method, is asked for tighter residuals than its 1e-4 default.  SCS is a
 #: fallback of limited accuracy: it often ends ``optimal_inaccurate`` (rejected) or with
 #: residuals above the margin; a larger ``eps`` (e.g. 1e-6) helps it.
@@ -131,6 +138,9 @@ SOLVER_OPTIONS: dict[str, dict[str, float]] = {
     "CLARABEL": {},
     "SCS": {"eps_abs": 1e-6, "eps_rel": 1e-6, "max_iters": 100_000},
 }
+
+#: ``||B||_2`` below which a failure message explains the low stern authority (B ~ U^2).
+LOW_AUTHORITY = 0.1
 
 #: Default margin for strict inequalities: ``X >= eps I``, ``LMI <= -eps I``, ``alpha >= eps``.
 DEFAULT_EPS = 1e-7
@@ -487,7 +497,11 @@ def _build_synthesis(
     else:
         alpha = cp.Parameter(pos=True, name="alpha")
         params["alpha"] = alpha
-    cons = [X >> eps * np.eye(n)]
+    # Margins as matrices: eps I in the original coordinates, mapped by the state scaling
+    # (``eps S S^T`` etc.; Scaling in the module docstring), so scaling changes nothing.
+    epsX = cp.Parameter((n, n), PSD=True, name="epsX")
+    params["epsX"] = epsX
+    cons = [X >> epsX]
     if objective == "min_alpha":
         cons.append(alpha >= eps)
     if nq == 0:
@@ -502,19 +516,22 @@ def _build_synthesis(
         L = lmi_blocks.eq24(
             A, B, Cz, Dzu, Di, Dzw, MMt, N, X, W, alpha, beta, rate=rate, bmat=cp.bmat
         )
-    cons.append(_sym(L) << -eps * np.eye(L.shape[0]))
+    epsL = cp.Parameter(L.shape, PSD=True, name="epsL")
+    params["epsL"] = epsL
+    cons.append(_sym(L) << -epsL)
     if gain_bound:
         kappa_sq = cp.Parameter(pos=True, name="kappa_sq")
         SSt = cp.Parameter((n, n), PSD=True, name="SSt")  # state scaling S S^T (Scaling)
-        params.update(kappa_sq=kappa_sq, SSt=SSt)
+        epsG = cp.Parameter((m + n, m + n), PSD=True, name="epsG")
+        params.update(kappa_sq=kappa_sq, SSt=SSt, epsG=epsG)
         lam = cp.Variable(name="lam")
         variables["lam"] = lam
         G = lmi_blocks.gain_bound(W, X, lam, kappa_sq, bmat=cp.bmat)
         # Margins here too (stronger than needed), so solver residuals cannot break the bound.
         cons += [
             lam >= eps,
-            X - lam * SSt >> eps * np.eye(n),
-            _sym(G) >> eps * np.eye(m + n),
+            X - lam * SSt >> epsX,
+            _sym(G) >> epsG,
         ]
     obj = cp.Minimize(alpha) if objective == "min_alpha" else cp.Minimize(0)
     return _Built(cp.Problem(obj, cons), params, variables)
@@ -567,7 +584,7 @@ def _solve(built: _Built, solver: str, theorem: Theorem, hint: str = "") -> tupl
     try:
         with warnings.catch_warnings():  # an inaccurate status is reported by the raise below
             warnings.simplefilter("ignore", UserWarning)
-            built.problem.solve(solver=solver, **SOLVER_OPTIONS[solver])
+            built.problem.solve(solver=solver, warm_start=False, **SOLVER_OPTIONS[solver])
     except cp.SolverError as exc:
         raise SynthesisError(
             f"{theorem}: solver {solver} failed (status 'solver_error'): {exc}{hint}",
@@ -625,8 +642,9 @@ def analyze_nominal(
     Raises
     ------
     SynthesisError
-        Status other than ``optimal`` (e.g. infeasible when A is not Hurwitz), or the
-        certificate failed; ``.status`` and ``.theorem`` say which.
+        A not Hurwitz (status ``"infeasible"``, decided before solving: Lyapunov), a status
+        other than ``optimal``, or a failed certificate; ``.status`` and ``.theorem`` say
+        which.
     ValueError
         Bad shapes, non-finite matrices or options.
     """
@@ -634,6 +652,14 @@ def analyze_nominal(
     o = _options(None, None, eps, solver, "min_alpha", None)
     theorem = Theorem.ANALYSIS
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
+    worst = float(np.max(np.linalg.eigvals(A).real))
+    if worst >= 0:  # Lyapunov: A^T P + P A < 0 with P > 0 needs A Hurwitz
+        raise SynthesisError(
+            f"{theorem}: LMI infeasible (status 'infeasible'): A is not Hurwitz (max real part "
+            f"{worst:.6g}), so no P > 0 gives A^T P + P A < 0 (Lyapunov)",
+            status="infeasible",
+            theorem=theorem,
+        )
     built = _get(("thm2", n, m, p), _build_analysis, n, m, p)
     built.params["A"].value = A
     built.params["B"].value = B
@@ -687,6 +713,17 @@ def _check_controllable(A: np.ndarray, B: np.ndarray, rate: float, theorem: Theo
     )
 
 
+def _power_of_two(x: float) -> float:
+    """``2^round(log2 x)``: a scaling that is exact in floating point (1 for x = 0)."""
+    return 1.0 if x <= 0 else float(2.0 ** round(np.log2(x)))
+
+
+def _blockdiag(*blocks: np.ndarray) -> np.ndarray:
+    from scipy.linalg import block_diag
+
+    return block_diag(*blocks)
+
+
 def _state_scaling(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Diagonal ``S`` (powers of 2) balancing ``[[A, B], [0, 0]]``, and ``S^-1``.
 
@@ -705,8 +742,10 @@ def _state_scaling(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 
 def _low_authority_hint(B: np.ndarray, o: _Options) -> str:
-    """Explanation appended to an infeasible / failed solve."""
+    """Explanation appended to a failed solve when the input authority is small."""
     b = float(np.linalg.norm(B, 2))
+    if b >= LOW_AUTHORITY:
+        return ""
     parts = [f"; ||B||_2 = {b:.3g} (B grows with U^2, Eq. 12)"]
     if o.max_gain is not None:
         parts.append(
@@ -716,6 +755,57 @@ def _low_authority_hint(B: np.ndarray, o: _Options) -> str:
         if o.decay_rate:
             parts.append(f" (decay_rate {o.decay_rate:g} 1/s requested)")
     return "".join(parts)
+
+
+def _diagnose(
+    exc: SynthesisError,
+    d: dict[str, Any],
+    theorem: Theorem,
+    o: _Options,
+    n: int,
+    m: int,
+    nq: int,
+    r: float,
+    hint: str,
+) -> None:
+    """Raise a named SynthesisError for a failed minimisation (``_build_diagnosis``).
+
+    ``status="infeasible"`` when the alpha -> infinity limit has no strictly feasible point
+    (the decay rate, gain bound or robustness cannot be met by any gain this LMI admits);
+    otherwise the solver's own status, with the note that the limit is feasible.
+    """
+    bound = o.max_gain is not None
+    diag = _get(("diag", n, m, nq, bound), _build_diagnosis, n, m, nq, bound)
+    dp = diag.params
+    dp["A"].value, dp["B"].value, dp["rate"].value = d["A"], d["B"] / d["s"], r
+    if nq:
+        dp["MMt"].value, dp["N"].value = d["MMt"], d["N"]
+    if bound:
+        dp["kappa_sq"].value, dp["SSt"].value = (o.max_gain * d["s"]) ** 2, d["S"] @ d["S"].T
+    try:
+        _solve(diag, o.solver, theorem)
+    except SynthesisError:
+        raise exc from None
+    t_star = float(diag.vars["t"].value)
+    what = (
+        (f"decay rate {r:g} 1/s" if r else "stability")
+        + (f" with ||K||_2 <= {o.max_gain:g}" if bound else "")
+        + (" and robustness to M Delta N" if nq else "")
+    )
+    if t_star <= o.eps:
+        raise SynthesisError(
+            f"{theorem}: LMI infeasible (status 'infeasible', solver said '{exc.status}'): "
+            f"{what} cannot be certified for any alpha; the alpha -> inf limit has best "
+            f"margin {t_star:.3g} <= eps = {o.eps:g}{hint}",
+            status="infeasible",
+            theorem=theorem,
+        ) from None
+    raise SynthesisError(
+        f"{exc} [{what} alone is feasible (alpha -> inf limit margin {t_star:.3g}); the "
+        "minimisation of alpha failed numerically]",
+        status=exc.status,
+        theorem=theorem,
+    ) from None
 
 
 def _synthesize(
@@ -749,81 +839,63 @@ def _synthesize(
     Dzu = np.vstack([np.zeros((p, m)), o.effort_weight * np.eye(m)]) if effort else None
     Dzw = np.vstack([Do, np.zeros((m, nw))]) if effort else Do
 
-    # Scaling (module docstring): input u = s u~ and state e~ = S e, the same LMI set.
-    S, Si = _state_scaling(Ad, Bd)
-    As, Bs, Dis = S @ Ad @ Si, S @ Bd, S @ Did
-    Czs = Cz @ Si
-    Ms, Ns = (None, None) if M is None else (S @ Md, Nd @ Si)
-    s = float(np.linalg.norm(Bs, 2))
     hint = _low_authority_hint(B, o)
+    bound = o.max_gain is not None
 
-    def solve(objective: str, alpha_fixed: float | None) -> tuple[_Built, str, float]:
-        bound = o.max_gain is not None
+    def scaled(balance: bool) -> dict[str, Any]:
+        """Problem data for input u = s u~ and state e~ = S e (Scaling, module docstring)."""
+        S, Si = _state_scaling(Ad, Bd) if balance else (np.eye(n), np.eye(n))
+        d = {"S": S, "Si": Si, "A": S @ Ad @ Si, "B": S @ Bd, "Di": S @ Did, "Cz": Cz @ Si}
+        d["s"] = _power_of_two(float(np.linalg.norm(d["B"], 2)))
+        if nq:
+            d["MMt"], d["N"] = (S @ Md) @ (S @ Md).T, Nd @ Si
+        return d
+
+    def solve(d: dict[str, Any], objective: str, alpha_fixed: float | None):
         key = ("synth", n, m, p, nw, nq, bound, objective, effort)
         built = _get(key, _build_synthesis, n, m, p, nw, nq, bound, objective, effort)
-        pr = built.params
-        pr["A"].value, pr["B"].value, pr["Cz"].value = As, Bs / s, Czs
-        pr["Di"].value, pr["Dzw"].value = Dis, Dzw
+        pr, sc, SSt = built.params, d["s"], d["S"] @ d["S"].T
+        pr["A"].value, pr["B"].value, pr["Cz"].value = d["A"], d["B"] / sc, d["Cz"]
+        pr["Di"].value, pr["Dzw"].value = d["Di"], Dzw
         pr["eps"].value = o.eps
+        pr["epsX"].value = o.eps * SSt
+        pr["epsL"].value = o.eps * _blockdiag(SSt, np.eye(pr["epsL"].shape[0] - n))
         pr["rate"].value = r
         if effort:
-            pr["Dzu"].value = Dzu / s
+            pr["Dzu"].value = Dzu / sc
         if nq:
-            pr["MMt"].value, pr["N"].value = Ms @ Ms.T, Ns
+            pr["MMt"].value, pr["N"].value = d["MMt"], d["N"]
         if bound:
-            pr["kappa_sq"].value = (o.max_gain * s) ** 2
-            pr["SSt"].value = S @ S.T
+            pr["kappa_sq"].value = (o.max_gain * sc) ** 2
+            pr["SSt"].value = SSt
+            pr["epsG"].value = o.eps * _blockdiag(np.eye(m), SSt)
         if alpha_fixed is not None:
             pr["alpha"].value = alpha_fixed
         status, elapsed = _solve(built, o.solver, theorem, hint)
         return built, status, elapsed
 
+    # First as given (only the exact power-of-two input scaling); on a failure, once more
+    # with the state balanced; then, if that fails too, name the failure (diagnosis).
+    d = scaled(balance=False)
     try:
-        built, status, elapsed = solve(o.objective, o.alpha)
-    except SynthesisError as exc:
-        if o.objective != "min_alpha":
-            raise
-        # Why did it fail?  The alpha -> infinity limit settles feasibility cleanly.
-        bound = o.max_gain is not None
-        diag = _get(("diag", n, m, nq, bound), _build_diagnosis, n, m, nq, bound)
-        dp = diag.params
-        dp["A"].value, dp["B"].value, dp["rate"].value = As, Bs / s, r
-        if nq:
-            dp["MMt"].value, dp["N"].value = Ms @ Ms.T, Ns
-        if bound:
-            dp["kappa_sq"].value, dp["SSt"].value = (o.max_gain * s) ** 2, S @ S.T
+        built, status, elapsed = solve(d, o.objective, o.alpha)
+    except SynthesisError as first:
+        d = scaled(balance=True)
         try:
-            _solve(diag, o.solver, theorem)
+            built, status, elapsed = solve(d, o.objective, o.alpha)
         except SynthesisError:
-            raise exc from None
-        t_star = float(diag.vars["t"].value)
-        what = (
-            (f"decay rate {r:g} 1/s" if r else "stability")
-            + (f" with ||K||_2 <= {o.max_gain:g}" if bound else "")
-            + (" and robustness to M Delta N" if nq else "")
-        )
-        if t_star <= o.eps:
-            raise SynthesisError(
-                f"{theorem}: LMI infeasible (status 'infeasible', solver said "
-                f"'{exc.status}'): {what} cannot be certified for any alpha; the "
-                f"alpha -> inf limit has best margin {t_star:.3g} <= eps = {o.eps:g}"
-                f"{hint}",
-                status="infeasible",
-                theorem=theorem,
-            ) from None
-        raise SynthesisError(
-            f"{exc} [{what} alone is feasible (alpha -> inf limit margin {t_star:.3g}); the "
-            "minimisation of alpha failed numerically]",
-            status=exc.status,
-            theorem=theorem,
-        ) from None
+            if o.objective != "min_alpha":
+                raise first from None
+            _diagnose(first, d, theorem, o, n, m, nq, r, hint)
+            raise  # pragma: no cover - _diagnose always raises
     alpha_min = None
     if o.alpha_slack is not None:
         # Centring (module docstring): a feasibility solve at alpha = (1 + slack) alpha_min.
         alpha_min = float(_value(built.vars["alpha"], theorem))
-        built, status, elapsed2 = solve("feasibility", (1.0 + o.alpha_slack) * alpha_min)
+        built, status, elapsed2 = solve(d, "feasibility", (1.0 + o.alpha_slack) * alpha_min)
         elapsed += elapsed2
 
+    Si, s = d["Si"], d["s"]
     Xs = _value(built.vars["X"], theorem)
     X = Si @ (0.5 * (Xs + Xs.T)) @ Si.T  # back to the design coordinates
     X = 0.5 * (X + X.T)
