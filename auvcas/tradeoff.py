@@ -157,7 +157,10 @@ class EffortSweep:
         return "\n".join(lines)
 
     def plot(self) -> Any:
-        """Figure: alpha, ``||K||/max_gain``, max Re eig and peak |delta| against rho."""
+        """Figure against rho: alpha, ``||K||/max_gain``, max Re eig, saturated time.
+
+        The last panel shows the phase margin instead when the sweep ran no missions.
+        """
         import matplotlib.pyplot as plt
 
         fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
@@ -165,7 +168,9 @@ class EffortSweep:
             ("alpha", "alpha [-]"),
             ("gain_ratio", "||K||_2 / max_gain [-]"),
             ("max_real_eig", "max Re eig(A + B K T) [1/s]"),
-            ("peak_delta_deg", "peak |delta| [deg]"),
+            ("saturated_time_s", "time at the stern limit [s]")
+            if any(r.saturated_time_s is not None for r in self.rows)
+            else ("phase_margin_deg", "phase margin at the input [deg]"),
         ]
         for ax, (key, label) in zip(axes.ravel(), panels, strict=True):
             for scen in dict.fromkeys(r.scenario for r in self.rows):
@@ -180,6 +185,7 @@ class EffortSweep:
             ax.axvline(self.default, color="k", ls="--", lw=0.8)
             ax.set_ylabel(label)
             ax.grid(True, alpha=0.3)
+        axes[0, 0].set_yscale("log")
         axes[0, 1].axhline(0.8, color="r", ls=":", lw=0.8)
         for ax in axes[1]:
             ax.set_xlabel("effort weight rho [-]")
