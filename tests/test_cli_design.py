@@ -92,6 +92,18 @@ def test_feasibility_alpha_is_the_paper_mode(model):
     assert data["certificate"]["loop"] == "A + B K"  # the printed LMI certifies u = K x
 
 
+def test_alpha_slack_zero_is_the_minimiser():
+    # Paper's output (rho = 0) and the minimiser itself: ||K|| on the bound, alpha ~ W_u.
+    out = run_cli(
+        "design", "--scenario", "perturbed", "--effort-weight", "0", "--alpha-slack", "0", "--json"
+    )
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert data["alpha_slack"] is None and data["alpha_min"] is None
+    assert data["certificate"]["gain_norm"] >= 0.95 * 20.0
+    assert data["feedthrough_norm"] / data["alpha"] >= 0.99  # SPEC section 11
+
+
 def test_sweep_prints_table_and_writes_files(tmp_path):
     out = run_cli("design", "--sweep", "effort-weight=0:1:2", "--out", str(tmp_path))
     assert out.returncode == 0, out.stderr
@@ -133,6 +145,8 @@ def test_low_speed_exits_1_with_named_status():
         (["--sweep", "rho=0:1:3"], "--sweep"),
         (["--sweep", "effort-weight=0:1:3", "--effort-weight", "1"], "--sweep"),
         (["--scenario", "nominal", "--out", "x"], "--out"),
+        (["--scenario", "nominal", "--alpha-slack", "-1"], "--alpha-slack"),
+        (["--sweep", "effort-weight=0:1:2", "--scenario", "nominal"], "--sweep"),
     ],
 )
 def test_bad_arguments_exit_2_with_one_line(args, fragment):

@@ -82,6 +82,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="rho of z = [C x; rho u], >= 0 (default 1; 0: the paper's z = C x)",
     )
     p.add_argument(
+        "--alpha-slack",
+        type=finite,
+        default=None,
+        metavar="S",
+        help="take alpha (1 + S) x its minimum, gain from a central point (default 0.05; "
+        "0: the minimiser itself)",
+    )
+    p.add_argument(
         "--feasibility-alpha",
         type=positive,
         default=None,
@@ -121,7 +129,13 @@ def _lmi_options(args: argparse.Namespace) -> dict:
         opts["decay_rate"] = args.decay_rate
     if args.effort_weight is not None:
         opts["effort_weight"] = args.effort_weight
+    if args.alpha_slack is not None:
+        if args.alpha_slack < 0:
+            raise ValueError(f"--alpha-slack must be >= 0, got {args.alpha_slack:g}")
+        opts["alpha_slack"] = args.alpha_slack or None
     if args.feasibility_alpha is not None:
+        if args.alpha_slack is not None:
+            raise ValueError("--alpha-slack goes with the minimisation, not --feasibility-alpha")
         opts.update(objective="feasibility", alpha=args.feasibility_alpha)
         for key, paper in (("max_gain", None), ("decay_rate", None), ("effort_weight", 0.0)):
             opts.setdefault(key, paper)
@@ -137,6 +151,8 @@ def _sweep(args: argparse.Namespace) -> int:
         raise ValueError(f"--sweep: {exc}") from None
     if args.effort_weight is not None or args.feasibility_alpha is not None:
         raise ValueError("--sweep cannot be combined with --effort-weight or --feasibility-alpha")
+    if args.scenario is not None:
+        raise ValueError("--sweep designs all three scenarios; drop --scenario")
     opts = _lmi_options(args)
     sw = effort_sweep(weights, surge=args.surge, simulate=args.simulate, **opts)
     if args.out is not None:
