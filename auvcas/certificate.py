@@ -567,8 +567,10 @@ def build_certificate(
         bad = uncontrollable_modes(A, B, min_real=-decay_rate)
         stabilisable = bad.size == 0
         if not stabilisable:
+            at = f" at decay rate {decay_rate:g} 1/s" if decay_rate else ""
             failures.append(
-                f"(A, B) not stabilisable (PBH): modes {np.round(bad, 6).tolist()} unreachable"
+                f"(A, B) not stabilisable{at} (PBH): modes {np.round(bad, 6).tolist()} "
+                "unreachable from B"
             )
         scale = max(1.0, float(np.linalg.norm(A, 2)))
         if float(np.linalg.norm(system.A_cl - A, 2)) <= ZERO_GAIN_RTOL * scale:

@@ -12,7 +12,10 @@ numpy re-check of the certificate both call them.  Each problem is built once pe
 option set with cvxpy ``Parameter`` s for the plant data (DPP), so re-solving at another
 surge speed only re-fills the parameters; the built problems live in a per-thread cache
 keyed on (shape, options) values, so concurrent designs from several threads never share a
-problem (:func:`clear_caches` empties every thread's cache).  Strict inequalities carry an
+problem (:func:`clear_caches` empties every thread's cache); solves do not warm-start, so a
+result depends only on the data, not on what the cached problem solved before (with warm
+starts, the same plant gave K differing in the 5th digit after other solves).  Strict
+inequalities carry an
 explicit margin ``eps``, blocks are symmetrised, only solver status ``optimal`` is accepted,
 and every returned result carries a :class:`~auvcas.certificate.Certificate` recomputed in
 numpy (LMI margins, eigenvalues of both loops, ``||K||_2``, the H-infinity norm of the
@@ -20,8 +23,9 @@ certified system by an independent Hamiltonian method, PBH stabilisability; for 
 also on sampled uncertainties).  A result is never returned when its certificate fails.
 
 Failures are typed: :class:`~auvcas.errors.SynthesisError` carries ``status`` (e.g.
-``"infeasible"``, ``"solver_error"``, ``"uncontrollable"``, ``"certificate_failed"``,
-``"running_loop_unstable"``) and ``theorem`` (a :class:`Theorem`).
+``"infeasible"``, ``"solver_error"``, ``"uncontrollable"``, ``"unstabilisable"`` (PBH test
+before any solve), ``"certificate_failed"``, ``"running_loop_unstable"``) and ``theorem``
+(a :class:`Theorem`).
 
 Coordinates (``T``).  A gain may act on ``e = T x`` instead of x (the guidance error of
 :mod:`auvcas.design`); the loop it closes is then ``A + B K T``.  With ``T`` given the LMIs
