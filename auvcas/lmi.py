@@ -71,6 +71,7 @@ import enum
 import threading
 import time
 import warnings
+import weakref
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -417,26 +418,39 @@ class _Built:
     solves: int = 0
 
 
+class _Cache(dict):
+    """A thread's problems, keyed on (kind, shapes, options) values; weak-referenceable.
+
+    Hashed and compared by identity (two threads' caches are never "equal").
+    """
+
+    __hash__ = object.__hash__
+
+    def __eq__(self, other: object) -> bool:
+        return self is other
+
+
 _LOCAL = threading.local()
-_REGISTRY: list[dict[tuple, _Built]] = []
+_REGISTRY: weakref.WeakSet[_Cache] = weakref.WeakSet()  # a cache dies with its thread
 _REGISTRY_LOCK = threading.Lock()
 
 
-def _cache() -> dict[tuple, _Built]:
+def _cache() -> _Cache:
     """This thread's problem cache (a cvxpy problem holds its solution: never share it)."""
     cache = getattr(_LOCAL, "cache", None)
     if cache is None:
-        cache = _LOCAL.cache = {}
+        cache = _LOCAL.cache = _Cache()
         with _REGISTRY_LOCK:
-            _REGISTRY.append(cache)
+            _REGISTRY.add(cache)
     return cache
 
 
 def clear_caches() -> None:
     """Forget every built cvxpy problem, in every thread (the next solve rebuilds them)."""
     with _REGISTRY_LOCK:
-        for cache in _REGISTRY:
-            cache.clear()
+        caches = list(_REGISTRY)
+    for cache in caches:
+        cache.clear()
 
 
 def _get(key: tuple, builder, *args) -> _Built:

@@ -8,6 +8,7 @@ section 5), the PBH rank test written out by hand, and sequential results (threa
 
 from __future__ import annotations
 
+import gc
 import pickle
 import re
 import subprocess
@@ -408,6 +409,9 @@ def test_concurrent_designs_match_sequential(model):
         # Each thread builds its own problem and solves without warm start (lmi._solve), so
         # the same data gives the same iterates: 1e-9 only absorbs summation-order noise.
         np.testing.assert_allclose(K, sequential[job], rtol=1e-9, atol=1e-12)
+    # The workers' caches die with their threads (no registry leak); only this thread's stays.
+    gc.collect()
+    assert list(lmi._REGISTRY) == [lmi._cache()]
 
 
 # ----------------------------------------------------------------------------- structure, input
