@@ -760,18 +760,20 @@ def _state_scaling(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 
 def _low_authority_hint(B: np.ndarray, o: _Options) -> str:
-    """Explanation appended to a failed solve when the input authority is small."""
+    """Explanation appended to a failed solve when the input authority is small.
+
+    ``B`` is the input matrix of the coordinates the LMI is solved in (``T B`` with ``T``).
+    """
     b = float(np.linalg.norm(B, 2))
     if b >= LOW_AUTHORITY:
         return ""
     parts = [f"; ||B||_2 = {b:.3g} (B grows with U^2, Eq. 12)"]
     if o.max_gain is not None:
         parts.append(
-            f": with ||K||_2 <= {o.max_gain:g} the feedback can shift the poles by at most "
-            f"~||B|| ||K|| = {b * o.max_gain:.3g} 1/s"
+            f": the feedback term B K has norm <= ||B|| max_gain = {b * o.max_gain:.3g} 1/s"
         )
         if o.decay_rate:
-            parts.append(f" (decay_rate {o.decay_rate:g} 1/s requested)")
+            parts.append(f", for a requested decay rate of {o.decay_rate:g} 1/s")
     return "".join(parts)
 
 
@@ -857,7 +859,7 @@ def _synthesize(
     Dzu = np.vstack([np.zeros((p, m)), o.effort_weight * np.eye(m)]) if effort else None
     Dzw = np.vstack([Do, np.zeros((m, nw))]) if effort else Do
 
-    hint = _low_authority_hint(B, o)
+    hint = _low_authority_hint(Bd, o)
     bound = o.max_gain is not None
 
     def scaled(balance: bool) -> dict[str, Any]:
