@@ -68,6 +68,7 @@ that the rest is feasible.  The certificate is always evaluated in the original 
 from __future__ import annotations
 
 import enum
+import sys
 import threading
 import time
 import warnings
@@ -110,7 +111,16 @@ Solver = Literal["CLARABEL", "SCS"]
 Objective = Literal["min_alpha", "feasibility"]
 
 
-class Theorem(enum.StrEnum):
+if sys.version_info >= (3, 11):
+    _StrEnum = enum.StrEnum
+else:  # pragma: no cover - pyproject allows 3.10, which has no enum.StrEnum
+
+    class _StrEnum(str, enum.Enum):
+        def __str__(self) -> str:
+            return str(self.value)
+
+
+class Theorem(_StrEnum):
     """Which LMI of the paper a result solves (the value is the human-readable name)."""
 
     #: Bounded-real analysis, Eq. 18 (no gain).
