@@ -8,14 +8,14 @@ simulation through CasADi integrators and generated C.
 
 from __future__ import annotations
 
-from auvcas import lmi
+from auvcas import design, lmi, tradeoff
 from auvcas._memo import clear_caches
 from auvcas.certificate import Certificate, hinf_norm
 from auvcas.controllers import HinfController, make_controller
 from auvcas.errors import AuvcasError, CodegenError, SimulationError, SynthesisError
 from auvcas.foftsmc import FOFTSMC
 from auvcas.fractional import OustaloupFilter
-from auvcas.lmi import AnalysisResult, SynthesisResult
+from auvcas.lmi import AnalysisResult, SynthesisResult, Theorem
 from auvcas.metrics import (
     MissionMetrics,
     StepMetrics,
@@ -41,6 +41,9 @@ __all__ = [
     "lmi",
     "clear_caches",
     "SpeedProfile",
+    "design",
+    "tradeoff",
+    "Theorem",
     "STATE_LABELS",
     "AuvcasError",
     "CodegenError",

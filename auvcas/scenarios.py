@@ -4,7 +4,7 @@ A :class:`Scenario` is a frozen description of one run: vehicle, surge speed, in
 state, depth schedule, guidance, the plant's disturbance ``D_i omega(t)`` and uncertainty
 ``M Delta(t) N x`` (paper Cases 2 and 3), and the state-feedback gain.  Presets come from
 :func:`scenario`; variants are made with :func:`dataclasses.replace`.  When no gain is
-given, :func:`resolve_gain` asks the LMI layer (``auvcas.lmi.design``) once per
+given, :func:`resolve_gain` asks :func:`auvcas.design.design` once per
 (scenario name, surge, disturbance, uncertainty, design plant) and caches the answer.
 """
 
@@ -18,6 +18,7 @@ import numpy as np
 
 from auvcas._memo import Memo
 from auvcas._validate import finite_float, finite_vector, positive_float
+from auvcas.design import design
 from auvcas.disturbance import DisturbanceModel, UncertaintyModel
 from auvcas.guidance import Guidance
 from auvcas.model import DivingPlaneModel, LinearPlant
@@ -253,11 +254,12 @@ def _gain_key(sc: Scenario) -> tuple:
 
 
 def resolve_gain(sc: Scenario) -> np.ndarray:
-    """The scenario's gain K, shape (3,): ``sc.gain`` if given, else from ``auvcas.lmi``.
+    """The scenario's gain K, shape (3,): ``sc.gain`` if given, else designed.
 
-    The LMI answer (``auvcas.lmi.design(name, plant, ...)``, Theorem 3 for "nominal" and
-    "perturbed", Theorem 4 for "uncertain", SPEC §4) is cached per (scenario name, surge,
-    disturbance, uncertainty, design plant) so repeated runs do not re-solve.
+    The design (:func:`auvcas.design.design`: Theorem 3 for "nominal" and "perturbed",
+    Theorem 4 for "uncertain", in guidance coordinates with the effort channel) is cached
+    per (scenario name, surge, disturbance, uncertainty, design plant), so repeated runs do
+    not re-solve.
 
     Raises
     ------
@@ -270,23 +272,12 @@ def resolve_gain(sc: Scenario) -> np.ndarray:
 
 
 def _design_gain(sc: Scenario) -> np.ndarray:
-    from auvcas.errors import SynthesisError
-
-    try:
-        from auvcas import lmi
-    except ImportError as exc:
-        raise SynthesisError(
-            f"no gain given and the LMI layer is not available ({exc}); pass gain=..."
-        ) from None
-    import inspect
-
     kwargs: dict[str, Any] = {}
-    params = inspect.signature(lmi.design).parameters
-    if "disturbance" in params and sc.disturbance is not None:
+    if sc.disturbance is not None:
         kwargs["disturbance"] = sc.disturbance
-    if "uncertainty" in params and sc.uncertainty is not None:
+    if sc.uncertainty is not None:
         kwargs["uncertainty"] = sc.uncertainty
-    K = np.asarray(lmi.design(sc.name, sc.plant, **kwargs).K, dtype=float).reshape(3)
+    K = np.asarray(design(sc.name, sc.plant, **kwargs).K, dtype=float).reshape(3)
     K.setflags(write=False)
     return K
 

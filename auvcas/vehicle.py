@@ -152,10 +152,13 @@ class Vehicle:
             raise ValueError(
                 f"Vehicle.inertia_y - Vehicle.M_qdot must be > 0, got {self.pitch_inertia!r}"
             )
-        if np.linalg.det(self.mass_matrix) <= 0:
+        M = self.mass_matrix
+        with np.errstate(over="ignore", invalid="ignore"):
+            det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
+        if not (np.all(np.isfinite(M)) and math.isfinite(det) and det > 0):
             raise ValueError(
                 "the effective mass matrix [[m - Z_wdot, -(m x_G + Z_qdot)], "
-                "[-(m x_G + M_wdot), I_y - M_qdot]] must have a positive determinant"
+                "[-(m x_G + M_wdot), I_y - M_qdot]] must be finite with a positive determinant"
             )
 
     @property
