@@ -160,6 +160,13 @@ class Vehicle:
                 "the effective mass matrix [[m - Z_wdot, -(m x_G + Z_qdot)], "
                 "[-(m x_G + M_wdot), I_y - M_qdot]] must be finite with a positive determinant"
             )
+        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+            Minv_ok = np.all(np.isfinite(_inverse_mass(M)))
+        if not Minv_ok:
+            raise ValueError(
+                "the effective mass matrix is too close to singular to invert in floating "
+                f"point (mass = {self.mass!r}, inertia_y = {self.inertia_y!r})"
+            )
 
     @property
     def heave_mass(self) -> float:
@@ -205,19 +212,22 @@ VEHICLE_LAYOUT = Layout(
 )
 
 
+def _inverse_mass(M: np.ndarray) -> np.ndarray:
+    """Inverse of the 2x2 effective mass matrix; exactly ``1 / m_ii`` when it is diagonal."""
+    if M[0, 1] == 0.0 and M[1, 0] == 0.0:
+        return np.diag([1.0 / M[0, 0], 1.0 / M[1, 1]])
+    det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
+    return np.array([[M[1, 1], -M[0, 1]], [-M[1, 0], M[0, 0]]]) / det
+
+
 def vehicle_coefficients(v: Vehicle) -> np.ndarray:
     """The runtime coefficient vector of ``v`` (:data:`VEHICLE_LAYOUT`).
 
     The inverse mass matrix is exact for a diagonal matrix (``1 / m_ii``); otherwise it is
     ``numpy.linalg.inv``.
     """
-    M = v.mass_matrix
-    if M[0, 1] == 0.0 and M[1, 0] == 0.0:
-        Minv = np.diag([1.0 / M[0, 0], 1.0 / M[1, 1]])
-    else:
-        Minv = np.linalg.inv(M)
     return VEHICLE_LAYOUT.pack(
-        Minv=Minv,
+        Minv=_inverse_mass(v.mass_matrix),
         hs_w=v.weight - v.buoyancy,
         hs_q_sin=-(v.z_G * v.weight - v.z_B * v.buoyancy),
         hs_q_cos=-(v.x_G * v.weight - v.x_B * v.buoyancy),
