@@ -65,13 +65,43 @@ class ControlContext:
 
     def context(self) -> dict[str, Any]:
         """Values of the :data:`CONTEXT_LAYOUT` fields."""
+        A0, A1, Bp2 = design_plant_coefficients(self.model, self.point)
+        Minv = VEHICLE_LAYOUT.unpack(self.model.coefficients).Minv
         return {
             "theta_I": self.guidance.theta_I,
             "K_z": self.guidance.K_z,
             "stern_limit": self.stern_limit,
             "vehicle": self.model.coefficients,
-            "point": self.point,
+            "cr": Bp2 @ Minv,
+            "g0": Bp2 @ A0,
+            "g1": Bp2 @ A1,
         }
+
+
+def design_plant_coefficients(
+    model: DivingPlaneModel, point: Any
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The design plant of ``model`` at ``point`` as exact functions of the surge speed.
+
+    The (w, q) rows of the Jacobian (Eq. 12) are affine in U for every vehicle of the
+    family -- ``A(U) = A0 + U A1`` -- and the input column is ``B(U) = U^2 B2`` with
+    ``B2[2] = 0``, so the pseudo-inverse (Remark 5) is ``B(U)+ = Bp2 / U^2`` with
+    ``Bp2 = B2^T / (B2^T B2)``.  The law evaluates those at the measured U, which costs a
+    few multiplications instead of a symbolic Jacobian.
+
+    Returns
+    -------
+    A0, A1 : numpy.ndarray, shape (2, 3)
+        U-independent and U-proportional parts of the top two rows of A [1/s, 1/m].
+    Bp2 : numpy.ndarray, shape (2,)
+        Top two entries of ``B2^T / (B2^T B2)``.
+    """
+    J0, _ = model.jacobians(point, 0.0, 0.0)
+    J1, B1 = model.jacobians(point, 0.0, 1.0)
+    A0 = np.asarray(J0, dtype=float)[:2]
+    A1 = np.asarray(J1, dtype=float)[:2] - A0
+    B2 = np.asarray(B1, dtype=float).ravel()
+    return A0, A1, B2[:2] / float(B2 @ B2)
 
 
 #: Context block at the start of every controller parameter vector.
@@ -82,7 +112,10 @@ CONTEXT_LAYOUT = Layout(
         ("K_z", 1),  # guidance gain [1/m]
         ("stern_limit", 1),  # [rad]
         ("vehicle", VEHICLE_LAYOUT),  # the controller's model of the vehicle
-        ("point", 3),  # design operating point (w0, q0, theta0)
+        # cancellation B(U)+ f(x) = (cr . r(x) - (g0 + U g1) . x) / U^2 (see context_symbols)
+        ("cr", 2),
+        ("g0", 3),
+        ("g1", 3),
     ],
 )
 
@@ -95,19 +128,26 @@ def controller_layout(name: str, own: list[tuple[str, Any]]) -> Layout:
 def context_symbols(ctx_sym: Unpacked, U: Any) -> Unpacked:
     """The unpacked context plus its design plant at the current speed ``U`` (symbolic).
 
-    Adds ``A`` (3x3) and ``B`` (3x1), the exact Jacobians (Eq. 12) of the controller's
-    model at the design point and speed ``U``; ``B_pinv = B^T / (B^T B)``, the
-    Moore-Penrose pseudo-inverse of a column (Remark 5); and the Functions of ``x3`` of
-    the model's drift ``F(x3, U)`` and input column ``G(U)``.
+    Adds ``cancellation(x)``, the term ``B(U)+ f(x)`` of Eq. 9 with ``f = F - A x`` for the
+    controller's model at the measured speed.  With :func:`design_plant_coefficients`
+    (``A(U) = A0 + U A1`` on the (w, q) rows, ``B(U)+ = Bp2 / U^2``; the theta row of ``f``
+    is ``q - q = 0``) and ``(w', q') = Minv r(x)`` it is
+    ``(cr . r(x) - (g0 + U g1) . x3) / U^2`` with the packed ``cr = Bp2 Minv``,
+    ``g0 = Bp2 A0``, ``g1 = Bp2 A1``: a few products per evaluation instead of a Jacobian
+    and a matrix inverse.  Also the model's drift ``F(x3, U)`` (a function of ``x3``) and
+    input column ``G(U)``.
     """
     fam = model_family()
     v = ctx_sym.vehicle.vector
     out = Unpacked(ctx_sym)
     out.vector = ctx_sym.vector
-    A, B = fam.jacobians(ctx_sym.point, 0, U, v)
-    out["A"] = A
-    out["B"] = B
-    out["B_pinv"] = B.T / ca.dot(B, B)
+
+    def cancellation(x: Any) -> Any:
+        r = fam.rows(x, 0, U, v)
+        lin = ca.dot(ctx_sym.g0 + U * ctx_sym.g1, x[:3])
+        return (ca.dot(ctx_sym.cr, r) - lin) / (U * U)
+
+    out["cancellation"] = cancellation
     out["drift"] = lambda x3: fam.drift(x3, U, v)
     out["G"] = fam.input_matrix(U, v)
     return out

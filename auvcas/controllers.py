@@ -116,11 +116,9 @@ def hinf_law() -> ca.Function:
     cs = context_symbols(pu.ctx, U)
     K = pu.K.T
     w, q, theta, z = x[0], x[1], x[2], x[3]
-    x3 = x[:3]
     theta_d = theta_d_expr(z, z_ref, w, U, cs.theta_I, cs.K_z)
     e = ca.vertcat(w, q, theta - theta_d)
-    f = cs.drift(x3) - ca.mtimes(cs.A, x3)
-    u = ca.mtimes(K, e) - ca.mtimes(cs.B_pinv, f)
+    u = ca.mtimes(K, e) - cs.cancellation(x)  # B+ f(x), f = F - A x at the measured U
     delta = saturate(u, cs.stern_limit)
     return ca.Function(
         "hinf_law",

@@ -119,6 +119,9 @@ class ModelFamily:
     quasi_linear : casadi.Function
         ``quasi_linear(U, v) -> (A[3x3], B[3x1])``, the paper's Eq. 12 form (hydrostatics
         kept as the coefficients of cos/sin theta).
+    rows : casadi.Function
+        ``rows(x[4], delta, U, v) -> r[2]``: the right-hand sides of the heave and pitch
+        rows before the inverse mass matrix, ``(w', q') = Minv r``.
     """
 
     def __init__(self) -> None:
@@ -149,6 +152,9 @@ class ModelFamily:
             + c.M_qq * q * ca.fabs(q)
             + c.M_wq * w * q
         )  # Eq. 4 generalised
+        self.rows = ca.Function(
+            "rows", [x, delta, U, vs], [ca.vertcat(f_w, f_q)], ["x", "delta", "U", "v"], ["r"]
+        )
         Minv = c.Minv
         w_dot = Minv[0, 0] * f_w + Minv[0, 1] * f_q
         q_dot = Minv[1, 0] * f_w + Minv[1, 1] * f_q

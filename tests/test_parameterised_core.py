@@ -222,3 +222,32 @@ def test_cli_bad_speed_profile_is_one_line_exit_2(text, fragment):
     assert run.returncode == 2
     assert len(run.stderr.strip().splitlines()) == 1 and fragment in run.stderr
     assert "Traceback" not in run.stderr
+
+
+@pytest.mark.parametrize("vehicle_name", ["paper", "remus100"])
+def test_design_plant_is_affine_in_u_and_cancellation_matches_pinv(vehicle_name):
+    """A(U) = A0 + U A1, B(U)+ = Bp2 / U^2 (exact for the family) vs linearize + numpy pinv,
+    and the law's packed cancellation term vs B+ (F(x) - A x) computed from them."""
+    from auvcas.control_base import ControlContext, design_plant_coefficients
+    from auvcas.guidance import Guidance
+    from auvcas.vehicle_file import get_vehicle
+
+    model = auvcas.DivingPlaneModel(get_vehicle(vehicle_name))
+    point = (0.02, -0.01, 0.05)
+    A0, A1, Bp2 = design_plant_coefficients(model, point)
+    rng = np.random.default_rng(2)
+    ctx = ControlContext(model=model, surge=1.5, guidance=Guidance(), stern_limit=0.4,
+                         point=point)  # fmt: skip
+    c = auvcas.HinfController((0.0, 0.0, 0.0))  # K = 0: delta is the cancellation alone
+    law, p = c.law(), c.parameters(ctx)
+    for U in rng.uniform(0.3, 3.0, size=5):
+        plant = model.linearize(surge=U, point=point)
+        # round-off of the affine split only: 1e-12 relative to entries of order 1..100
+        np.testing.assert_allclose(A0 + U * A1, plant.A[:2], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(Bp2 / U**2, np.linalg.pinv(plant.B).ravel()[:2], rtol=1e-12)
+        x = rng.normal(scale=[0.05, 0.05, 0.1, 1.0])
+        F = np.asarray(model.drift(x[:3], U)).ravel()
+        want = -(np.linalg.pinv(plant.B) @ (F - plant.A @ x[:3])).item()
+        got = float(law(0.0, x, np.zeros((0, 1)), 0.0, U, p)[0])
+        if abs(want) < 0.4:  # inside the stern limit: no saturation
+            assert got == pytest.approx(want, rel=1e-10, abs=1e-13)
