@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from auvcas.cli._common import positive, print_json, speed_profile, vector3
+from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
 
 HELP = "write C sources of the dynamics and the closed-loop step, a Makefile and mission.c"
 
@@ -35,6 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--dt", type=positive, default=0.01, metavar="S", help="time step [s] (default 0.01)"
     )
+    add_vehicle_argument(p)
     p.add_argument(
         "--speed-profile",
         type=speed_profile,
@@ -51,7 +53,10 @@ def run(args: argparse.Namespace) -> int:
     from auvcas.mission_project import write_mission_project
     from auvcas.scenarios import scenario
 
-    overrides: dict = {} if args.gain is None else {"gain": args.gain}
+    vehicle = vehicle_from_args(args)
+    overrides: dict = {"vehicle": vehicle, "surge": vehicle.nominal_speed}
+    if args.gain is not None:
+        overrides["gain"] = args.gain
     if args.speed_profile is not None:
         overrides["speed"] = args.speed_profile
     sc = scenario("nominal", **overrides)

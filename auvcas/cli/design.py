@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from auvcas.cli._common import finite, format_matrix, positive, print_json
+from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
 
 HELP = "synthesise a certified H-infinity gain K (LMI of Theorem 3 or 4) for a scenario"
 
@@ -58,8 +59,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="paper scenario (required unless --sweep)",
     )
     p.add_argument(
-        "--surge", type=positive, default=2.0, metavar="U", help="surge speed U [m/s] (default 2)"
+        "--surge",
+        type=positive,
+        default=None,
+        metavar="U",
+        help="surge speed U [m/s] (default: the vehicle's nominal speed, 2 for paper)",
     )
+    add_vehicle_argument(p)
     p.add_argument(
         "--max-gain",
         type=positive,
@@ -170,7 +176,11 @@ def _sweep(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas design``."""
     # Bad combinations raise ValueError: main() prints one line and exits 2.
+    vehicle = vehicle_from_args(args)
+    args.surge = args.surge or vehicle.nominal_speed
     if args.sweep is not None:
+        if vehicle.name != "paper":
+            raise ValueError("--sweep studies the paper's vehicle; drop --vehicle")
         return _sweep(args)
     if args.scenario is None:
         raise ValueError("the following arguments are required: --scenario (or give --sweep)")
@@ -181,9 +191,8 @@ def run(args: argparse.Namespace) -> int:
 
     from auvcas import design
     from auvcas.model import DivingPlaneModel
-    from auvcas.vehicle import paper_vehicle
 
-    plant = DivingPlaneModel(paper_vehicle()).linearize(surge=args.surge)
+    plant = DivingPlaneModel(vehicle).linearize(surge=args.surge)
     paper_mode = args.feasibility_alpha is not None
     res = design.design(
         args.scenario,

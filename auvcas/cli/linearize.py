@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from auvcas.cli._common import format_matrix, positive, print_json, vector3
+from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
 
 HELP = "linearise the diving-plane model (A, B, C of Eq. 12) at a surge speed"
 
@@ -15,14 +16,20 @@ def register(sub: argparse._SubParsersAction) -> None:
         "linearize",
         help=HELP,
         description=(
-            "Linearise the (w, q, theta) dynamics of the paper's vehicle at surge speed U and "
+            "Linearise the (w, q, theta) dynamics of a vehicle (default the paper's) at surge "
+            "speed U and "
             "operating point (w0, q0, theta0). 'jacobian' uses exact CasADi Jacobians; 'paper' "
             "uses the quasi-linear matrices of Eq. 12 (at U = 2 they equal the printed A, B)."
         ),
     )
     p.add_argument(
-        "--surge", type=positive, required=True, metavar="U", help="surge speed U [m/s], > 0"
+        "--surge",
+        type=positive,
+        default=None,
+        metavar="U",
+        help="surge speed U [m/s], > 0 (default: the vehicle's nominal speed)",
     )
+    add_vehicle_argument(p)
     p.add_argument(
         "--point",
         type=vector3,
@@ -43,10 +50,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas linearize``."""
     from auvcas.model import DivingPlaneModel
-    from auvcas.vehicle import paper_vehicle
 
-    plant = DivingPlaneModel(paper_vehicle()).linearize(
-        surge=args.surge, point=args.point, method=args.method
+    vehicle = vehicle_from_args(args)
+    plant = DivingPlaneModel(vehicle).linearize(
+        surge=args.surge or vehicle.nominal_speed, point=args.point, method=args.method
     )
     if args.json:
         print_json(
@@ -55,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
                 "B": plant.B,
                 "C": plant.C,
                 "surge": plant.surge,
+                "vehicle": vehicle.name,
                 "point": list(plant.point),
                 "method": plant.method,
             }
