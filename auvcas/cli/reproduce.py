@@ -7,6 +7,7 @@ import sys
 import time
 
 from auvcas.cli._common import positive, print_json
+from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
 
 HELP = "reproduce the paper's study: all scenarios x {H-inf, FOFTSMC}, Table 2, figures, report"
 
@@ -22,7 +23,10 @@ def register(sub: argparse._SubParsersAction) -> None:
             "and certified here -- and with the FOFTSMC comparison controller. Writes "
             "table2.csv, table2.md, report.md (paper vs ours, and the inconsistencies found in "
             "the paper's printed LMI results), results.json and PNG figures into DIR. Progress "
-            "lines go to stderr."
+            "lines go to stderr. With --vehicle other than paper (e.g. remus100) it runs the "
+            "same study on that vehicle at its nominal speed with our designs, FOFTSMC and a "
+            "PID baseline (the paper's printed gains belong to its normalised vehicle). How "
+            "auvcas reads the paper: docs/paper-reading.md."
         ),
     )
     p.add_argument(
@@ -47,6 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="RAD",
         help="guidance maximum approach angle theta_I [rad] (default 0.1)",
     )
+    add_vehicle_argument(p)
     p.add_argument(
         "--json",
         action="store_true",
@@ -76,6 +81,10 @@ def run(args: argparse.Namespace) -> int:
     def say(msg: str) -> None:
         print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)
 
+    vehicle = vehicle_from_args(args)
+    if vehicle.name != "paper":
+        return _vehicle_study(args, vehicle, out, say)
+
     rep = run_reproduction(
         ReproduceOptions(backend=args.backend, dt=args.dt, theta_I=args.approach_angle),
         progress=say,
@@ -93,5 +102,20 @@ def run(args: argparse.Namespace) -> int:
         )
     else:
         print((out / "table2.md").read_text(encoding="utf-8"))
+        print(f"report: {out / 'report.md'}")
+    return 0
+
+
+def _vehicle_study(args: argparse.Namespace, vehicle, out, say) -> int:
+    """The study on another vehicle (:mod:`auvcas.vehicle_study`)."""
+    from auvcas.vehicle_study import run_vehicle_study, table_rows, write_study
+
+    study = run_vehicle_study(vehicle, backend=args.backend, dt=args.dt, progress=say)
+    files = write_study(study, out)
+    say(f"wrote {len(files)} files into {out}/")
+    if args.json:
+        print_json({"out": str(out), "files": [f.name for f in files], "table": table_rows(study)})
+    else:
+        print((out / "table.md").read_text(encoding="utf-8"))
         print(f"report: {out / 'report.md'}")
     return 0
