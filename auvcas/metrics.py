@@ -51,7 +51,8 @@ class StepMetrics:
         Largest excursion of z past ``to_depth`` (in the step's direction), % of the step
         size; 0 if none.
     sse_pct : float
-        ``|z - z_ref| / |z_ref|`` at the last sample of the step, %.
+        ``|z - z_ref|`` at the last sample of the step, % of the step size (the same base
+        as the overshoot).
     """
 
     start: float
@@ -136,8 +137,8 @@ def _one_step(t: np.ndarray, z: np.ndarray, step: DepthStep, last: bool) -> Step
         overshoot = float(max(0.0, np.max(direction * err)) / size * 100.0)
     else:
         settling, overshoot = 0.0, 0.0
-    ref = abs(step.to_depth)
-    sse = float(abs(err[-1]) / ref * 100.0) if ref > 0 else float(abs(err[-1]) * 100.0)
+    # one base for overshoot and SSE: the step size (a zero-size step: per 1 m)
+    sse = float(abs(err[-1]) / (size if size > 0 else 1.0) * 100.0)
     return StepMetrics(
         start=step.start,
         end=step.end,

@@ -296,7 +296,8 @@ def table_markdown(rows: list[dict[str, Any]]) -> str:
     """Markdown table of :func:`table_rows`, ours / paper side by side."""
     head = (
         "| scenario | controller | gain | status | settling [s] ours / paper "
-        "| overshoot [%] ours / paper | SSE [%] ours / paper | IAE [m s] | energy [rad² s] "
+        "| overshoot [% of step] ours / paper | SSE [% of step] ours / paper | IAE [m s] "
+        "| energy [rad² s] "
         "| TV(δ) [rad] |"
     )
     lines = [head, "|" + "---|" * 10]
@@ -359,7 +360,8 @@ def _matrix(M: Any, digits: int = 4) -> str:
 
 def _step_table(rep: Reproduction) -> str:
     lines = [
-        "| scenario | controller | gain | step | settling [s] | overshoot [%] | SSE [%] |",
+        "| scenario | controller | gain | step | settling [s] | overshoot [% of step] "
+        "| SSE [% of step] |",
         "|---|---|---|---|---|---|---|",
     ]
     for run in rep.runs:

@@ -105,3 +105,15 @@ def test_metrics_of_a_result():
 def test_bad_arrays():
     with pytest.raises(ValueError):
         step_metrics_arrays([0.0, 1.0], [0.0], ONE)
+
+
+def test_sse_and_overshoot_share_the_step_size_base():
+    """8 m -> 6 m step ending 0.1 m short: SSE = 0.1 / 2 = 5 % (not 0.1 / 6 of the target)."""
+    from auvcas.scenarios import DepthSchedule
+
+    t = np.linspace(0.0, 10.0, 1001)
+    z = 8.0 - 1.9 * (1 - np.exp(-t))  # -> 6.1 m, monotone: no overshoot
+    sched = DepthSchedule(times=(0.0,), depths=(6.0,), z0=8.0)
+    (m,) = step_metrics_arrays(t, z, sched)
+    assert m.sse_pct == pytest.approx(abs(z[-1] - 6.0) / 2.0 * 100.0, rel=1e-12)
+    assert m.overshoot_pct == 0.0
