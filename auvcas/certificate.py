@@ -337,7 +337,7 @@ class LoopCheck:
     Attributes
     ----------
     name : str
-        ``"A + B K"`` (the SPEC sign convention ``u = K x``) or ``"A + B K T"`` (the gain
+        ``"A + B K"`` (sign convention ``u = K x``) or ``"A + B K T"`` (the gain
         applied to ``e = T x``, the loop the guidance controller closes).
     eigenvalues : numpy.ndarray of complex
         Eigenvalues of that matrix [1/s].
@@ -459,7 +459,7 @@ class Certificate:
         return self.system.loop
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict (SPEC section 10 keys first; eigenvalues as ``[re, im]`` pairs).
+        """JSON-ready dict (docs/paper-reading.md keys first; eigenvalues as ``[re, im]`` pairs).
 
         ``closed_loop_hinf`` and ``eigenvalues`` are those of ``loop`` (= ``system.loop``);
         ``loops`` holds both ``A_plus_BK`` and (when applicable) ``A_plus_BKT``.

@@ -84,7 +84,7 @@ __all__ = [
     "machine_id",
 ]
 
-#: Default flags of the shared library build (SPEC §7: -O2 or better).  ``-march=native``
+#: Default flags of the shared library build (-O2 or better).  ``-march=native``
 #: lets the compiler use the machine's AVX/FMA instructions and
 #: ``-fno-semantic-interposition`` lets it call the generated helpers directly (measured on
 #: the 2-core AMD EPYC dev machine, 600-s perturbed mission: C loop 23.8 -> 21.0 ms; FMA

@@ -1,7 +1,7 @@
 """Scenario design policy: which LMI, which disturbance, which defaults, which coordinates.
 
 :mod:`auvcas.lmi` holds Theorems 2-4 and knows nothing of scenarios or guidance; this module
-chooses for each paper scenario (SPEC section 4) the theorem and its data, and applies the
+chooses for each paper scenario (docs/paper-reading.md) the theorem and its data, and applies the
 documented defaults (:data:`SCENARIO_DEFAULTS`):
 
 - ``"nominal"``: Theorem 3 (Eq. 21) with ``D_i = B``, ``D_o = 0``;
@@ -156,7 +156,7 @@ def design(
     Parameters
     ----------
     scenario_name : {"nominal", "perturbed", "uncertain"}
-        Paper scenario (SPEC section 4).
+        Paper scenario (docs/paper-reading.md).
     plant : LinearPlant
         Design plant (e.g. ``model.linearize(surge=2.0)``); ``plant.surge`` is needed when
         ``guidance=True``.

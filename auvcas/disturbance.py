@@ -1,4 +1,4 @@
-"""Disturbance and uncertainty data of the paper's scenarios 2 and 3 (SPEC section 4).
+"""Disturbance and uncertainty data of the paper's scenarios 2 and 3 (docs/paper-reading.md).
 
 ``D_i``, ``D_o`` enter the LMIs of Theorems 3-4 and the perturbed plant
 ``x' = ... + D_i omega(t)``; ``M``, ``N`` define the norm-bounded uncertainty
@@ -19,7 +19,7 @@ __all__ = ["DisturbanceModel", "UncertaintyModel"]
 
 @dataclass(frozen=True, kw_only=True)
 class DisturbanceModel:
-    """Input/output disturbance matrices of Theorem 3 (paper Case 2; SPEC section 4).
+    """Input/output disturbance matrices of Theorem 3 (paper Case 2; docs/paper-reading.md).
 
     ``D_i = [[g1, 0, 0], [g2, eps, 0], [0, 0, eps]]`` (already per unit effective mass /
     inertia), ``D_o = (0, W_u, 0)``.  None of the four numbers is printed in the paper;

@@ -1,4 +1,4 @@
-"""FOFTSMC: a fractional-order fast terminal sliding-mode pitch controller (SPEC section 9).
+"""FOFTSMC: a fractional-order fast terminal sliding-mode pitch controller (docs/paper-reading.md).
 
 The paper compares its H-infinity design with a FOFTSMC controller of its ref. [6], which is
 not available to us; this module builds a *standard* one and says so.  The depth loop is the
@@ -90,7 +90,7 @@ def smooth_sig_derivative(x: Any, power: Any, eps: Any) -> Any:
 
 @dataclass(frozen=True, kw_only=True)
 class FOFTSMC:
-    """Fractional-order fast terminal sliding-mode depth controller (SPEC section 9).
+    """Fractional-order fast terminal sliding-mode depth controller (docs/paper-reading.md).
 
     Not the paper's ref. [6] (unavailable): a standard FOFTSMC built for the comparison.
 
@@ -112,7 +112,7 @@ class FOFTSMC:
     at ``e = 0``); the boundary layer ``tanh(s / phi)`` replaces ``sign(s)``.  Neither switches,
     so the stern plane does not chatter at the integration step.
 
-    How the defaults were chosen: the starting point of SPEC section 9 (a throw-away
+    How the defaults were chosen: the starting point of docs/paper-reading.md (a throw-away
     Grünwald-Letnikov prototype: ``a = 0.8, g = 0.6, r = 0.5, l1 = 1, l2 = 0.5, k1 = 1.5,
     k2 = 0.5, eta = 0.02, phi = 0.05``, guidance low-pass 2 s, command filter 0.5 s), kept
     after re-checking with the Oustaloup filters in all three scenarios (rk4, dt = 0.01 s,

@@ -1,4 +1,4 @@
-"""Fractional-order operators by Oustaloup's recursive approximation (FOFTSMC, SPEC section 9).
+"""Fractional-order operators by Oustaloup's recursive approximation (for FOFTSMC).
 
 Oustaloup's filter replaces ``s^alpha`` inside a frequency band ``[w_b, w_h]`` rad/s by a
 rational transfer function of order ``2N + 1``, a product of first-order sections
@@ -134,7 +134,7 @@ class OustaloupFilter:
         ``(w_b, w_h)`` [rad/s], ``0 < w_b < w_h``.  Default ``(1e-3, 1e2)``: the fastest
         pole is then ~77 rad/s for N = 5, so fixed-step RK4 at dt = 0.01 s is stable
         (``|lambda| dt ~ 0.77 < 2.78``); an upper corner of 1e3 rad/s would put it at
-        ~730 rad/s and make RK4 diverge (SPEC section 9).
+        ~730 rad/s and make RK4 diverge (docs/paper-reading.md).
     N : int
         Sections either side of the centre, ``>= 1`` (filter order ``2N + 1``).
 

@@ -25,7 +25,7 @@ class Guidance:
     theta_I : float
         Maximum approach angle [rad], > 0.  Not printed in the paper; the default
         0.1 rad reproduces the paper's settling-time scale (~50 s) with its gains
-        (SPEC section 3).
+        (docs/paper-reading.md).
     K_z : float
         Backstepping gain [1/m], > 0 (paper: 0.4).
     """

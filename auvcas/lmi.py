@@ -1,4 +1,4 @@
-"""The paper's LMI results (Theorems 2-4) as cvxpy problems with certificates (SPEC sections 4-5).
+"""The paper's LMIs (Theorems 2-4) as cvxpy problems with certificates.
 
 :func:`analyze_nominal` is the bounded-real analysis of Theorem 2 (Eq. 18); the syntheses
 :func:`synthesize_nominal`, :func:`synthesize_perturbed` (Theorem 3, Eq. 21) and
@@ -115,7 +115,7 @@ class Theorem(enum.StrEnum):
 
     #: Bounded-real analysis, Eq. 18 (no gain).
     ANALYSIS = "Theorem 2, Eq. 18"
-    #: Eq. 21 with ``D_i = B``, ``D_o = 0`` (the nominal gain; SPEC section 4).
+    #: Eq. 21 with ``D_i = B``, ``D_o = 0`` (the nominal gain; docs/paper-reading.md).
     NOMINAL = "Theorem 3, Eq. 21 with D_i = B, D_o = 0"
     #: Eq. 21 with the disturbance matrices.
     PERTURBED = "Theorem 3, Eq. 21"
@@ -280,7 +280,7 @@ class SynthesisResult:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict of the ``design`` command.
 
-        ``K, alpha, beta, certificate`` (SPEC section 10), ``system`` (``A_cl, B_w, C_z,
+        ``K, alpha, beta, certificate`` (docs/paper-reading.md), ``system`` (``A_cl, B_w, C_z,
         D_zw`` and the ``loop`` they describe), the split of alpha into ``hinf_dynamic``
         and ``feedthrough_norm``, both loops (``loops.A_plus_BK``, ``loops.A_plus_BKT``),
         the options, and ``extras``.
@@ -1054,7 +1054,7 @@ def synthesize_nominal(
 ) -> SynthesisResult:
     """Nominal-scenario gain: the Theorem-3 LMI (Eq. 21) with ``D_i := B``, ``D_o := 0``.
 
-    Theorem 2 is analysis only (SPEC section 4); the nominal gain bounds the closed-loop
+    Theorem 2 is analysis only (docs/paper-reading.md); the nominal gain bounds the closed-loop
     ``||C_z (sI - A_cl)^-1 B||_inf < alpha`` (input disturbance to the performance output)
     of the certified loop (``certificate.system``: ``A + B K T`` with ``T``, else
     ``A + B K``).
@@ -1190,7 +1190,7 @@ def synthesize_uncertain(
     ``[[sigma, D_i, (C X)^T, (N X)^T], [D_i^T, -alpha I, D_o^T, 0], [C X, D_o, -alpha I, 0],
     [N X, 0, 0, -beta I]] < 0``.  The last block is ``-beta I`` as Young's inequality and
     the Schur complement give (Appendix C); the paper's Algorithm 3 / Eq. C.5 print
-    ``-alpha I`` there (SPEC section 6).  The certificate also checks the bound on the
+    ``-alpha I`` there (docs/paper-reading.md).  The certificate also checks the bound on the
     ``2^q`` sign vertices of a diagonal Delta and ``n_delta`` random ``||Delta|| <= 1``
     (for ``A_cl + M Delta N`` of the certified loop, in x-coordinates).
 

@@ -1,4 +1,4 @@
-"""Tracking metrics of a depth mission (SPEC §8), pure functions of a result or of arrays.
+"""Tracking metrics of a depth mission: pure functions of a result or of arrays.
 
 Per depth step: settling time (until ``|z - z_ref|`` stays within 2 % of the step size),
 overshoot (largest excursion past the target, % of step size) and steady-state error
@@ -30,13 +30,13 @@ __all__ = [
     "step_metrics_arrays",
 ]
 
-#: Settling band as a fraction of the step size (SPEC §8: 2 %).
+#: Settling band as a fraction of the step size (docs/paper-reading.md: 2 %).
 SETTLING_BAND = 0.02
 
 
 @dataclass(frozen=True)
 class StepMetrics:
-    """Metrics of one depth step (SPEC §8).
+    """Metrics of one depth step (docs/paper-reading.md).
 
     Attributes
     ----------
@@ -103,7 +103,7 @@ class MissionMetrics:
     backend: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON of ``auvcas simulate --json`` (SPEC §10) plus the worst-step values."""
+        """JSON of ``auvcas simulate --json`` (docs/paper-reading.md) plus the worst-step values."""
         return {
             "steps": [s.to_dict() for s in self.steps],
             "iae": self.iae,
@@ -151,7 +151,7 @@ def _one_step(t: np.ndarray, z: np.ndarray, step: DepthStep, last: bool) -> Step
 
 
 def step_metrics_arrays(t: Any, z: Any, schedule: DepthSchedule) -> list[StepMetrics]:
-    """Step metrics of a depth trace ``z(t)`` [m] under ``schedule`` (SPEC §8).
+    """Step metrics of a depth trace ``z(t)`` [m] under ``schedule`` (docs/paper-reading.md).
 
     Parameters
     ----------
@@ -210,7 +210,7 @@ def mission_metrics_arrays(
 
 
 def mission_metrics(result: SimulationResult) -> MissionMetrics:
-    """Mission metrics of a :class:`~auvcas.simulate.SimulationResult` (SPEC §8)."""
+    """Mission metrics of a :class:`~auvcas.simulate.SimulationResult` (docs/paper-reading.md)."""
     return mission_metrics_arrays(
         result.t, result.z, result.z_ref, result.delta, result.scenario.schedule, result.backend
     )

@@ -54,7 +54,7 @@ MISSION_FIELDS: dict[str, str] = {
 
 @dataclass(frozen=True, kw_only=True)
 class Mission:
-    """A depth mission; the defaults are the paper's (SPEC section 3).
+    """A depth mission; the defaults are the paper's (docs/paper-reading.md).
 
     Attributes
     ----------

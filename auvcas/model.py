@@ -50,7 +50,7 @@ class LinearPlant:
     point : tuple of float
         Operating point ``(w0 [m/s], q0 [rad/s], theta0 [rad])``.
     method : {"jacobian", "paper"}
-        How A and B were obtained (SPEC section 2).
+        How A and B were obtained (docs/paper-reading.md).
     """
 
     A: np.ndarray
@@ -280,7 +280,7 @@ class DivingPlaneModel:
         method : {"jacobian", "paper"}
             ``"jacobian"``: exact CasADi Jacobians at the point.  ``"paper"``: the
             quasi-linear matrices of Eq. 12 (independent of the point).  At theta0 = 0 the
-            two differ only in A13 (SPEC section 2).
+            two differ only in A13 (docs/paper-reading.md).
 
         Returns
         -------

@@ -1,7 +1,7 @@
 """The paper's printed values (``data/paper_values.json``) and helpers to read them.
 
 These numbers are the paper's *claims*, transcribed as printed; several are inconsistent
-(SPEC section 6) and :mod:`auvcas.paper_audit` checks them.
+(docs/paper-reading.md) and :mod:`auvcas.paper_audit` checks them.
 """
 
 from __future__ import annotations

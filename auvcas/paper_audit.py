@@ -1,4 +1,4 @@
-"""Audit of the paper's printed LMI results (alpha, X, W, K of Cases 1-3; SPEC section 6).
+"""Audit of the paper's printed LMI results (alpha, X, W, K of Cases 1-3; docs/paper-reading.md).
 
 :func:`audit_paper_results` takes the numbers as printed (``paper_values.json``) and the
 printed A, B, C and reports, with numbers: is alpha > 0, is X positive definite (its
@@ -189,7 +189,7 @@ def format_values(values: Any, digits: int = 4) -> str:
 
 
 def audit_paper_results(disturbance: DisturbanceModel | None = None) -> PaperAudit:
-    """Check the paper's printed alpha, X, W, K of Cases 1-3 (SPEC section 6).
+    """Check the paper's printed alpha, X, W, K of Cases 1-3 (docs/paper-reading.md).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""The paper's three simulation scenarios and the piecewise-constant depth command (SPEC §3-4).
+"""The paper's three simulation scenarios and the piecewise-constant depth command.
 
 A :class:`Scenario` is a frozen description of one run: vehicle, surge speed, initial
 state, depth schedule, guidance, the plant's disturbance ``D_i omega(t)`` and uncertainty
@@ -65,7 +65,7 @@ class DepthStep:
 
 @dataclass(frozen=True, kw_only=True)
 class DepthSchedule:
-    """Piecewise-constant depth command ``z_D(t)`` (paper Section 5, SPEC §3).
+    """Piecewise-constant depth command ``z_D(t)`` (paper Section 5, docs/paper-reading.md).
 
     ``z_D(t) = depths[i]`` for ``times[i] <= t < times[i+1]`` (the last value holds to the
     end of the mission); before ``times[0]`` the command is ``depths[0]``.
@@ -143,7 +143,7 @@ def model_of(vehicle: Vehicle) -> DivingPlaneModel:
 
 @dataclass(frozen=True, kw_only=True)
 class Scenario:
-    """One closed-loop run of the paper (SPEC §3-4).
+    """One closed-loop run of the paper (docs/paper-reading.md).
 
     Parameters
     ----------
@@ -283,7 +283,7 @@ def _design_gain(sc: Scenario) -> np.ndarray:
 
 
 def scenario(name: str, **overrides: Any) -> Scenario:
-    """A preset of the paper's Cases 1-3 (SPEC §4), optionally with fields replaced.
+    """A preset of the paper's Cases 1-3 (docs/paper-reading.md), optionally with fields replaced.
 
     Parameters
     ----------

@@ -332,7 +332,7 @@ def speed_samples(profile: SpeedProfile, dt: float, duration: float) -> np.ndarr
 
 
 def time_grid(sc: Scenario, dt: float, duration: float) -> TimeGrid:
-    """Fixed-step grid and held depth command of a run (SPEC §7 'depth schedule exactness').
+    """Fixed-step grid and held depth command of a run.
 
     Within each step the command is held at the value of the schedule segment containing
     the step's start; a time within ``1e-6 dt`` below a breakpoint counts as on it (so

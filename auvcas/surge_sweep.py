@@ -322,7 +322,7 @@ def surge_sweep(
     surges : sequence of float
         Surge speeds U [m/s], each finite and > 0; at least one.
     scenario : {"nominal", "perturbed", "uncertain"}
-        Which LMI (SPEC section 4) designs the gain.
+        Which LMI (docs/paper-reading.md) designs the gain.
     vehicle : Vehicle, optional
         Default :func:`auvcas.paper_vehicle`.
     max_gain, decay_rate : float, optional

@@ -24,6 +24,11 @@ __all__ = ["VEHICLE_LAYOUT", "Vehicle", "paper_vehicle", "vehicle_coefficients"]
 #: Fields that are numbers (everything but ``name`` and ``source``).
 _TEXT_FIELDS = ("name", "source")
 
+#: Largest magnitude of any coefficient [SI] and smallest mass, inertia, weight and
+#: buoyancy: beyond these no vehicle is physical, and the model's matrices would overflow.
+_MAX_MAGNITUDE = 1e15
+_MIN_MASS = 1e-9
+
 
 @dataclass(frozen=True, kw_only=True)
 class Vehicle:
@@ -127,10 +132,21 @@ class Vehicle:
                 raise ValueError(f"Vehicle.{f.name} must be a number, got {value!r}")
             if not math.isfinite(value):
                 raise ValueError(f"Vehicle.{f.name} must be finite, got {value!r}")
+            if abs(value) > _MAX_MAGNITUDE:
+                raise ValueError(
+                    f"Vehicle.{f.name} = {value!r} is beyond +/-{_MAX_MAGNITUDE:g} (SI): not a "
+                    "physical coefficient"
+                )
             object.__setattr__(self, f.name, float(value))
         for name in ("mass", "inertia_y", "weight", "buoyancy", "stern_limit", "nominal_speed"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"Vehicle.{name} must be > 0, got {getattr(self, name)!r}")
+        for name in ("mass", "inertia_y", "weight", "buoyancy"):
+            if getattr(self, name) < _MIN_MASS:
+                raise ValueError(
+                    f"Vehicle.{name} = {getattr(self, name)!r} is below {_MIN_MASS:g} (SI): "
+                    "not a physical vehicle"
+                )
         rng = self.speed_range
         if (
             isinstance(rng, str)

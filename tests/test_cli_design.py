@@ -101,7 +101,7 @@ def test_alpha_slack_zero_is_the_minimiser():
     data = json.loads(out.stdout)
     assert data["alpha_slack"] is None and data["alpha_min"] is None
     assert data["certificate"]["gain_norm"] >= 0.95 * 20.0
-    assert data["feedthrough_norm"] / data["alpha"] >= 0.99  # SPEC section 11
+    assert data["feedthrough_norm"] / data["alpha"] >= 0.99  # paper-reading
 
 
 def test_sweep_prints_table_and_writes_files(tmp_path):

@@ -47,7 +47,7 @@ def test_linearize_text_output():
         (["--surge", "2", "--point", "1,2"], "--point"),
         (["--surge", "2", "--point", "a,b,c"], "--point"),
         (["--surge", "2", "--method", "euler"], "--method"),
-        ([], "--surge"),
+        (["--vehicle", "nope"], "--vehicle"),
     ],
 )
 def test_bad_arguments_exit_2_with_one_line(args, fragment):
@@ -57,3 +57,13 @@ def test_bad_arguments_exit_2_with_one_line(args, fragment):
     assert len(lines) == 1, out.stderr
     assert fragment in lines[0]
     assert "Traceback" not in out.stderr
+
+
+def test_surge_defaults_to_the_vehicles_nominal_speed():
+    import json
+
+    for vehicle, nominal in (("paper", 2.0), ("remus100", 1.5)):
+        out = run_cli("linearize", "--vehicle", vehicle, "--json")
+        assert out.returncode == 0, out.stderr
+        data = json.loads(out.stdout)
+        assert data["surge"] == nominal and data["vehicle"] == vehicle

@@ -1,4 +1,4 @@
-"""CLI ``simulate``, ``codegen``, ``bench``: output formats and one-line errors (SPEC §10)."""
+"""CLI ``simulate``, ``codegen``, ``bench``: output formats and one-line errors (paper-reading)."""
 
 from __future__ import annotations
 

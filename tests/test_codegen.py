@@ -1,4 +1,4 @@
-"""Generated C (SPEC §7, CasADi-style checks): warning-free, equal to the in-process Function,
+"""Generated C (paper-reading, CasADi-style checks): warning-free, equal to the in-process Function,
 cached by content hash, robust to corrupt caches and concurrent builds; the C mission project."""
 
 from __future__ import annotations

@@ -81,7 +81,7 @@ def test_paper_form_rides_the_bound(plant2):
     # Why the defaults changed: min-alpha with z = C x puts ||K|| on the bound (>= 95 %).
     res = design.design("perturbed", plant2, effort_weight=0.0, alpha_slack=None)
     assert np.linalg.norm(res.K, 2) >= 0.95 * 20.0
-    assert res.certificate.feedthrough_norm / res.alpha >= 0.99  # SPEC section 11
+    assert res.certificate.feedthrough_norm / res.alpha >= 0.99  # paper-reading
 
 
 def test_coordinates_x_rejects_an_unstable_running_loop(plant2):

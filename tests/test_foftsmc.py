@@ -1,8 +1,8 @@
-"""FOFTSMC comparison controller (SPEC section 9): the law, and the missions it must fly.
+"""FOFTSMC comparison controller (paper-reading): the law, and the missions it must fly.
 
 Truth sources: a numpy re-derivation of the reaching law solved for delta (vehicle fields
 and the Oustaloup state-space matrices, not the CasADi graph); the chain rule by CasADi
-AD for ``s'``; SPEC section 8's 2 % settling definition; physical bounds for chattering;
+AD for ``s'``; paper-reading's 2 % settling definition; physical bounds for chattering;
 the other backends (rk4 vs generated C vs CVODES).
 """
 
@@ -197,7 +197,7 @@ def _step_windows(res):
 
 
 def _settling_time(t, z, step) -> float | None:
-    """SPEC section 8: time after the step start from which |z - z_ref| stays in 2 % of it."""
+    """paper-reading: time after the step start from which |z - z_ref| stays in 2 % of it."""
     m = (t >= step.start) & (t < step.end)
     outside = np.flatnonzero(np.abs(z[m] - step.to_depth) > 0.02 * step.size)
     if outside.size == 0:
@@ -286,7 +286,7 @@ def test_saturation_only_at_start(missions, name):
 def test_backends_agree():
     """c vs rk4 to 1e-9 (same step, compiled); rk4 (dt 0.01) vs CVODES (rtol 1e-10) in depth.
 
-    SPEC section 7 bounds rk4 vs CVODES by 1e-4 m in depth; RK4's global error at
+    paper-reading bounds rk4 vs CVODES by 1e-4 m in depth; RK4's global error at
     dt = 0.01 s with poles up to ~53 rad/s (|lambda| dt = 0.53) is ~(lambda dt)^4 / 120 of
     the fast transients, far below that.
     """

@@ -1,4 +1,4 @@
-"""Oustaloup's fractional operator against closed forms (SPEC section 9).
+"""Oustaloup's fractional operator against closed forms (paper-reading).
 
 Truth sources: the Riemann-Liouville closed forms ``D^0.5 t = 2 sqrt(t/pi)``,
 ``D^-0.5 1 = 2 sqrt(t/pi)`` and ``D^-0.2 1 = t^0.2 / Gamma(1.2)``; the frequency response
@@ -28,7 +28,7 @@ WINDOW = T >= 0.5  # t in [0.5, 20] s <-> frequencies ~[0.05, 2] rad/s, well ins
 # Time-domain tolerance: 1 % relative.  The approximation error of the default band
 # (1e-3..1e2 rad/s, N = 5) over t in [0.5, 20] s was measured at 0.63 % (D^0.5 t and
 # D^-0.5 1, worst at t = 20 s where the low corner starts to tell) and 0.32 % (D^-0.2 1);
-# SPEC section 9 quotes ~0.6 %.  Before t ~ 0.5 s the missing decades above w_h dominate
+# paper-reading quotes ~0.6 %.  Before t ~ 0.5 s the missing decades above w_h dominate
 # (2.5 % at t = 0.1 s), hence the window.
 REL_TOL_TIME = 0.01
 
@@ -110,7 +110,7 @@ def test_poles_and_stability():
     # Closed form: the fastest pole is w_b (w_h/w_b)^((2N + (1 + alpha)/2)/(2N + 1)).
     fastest = 1e-3 * 1e5 ** ((10 + 0.75) / 11)
     assert -f.poles.min() == pytest.approx(fastest, rel=1e-12)
-    assert -f.poles.min() == pytest.approx(77.0, abs=0.1)  # SPEC section 9: ~77 rad/s
+    assert -f.poles.min() == pytest.approx(77.0, abs=0.1)  # paper-reading: ~77 rad/s
     # A is lower triangular, so its eigenvalues are the poles exactly.
     np.testing.assert_allclose(np.sort(np.linalg.eigvals(A).real), np.sort(f.poles), rtol=1e-12)
     assert np.all(f.poles < 0)
@@ -122,7 +122,7 @@ def _rk4_amplification(z: complex) -> float:
 
 
 def test_wide_band_breaks_rk4():
-    """SPEC section 9: an upper corner of 1e3 rad/s puts the fastest pole near 730 rad/s."""
+    """paper-reading: an upper corner of 1e3 rad/s puts the fastest pole near 730 rad/s."""
     wide = OustaloupFilter(alpha=0.5, band=(1e-3, 1e3))
     assert -wide.poles.min() == pytest.approx(730, rel=0.01)
     assert _rk4_amplification(wide.poles.min() * 0.01) > 1.0  # RK4 diverges at dt = 0.01

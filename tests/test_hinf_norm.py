@@ -58,7 +58,7 @@ def test_lightly_damped_second_order_closed_form(zeta):
 
 
 def test_paper_plant_norm(paper_values):
-    # SPEC section 5: ||C (sI - A)^-1 B||_inf = 5.708 for the printed A, B, C (3 decimals).
+    # paper-reading: ||C (sI - A)^-1 B||_inf = 5.708 for the printed A, B, C (3 decimals).
     lin = paper_values["linear_model_u2"]
     assert hinf_norm(lin["A"], lin["B"], lin["C"]) == pytest.approx(5.708, abs=5e-4)
 

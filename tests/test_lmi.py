@@ -2,7 +2,7 @@
 
 Truth sources: the independent Hamiltonian norm (tested against closed forms and sweeps in
 test_hinf_norm.py), eigenvalues and closed loops recomputed here in numpy from K alone, the
-bounded-real lemma (Theorem 2's optimum equals the norm), the printed value 5.708 (SPEC
+bounded-real lemma (Theorem 2's optimum equals the norm), the printed value 5.708 (paper-reading
 section 5), the PBH rank test written out by hand, and sequential results (thread safety).
 """
 
@@ -62,7 +62,7 @@ def test_theorem2_alpha_equals_independent_norm_on_paper_plant(printed_plant):
     # alpha must never be below the norm (certificate).
     assert res.alpha == pytest.approx(truth, rel=1e-5)
     assert res.alpha >= truth * (1 - 1e-9)
-    assert res.alpha == pytest.approx(5.708, abs=5e-4)  # SPEC section 5, 3 decimals
+    assert res.alpha == pytest.approx(5.708, abs=5e-4)  # paper-reading, 3 decimals
     assert res.status == "optimal" and res.certificate.passed
     assert np.all(np.linalg.eigvalsh(res.P) > 0)
     assert res.theorem is Theorem.ANALYSIS and res.theorem == "Theorem 2, Eq. 18"
@@ -189,7 +189,7 @@ def test_effort_channel_bounds_the_stacked_output(plant2, rho):
 
 
 def test_paper_form_alpha_is_almost_all_feedthrough(plant2):
-    # SPEC section 11: with D_o = (0, W_u, 0) and z = C x, alpha is >= 99 % feedthrough and
+    # paper-reading: with D_o = (0, W_u, 0) and z = C x, alpha is >= 99 % feedthrough and
     # min-alpha just saturates max_gain.
     res = lmi.synthesize_perturbed(plant2, DIST.Di, DIST.Do, max_gain=20.0, effort_weight=0.0)
     cert = res.certificate

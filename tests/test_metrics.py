@@ -1,4 +1,4 @@
-"""Tracking metrics (SPEC §8) on signals with closed-form answers."""
+"""Tracking metrics (paper-reading) on signals with closed-form answers."""
 
 from __future__ import annotations
 

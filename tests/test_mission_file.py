@@ -1,6 +1,6 @@
 """Mission files and the stern-profile parser: defaults, overrides, errors, properties.
 
-Truth: the paper's mission (SPEC section 3: 2, 8, 6 m at 0, 200, 400 s; x0 = (0.1, 0.1,
+Truth: the paper's mission (paper-reading: 2, 8, 6 m at 0, 200, 400 s; x0 = (0.1, 0.1,
 0.1, 0); 600 s) for the defaults; hand-built expected objects for the overrides.
 """
 

@@ -1,4 +1,4 @@
-"""Model and linearisation (SPEC sections 1-2): truth sources are the paper's printed A, B,
+"""Model and linearisation (paper-reading): truth sources are the paper's printed A, B,
 central finite differences of the model's own dynamics, and the Jacobian of Eqs. 2-5
 derived by hand below."""
 

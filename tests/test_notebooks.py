@@ -1,5 +1,5 @@
 """The notebooks: committed without outputs, executed headless (nbclient, no allow_errors) in a
-temporary folder, and the numbers they print checked against SPEC's agreement thresholds."""
+temporary folder, and the numbers they print checked against the agreement thresholds."""
 
 from __future__ import annotations
 
@@ -101,9 +101,9 @@ def test_02_backends_agree_and_c_mission_matches(executed):
     nb, cwd = executed[NAMES[1]]
     text = _text(nb)
     m = re.search(r"c-rk4\s+(\S+)\s+(\S+)", text)
-    assert m and float(m.group(1)) <= 1e-9  # SPEC §7: c vs rk4 <= 1e-9
+    assert m and float(m.group(1)) <= 1e-9  # paper-reading: c vs rk4 <= 1e-9
     m = re.search(r"rk4-cvodes\s+\S+\s+(\S+)", text)
-    assert m and float(m.group(1)) <= 1e-4  # SPEC §7: rk4 vs cvodes <= 1e-4 m in depth
+    assert m and float(m.group(1)) <= 1e-4  # paper-reading: rk4 vs cvodes <= 1e-4 m in depth
     m = re.search(r"max \|difference\|: (\S+)", text)
     assert m and float(m.group(1)) <= 1e-12  # %.17g print: exact up to round-off
     # the codegen output landed in the temporary working folder, not in the repository

@@ -1,6 +1,6 @@
-"""The audit of the paper's printed LMI results finds the SPEC section 6 problems.
+"""The audit of the paper's printed LMI results finds the paper-reading problems.
 
-Truth: SPEC section 6 (alpha = -0.5454, X eigenvalue -0.023, A + BK eigenvalue +4.88,
+Truth: paper-reading (alpha = -0.5454, X eigenvalue -0.023, A + BK eigenvalue +4.88,
 A - BK stable; Cases 2-3 consistent) and numpy recomputation from paper_values.json here.
 """
 
@@ -23,10 +23,10 @@ def test_case1_problems_found(audit, paper_values):
     c1 = audit.cases["nominal"]
     assert c1.alpha == -0.5454 and not c1.alpha_positive
     assert not c1.X_positive_definite
-    # SPEC: X has an eigenvalue -0.023 (printed X has 4 decimals -> 1e-3 tolerance).
+    # paper-reading: X has an eigenvalue -0.023 (printed X has 4 decimals -> 1e-3 tolerance).
     assert c1.X_eigenvalues[0] == pytest.approx(-0.023, abs=1e-3)
     assert not c1.A_plus_BK_hurwitz and c1.A_minus_BK_hurwitz
-    # SPEC: A + BK has eigenvalue +4.88 (2 decimals quoted).
+    # paper-reading: A + BK has eigenvalue +4.88 (2 decimals quoted).
     assert np.max(c1.eig_A_plus_BK.real) == pytest.approx(4.88, abs=5e-3)
     text = "\n".join(audit.findings)
     assert "Case 1 (nominal): printed alpha = -0.5454 violates alpha > 0" in text

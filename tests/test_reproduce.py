@@ -84,10 +84,10 @@ def test_table_rows_and_paper_columns(reproduced, paper_values):
         assert float(r["paper_settling_time_s"]) == p["settling_time_s"]
         assert float(r["paper_overshoot_pct"]) == p["overshoot_pct"]
         assert float(r["paper_sse_pct"]) == p["sse_pct"]
-    # SPEC 6: the nominal gain as printed is unstable with u = K x; it must not get metrics.
+    # paper-reading 6: the nominal gain as printed is unstable with u = K x: no metrics.
     bad = next(r for r in rows if r["scenario"] == "nominal" and r["gain_source"] == "paper")
     assert bad["status"] in {"unbounded", "diverged"} and bad["settling_time_s"] == ""
-    # Status "settled" exactly when every step has a settling time (SPEC 8).
+    # Status "settled" exactly when every step has a settling time (paper-reading 8).
     for r in rows:
         if r["status"] in {"settled", "not settled"}:
             assert (r["status"] == "settled") == (r["settling_time_s"] != "")

@@ -1,4 +1,4 @@
-"""Scenarios and the depth schedule (SPEC §3-4); truth: the paper's printed depth profile."""
+"""Scenarios and the depth schedule (paper-reading); truth: the paper's printed depth profile."""
 
 from __future__ import annotations
 
@@ -116,7 +116,7 @@ def test_gain_from_lmi_layer_or_clear_error():
             resolve_gain(sc)
         return
     K = resolve_gain(sc)
-    # truth: SPEC §3 convention u = K x, so A + B K must be Hurwitz for a synthesised gain
+    # truth: paper-reading convention u = K x, so A + B K must be Hurwitz for a synthesised gain
     eig = np.linalg.eigvals(sc.plant.A + sc.plant.B @ K.reshape(1, 3))
     assert np.all(eig.real < 0)
     assert resolve_gain(sc) is K  # cached, not re-solved

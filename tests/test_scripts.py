@@ -81,8 +81,8 @@ def test_compare_backends_script(tmp_path):
     assert (tmp_path / "o" / "compare_backends.png").read_bytes()[:8] == PNG
     data = json.loads((tmp_path / "o" / "compare_backends.json").read_text())
     assert set(data["runs"]) == {"c", "rk4", "cvodes"}
-    assert data["max_abs_diff"]["c-rk4"] <= 1e-9  # SPEC §7
-    assert data["max_depth_diff"]["rk4-cvodes"] <= 1e-4  # SPEC §7
+    assert data["max_abs_diff"]["c-rk4"] <= 1e-9  # paper-reading
+    assert data["max_depth_diff"]["rk4-cvodes"] <= 1e-4  # paper-reading
     assert all(len(r["times_s"]) == 1 for r in data["runs"].values())
     # Truth: this process simulates the same 30-s mission; RK4 is deterministic
     ref = auvcas.simulate(auvcas.scenario("perturbed"), backend="rk4", duration=30.0)

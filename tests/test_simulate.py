@@ -1,4 +1,4 @@
-"""Closed-loop simulation backends (SPEC §7): agreement between independent integrators."""
+"""Closed-loop simulation backends (paper-reading): agreement between independent integrators."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from auvcas.scipy_loop import scipy_mission
 from auvcas.simulate import build_closed_loop, simulate, step_trig, time_grid
 from auvcas.speed import SpeedProfile
 
-K2 = paper_gain("perturbed")  # stabilising with u = K x (SPEC §6), usable before auvcas.lmi
+K2 = paper_gain("perturbed")  # stabilising with u = K x (paper-reading), usable before auvcas.lmi
 #: A short schedule with breakpoints inside a short horizon, so the tests cross them.
 FAST = DepthSchedule(times=(0.0, 3.0, 6.0), depths=(2.0, 8.0, 6.0))
 
@@ -27,7 +27,7 @@ def test_rk4_matches_cvodes(name):
     r = simulate(sc, backend="rk4", dt=0.01)
     ref = simulate(sc, backend="cvodes", dt=0.01)  # rtol 1e-10, reset at each breakpoint
     np.testing.assert_array_equal(r.t, ref.t)
-    # SPEC §7 agreement bound: RK4 at dt = 0.01 vs the CVODES reference, 1e-4 m in depth
+    # paper-reading agreement bound: RK4 at dt = 0.01 vs the CVODES reference, 1e-4 m in depth
     assert np.max(np.abs(r.z - ref.z)) <= 1e-4
     assert np.max(np.abs(r.x - ref.x)) <= 1e-4  # all states, same bound (O(1) magnitudes)
     np.testing.assert_array_equal(r.z_ref, ref.z_ref)
@@ -65,7 +65,7 @@ def test_c_matches_rk4(dt, duration):
     rc = simulate(sc, backend="c", dt=dt, duration=duration)
     r = simulate(sc, backend="rk4", dt=dt, duration=duration)
     assert rc.backend == "c"
-    # SPEC §7: same step, compiled vs CasADi VM: <= 1e-9 everywhere
+    # paper-reading: same step, compiled vs CasADi VM: <= 1e-9 everywhere
     assert np.max(np.abs(rc.x - r.x)) <= 1e-9
     assert np.max(np.abs(rc.delta - r.delta)) <= 1e-9
     assert np.max(np.abs(rc.theta_d - r.theta_d)) <= 1e-9
@@ -102,7 +102,7 @@ def test_c_matches_rk4_over_a_full_mission():
     sc = scenario("uncertain", gain=K2)
     rc = simulate(sc, backend="c")
     r = simulate(sc, backend="rk4")
-    assert np.max(np.abs(rc.x - r.x)) <= 1e-9  # SPEC §7 bound (measured 3e-15)
+    assert np.max(np.abs(rc.x - r.x)) <= 1e-9  # paper-reading bound (measured 3e-15)
 
 
 def test_one_library_serves_other_numbers():
@@ -192,7 +192,7 @@ def test_no_compiler_falls_back_to_rk4(monkeypatch):
 
 
 def test_quick_check_settling_with_case2_gain():
-    """SPEC §3: theta_I = 0.1 gives settling of roughly 40-60 s per step (paper Table 2: 51 s)."""
+    """theta_I = 0.1 gives settling of roughly 40-60 s per step (paper Table 2: 51 s)."""
     from auvcas.metrics import mission_metrics
 
     m = mission_metrics(simulate(scenario("perturbed", gain=K2), backend="c"))

@@ -132,8 +132,8 @@ def test_compare_backends_agree():
     sc = auvcas.scenario("perturbed", gain=auvcas.paper.paper_gain("perturbed"))
     cmp = bench.compare_backends(sc, duration=20.0, repeats=1)
     assert set(cmp.max_abs_diff) == {"c-rk4", "c-cvodes", "rk4-cvodes"}
-    assert cmp.max_abs_diff["c-rk4"] <= 1e-9  # SPEC §7: same RK4 step, compiled vs VM
-    assert cmp.max_depth_diff["rk4-cvodes"] <= 1e-4  # SPEC §7: RK4 dt=0.01 vs CVODES 1e-10
+    assert cmp.max_abs_diff["c-rk4"] <= 1e-9  # paper-reading: same RK4 step, compiled vs VM
+    assert cmp.max_depth_diff["rk4-cvodes"] <= 1e-4  # paper-reading: RK4 dt=0.01 vs CVODES 1e-10
     assert cmp.runs["c"].used == "c" and len(cmp.runs["rk4"].times_s) == 1
     # Truth: an independent simulate call reproduces the reported run (deterministic)
     ref = auvcas.simulate(sc, backend="rk4", duration=20.0)

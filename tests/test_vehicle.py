@@ -1,4 +1,4 @@
-"""Vehicle dataclass: validation and the normalised paper preset (SPEC section 1)."""
+"""Vehicle dataclass: validation and the normalised paper preset (paper-reading)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import auvcas
 
 
 def test_paper_vehicle_is_normalised_and_frozen(vehicle):
-    # SPEC section 1: effective mass and inertia are 1 for the normalised preset.
+    # paper-reading: effective mass and inertia are 1 for the normalised preset.
     assert vehicle.heave_mass == 1.0
     assert vehicle.pitch_inertia == 1.0
     assert vehicle.stern_limit == pytest.approx(math.radians(25.0), rel=1e-15)
