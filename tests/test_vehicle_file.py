@@ -103,9 +103,11 @@ def test_unknown_preset_and_structure():
     assert "vehicle must be a table" in _err("vehicle = 1\n")
 
 
-def test_overflowing_products_are_rejected():
-    # each field finite, but z_G W overflows in the pitch restoring moment
-    assert "coefficients overflow" in _err(BASE + "z_G = 1e308\nweight = 1e308\n")
+def test_overflowing_magnitudes_are_rejected():
+    # each field finite, but z_G W would overflow in the pitch restoring moment: the
+    # vehicle validator refuses magnitudes beyond 1e15 SI first, naming the field
+    err = _err(BASE + "z_G = 1e308\nweight = 1e308\n")
+    assert "v.toml" in err and "weight" in err and "not a physical" in err
 
 
 def test_file_errors(tmp_path):
