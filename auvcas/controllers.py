@@ -34,6 +34,7 @@ from auvcas.names import ControllerName
 from auvcas.open_loop import OpenLoop
 from auvcas.pid import PIDAutopilot
 from auvcas.scenarios import Scenario, resolve_gain
+from auvcas.scheduled import ScheduledHinf
 
 __all__ = [
     "CONTROLLER_NAMES",
@@ -136,8 +137,9 @@ def make_controller(name: str, scenario: Scenario, gain: Any = None, **options: 
 
     Parameters
     ----------
-    name : {"hinf", "foftsmc", "pid", "open-loop"}
+    name : {"hinf", "hinf-scheduled", "foftsmc", "pid", "open-loop"}
         ``"hinf"``: :class:`HinfController` with ``gain`` or the scenario's LMI gain.
+        ``"hinf-scheduled"``: :class:`auvcas.scheduled.ScheduledHinf` ``(schedule=...)``.
         ``"foftsmc"``: :class:`auvcas.foftsmc.FOFTSMC` ``(**options)``.
         ``"pid"``: :meth:`auvcas.pid.PIDAutopilot.tuned` for the scenario's controller
         vehicle at its design speed ``(**options)``.
@@ -163,6 +165,8 @@ def make_controller(name: str, scenario: Scenario, gain: Any = None, **options: 
         if options:
             raise ValueError(f"controller 'hinf' takes no options, got {sorted(options)}")
         return HinfController(resolve_gain(scenario) if gain is None else gain)
+    if name == ControllerName.HINF_SCHEDULED:  # options: schedule=GainSchedule
+        return ScheduledHinf(**options)
     if name == ControllerName.FOFTSMC:
         return FOFTSMC(**options)
     if name == ControllerName.PID:

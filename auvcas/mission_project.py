@@ -256,7 +256,12 @@ class StandaloneMission:
 
 
 def build_standalone_mission(
-    out: str | Path, scenario: Any = None, *, dt: float = 0.01, write: bool = True
+    out: str | Path,
+    scenario: Any = None,
+    *,
+    dt: float = 0.01,
+    write: bool = True,
+    controller: Controller | None = None,
 ) -> StandaloneMission:
     """Write the C mission project (``auvcas codegen``), ``make`` it, run it, compare.
 
@@ -269,6 +274,8 @@ def build_standalone_mission(
         the Python RK4 reference runs.
     dt : float
         RK4 step [s] (must be the project's step when ``write=False``).
+    controller : Controller, optional
+        The mission's controller (default: H-inf with the scenario's gain).
     write : bool
         True: write the project first (:func:`write_mission_project`).
         False: build the project already in ``out`` (e.g. written by ``auvcas codegen
@@ -290,7 +297,7 @@ def build_standalone_mission(
     dt = positive_float("dt", dt)
     folder = Path(out)
     if write:
-        files = write_mission_project(folder, sc, dt=dt).files
+        files = write_mission_project(folder, sc, controller, dt=dt).files
     elif not (folder / "Makefile").is_file():
         raise CodegenError(f"no Makefile in {folder}: write the project first (auvcas codegen)")
     else:
@@ -308,7 +315,7 @@ def build_standalone_mission(
         raise CodegenError(f"mission printed no final state: {lines[-1]!r}") from None
     if final_c.shape != (4,):
         raise CodegenError(f"mission printed {final_c.size} numbers, expected 4")
-    final_py = simulate(sc, backend="rk4", dt=dt).x[-1].copy()
+    final_py = simulate(sc, controller, backend="rk4", dt=dt).x[-1].copy()
     return StandaloneMission(
         folder=folder,
         files=files,

@@ -42,6 +42,7 @@ class ControllerName(StrEnum):
     """Depth controllers by name."""
 
     HINF = "hinf"
+    HINF_SCHEDULED = "hinf-scheduled"
     FOFTSMC = "foftsmc"
     PID = "pid"
     OPEN_LOOP = "open-loop"

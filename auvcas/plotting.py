@@ -19,6 +19,7 @@ __all__ = [
     "PANELS",
     "envelope",
     "plot_comparison",
+    "plot_schedule",
     "save_figure",
 ]
 
@@ -317,4 +318,47 @@ def plot_depth_stern_pitch(results: Mapping[str, Any], *, stern_limit: float | N
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small", loc="best")
     axes[-1].set_xlabel("time t [s]")
+    return fig
+
+
+def plot_schedule(schedule: Any) -> Any:
+    """Gains, alpha and closed-loop poles of a gain schedule against the surge speed U.
+
+    Parameters
+    ----------
+    schedule : auvcas.schedule.GainSchedule
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    from auvcas.schedule import interpolate_gain
+
+    fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True, layout="constrained")
+    g = schedule.grid
+    fine = np.linspace(g[0], g[-1], max(200, 10 * g.size))
+    Kf = interpolate_gain(g, schedule.K, fine).reshape(fine.size, 3)
+    for j, name in enumerate(("k_w [rad s/m]", "k_q [rad s/rad]", "k_theta [rad/rad]")):
+        (line,) = axes[0].plot(fine, Kf[:, j], lw=1.0, label=name)
+        axes[0].plot(g, schedule.K[:, j], "o", ms=3, color=line.get_color())
+    axes[0].set_ylabel("gain K(U)")
+    axes[1].plot(g, schedule.alpha, "o-", ms=3, lw=1.0, label="alpha at the grid points")
+    axes[1].axhline(schedule.bound, color="k", ls="--", lw=0.8, label="stated bound")
+    dc = schedule.dense_check
+    if dc is not None and dc.surges.size == dc.norms.size and dc.surges.size > 2:
+        axes[1].plot(dc.surges, dc.norms, lw=0.8, label="H-inf norm, interpolated gain")
+    axes[1].set_ylabel("H-inf bound alpha [-]")
+    for c in schedule.certificates:
+        axes[2].plot([c.surge] * c.eigenvalues.size, c.eigenvalues.real, "k.", ms=3)
+    if dc is not None and dc.surges.size == dc.max_real.size and dc.surges.size > 2:
+        axes[2].plot(dc.surges, dc.max_real, lw=0.8, label="max Re, interpolated gain")
+        axes[2].axhline(-dc.margin, color="r", ls=":", lw=0.8, label="stated margin")
+    axes[2].set_ylabel("Re(closed-loop poles) [1/s]")
+    axes[2].set_xlabel("surge speed U [m/s]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="small", loc="best")
+    fig.suptitle(f"{schedule.method} gain schedule, scenario {schedule.scenario}")
     return fig

@@ -22,6 +22,7 @@ COMMANDS: tuple[str, ...] = (
     "reproduce",
     "linearize",
     "design",
+    "schedule",
     "simulate",
     "codegen",
     "bench",

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from auvcas.cli._common import positive, print_json, speed_profile, vector3
+from auvcas.cli._common import finite_pair_list, positive, print_json, speed_profile, vector3
+from auvcas.schedule import load_schedule
 
 HELP = "write C sources of the dynamics and the closed-loop step, a Makefile and mission.c"
 
@@ -42,6 +43,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="t:U,...",
         help="surge speed U(t) of the mission, knots t [s]:U [m/s] (default constant 2 m/s)",
     )
+    p.add_argument(
+        "--schedule",
+        type=finite_pair_list(load_schedule),
+        default=None,
+        metavar="FILE",
+        help="gain schedule (schedule.json): the mission evaluates K(U(t)) from its table, "
+        "which is data in mission.c (the speed profile must stay in its range)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.set_defaults(func=run)
 
@@ -55,7 +64,17 @@ def run(args: argparse.Namespace) -> int:
     if args.speed_profile is not None:
         overrides["speed"] = args.speed_profile
     sc = scenario("nominal", **overrides)
-    proj = write_mission_project(args.out, sc, dt=args.dt)
+    controller = None
+    if args.schedule is not None:
+        from auvcas.scheduled import ScheduledHinf
+
+        if args.gain is not None:
+            raise ValueError("--gain and --schedule exclude each other")
+        (lo, hi), (ulo, uhi) = args.schedule.range, sc.profile.range
+        if ulo < lo or uhi > hi:
+            raise ValueError(f"speed [{ulo:g}, {uhi:g}] m/s leaves the schedule's [{lo:g}, {hi:g}]")
+        controller = ScheduledHinf(args.schedule)
+    proj = write_mission_project(args.out, sc, controller, dt=args.dt)
     if args.json:
         print_json({"out": str(proj.folder), "files": list(proj.files), "n_steps": proj.n_steps})
         return 0

@@ -15,6 +15,7 @@ from auvcas.mission_file import apply_mission, load_mission
 from auvcas.names import DEFAULT_DT, BackendName, ControllerName, RunStatus, ScenarioName
 from auvcas.open_loop import parse_stern_profile
 from auvcas.scenarios import scenario
+from auvcas.schedule import load_schedule
 from auvcas.simulate import DivergenceError, simulate
 
 HELP = "simulate a mission's closed loop and print settling, overshoot and error per step"
@@ -90,6 +91,19 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--surge)",
     )
     p.add_argument(
+        "--schedule",
+        type=finite_pair_list(load_schedule),
+        default=None,
+        metavar="FILE",
+        help="gain schedule (schedule.json of 'auvcas schedule'): the controller evaluates "
+        "K(U(t)) from it (controller hinf-scheduled); the speed must stay in its range",
+    )
+    p.add_argument(
+        "--allow-extrapolation",
+        action="store_true",
+        help="with --schedule: let the speed leave the schedule's range (K is clamped; warns)",
+    )
+    p.add_argument(
         "--stern-profile",
         type=finite_pair_list(parse_stern_profile),
         default=None,
@@ -156,6 +170,8 @@ def run(args: argparse.Namespace) -> int:
     if dt > sc.duration:
         raise ValueError(f"--dt ({dt:g} s) must not exceed --duration ({sc.duration:g} s)")
     options = {"knots": args.stern_profile} if args.stern_profile is not None else {}
+    if args.schedule is not None or args.controller == ControllerName.HINF_SCHEDULED:
+        args.controller, options = ControllerName.HINF_SCHEDULED, _schedule_options(args, sc)
     controller = make_controller(args.controller, sc, gain=args.gain, **options)
     try:
         res = simulate(sc, controller, backend=args.backend, dt=dt)
@@ -224,6 +240,23 @@ def _diverged(args: argparse.Namespace, sc, exc: DivergenceError) -> int:
     else:
         print(f"status: {RunStatus.DIVERGED} at t = {exc.time:.6g} s")
     return EXIT_RUNAWAY
+
+
+def _schedule_options(args: argparse.Namespace, sc) -> dict:
+    """``schedule=`` of controller hinf-scheduled; the run's speeds must lie in its range."""
+    if args.schedule is None:
+        raise ValueError("--controller hinf-scheduled needs --schedule FILE")
+    if args.gain is not None:
+        raise ValueError("--gain and --schedule exclude each other")
+    lo, hi = args.schedule.range
+    ulo, uhi = sc.profile.range
+    if ulo < lo or uhi > hi:
+        msg = f"speed profile [{ulo:g}, {uhi:g}] m/s leaves the schedule's range "
+        msg += f"[{lo:g}, {hi:g}] m/s"
+        if not args.allow_extrapolation:
+            raise ValueError(msg + " (--allow-extrapolation clamps K at the ends)")
+        print(f"warning: {msg}; K(U) is clamped at the ends", file=sys.stderr)
+    return {"schedule": args.schedule}
 
 
 def _fmt_list(values) -> str:

@@ -1,0 +1,118 @@
+"""``auvcas schedule``: a certified surge-speed gain schedule K(U) and its dense check."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from auvcas.cli._common import finite, positive, print_json
+from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
+from auvcas.names import ScenarioName
+
+HELP = "design a certified surge-speed gain schedule K(U) (grid or polytopic LMI)"
+
+DESCRIPTION = """\
+Design the scenario's H-infinity gain across surge speeds and certify it on and between
+the grid points.  --method grid solves the scenario's LMI (Theorem 3 or 4) at each of
+--points speeds from --surge-min to --surge-max; --method polytopic solves one LMI per
+vertex of a triangle containing (U, U^2) over the interval with a common Lyapunov matrix
+(valid for every U in it and any rate of change of U).  K(U) is interpolated
+piecewise-linearly per entry and clamped at the ends.  Between the points the loop of the
+interpolated gain is checked at frozen U on a grid 10x denser (Hurwitz with a margin, and
+H-infinity norm <= the stated bound); failing intervals are refined, and a schedule that
+still fails exits 1 naming the interval.  --out DIR writes schedule.json and schedule.png.
+"""
+
+
+def _points(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 2, got {text!r}") from None
+    if n < 2:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 2, got {text!r}")
+    return n
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``schedule`` sub-command to ``sub``."""
+    p = sub.add_parser(
+        "schedule",
+        help=HELP,
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--scenario", choices=[str(n) for n in ScenarioName], required=True, help="paper scenario"
+    )
+    p.add_argument("--surge-min", type=positive, default=0.5, metavar="U", help="[m/s] (0.5)")
+    p.add_argument("--surge-max", type=positive, default=3.0, metavar="U", help="[m/s] (3)")
+    p.add_argument("--points", type=_points, default=26, metavar="N", help="grid points (26)")
+    p.add_argument("--method", choices=("grid", "polytopic"), default="grid", help="(grid)")
+    add_vehicle_argument(p)
+    p.add_argument("--max-gain", type=positive, default=None, metavar="G",
+                   help="bound on ||K||_2 (default: the scenario's, 20)")  # fmt: skip
+    p.add_argument("--decay-rate", type=finite, default=None, metavar="R",
+                   help="poles left of -R at the grid points [1/s] (default 0.1)")  # fmt: skip
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="write DIR/schedule.json and DIR/schedule.png")  # fmt: skip
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``auvcas schedule``."""
+    import numpy as np
+
+    from auvcas.schedule import design_schedule
+
+    if not args.surge_min < args.surge_max:
+        raise ValueError(
+            f"--surge-min ({args.surge_min:g}) must be below --surge-max ({args.surge_max:g})"
+        )
+    options = {}
+    if args.max_gain is not None:
+        options["max_gain"] = args.max_gain
+    if args.decay_rate is not None:
+        options["decay_rate"] = args.decay_rate
+    grid = np.linspace(args.surge_min, args.surge_max, args.points)
+    sched = design_schedule(
+        args.scenario, grid, vehicle=vehicle_from_args(args), method=args.method, **options
+    )
+    if args.out is not None:
+        from auvcas import plotting
+
+        args.out.mkdir(parents=True, exist_ok=True)
+        sched.save(args.out / "schedule.json")
+        plotting.save_figure(plotting.plot_schedule(sched), args.out / "schedule.png", close=True)
+    if args.json:
+        print_json(sched.to_dict())
+        return 0
+    dc = sched.dense_check
+    print(
+        f"{sched.method} schedule, scenario {sched.scenario}, vehicle {sched.vehicle}: "
+        f"{sched.grid.size} points on [{sched.grid[0]:g}, {sched.grid[-1]:g}] m/s, "
+        f"certified, {sched.design_time_s:.2f} s"
+    )
+    print(f"{'U [m/s]':>8} {'k_w':>9} {'k_q':>9} {'k_theta':>9} {'alpha':>10} {'max Re':>9}")
+    for c in sched.certificates:
+        print(
+            f"{c.surge:8.3f} {c.K[0]:9.4f} {c.K[1]:9.4f} {c.K[2]:9.4f} {c.alpha:10.4g} "
+            f"{float(np.max(c.eigenvalues.real)):9.4f}"
+        )
+    print(f"bound {sched.bound:.6g}; interpolation: {sched.interpolation}")
+    print(
+        f"dense check ({dc.surges.size} frozen-U points): worst norm {dc.worst_norm:.6g} at "
+        f"U = {dc.worst_surge:g} m/s; worst max Re(eig) {dc.worst_max_real_eigenvalue:.4g} 1/s "
+        f"at U = {dc.worst_eigenvalue_surge:g} m/s (margin {dc.margin:g})"
+    )
+    if sched.polytopic is not None:
+        cons = sched.polytopic["conservatism"]
+        if cons.get("grid_bound") is not None:
+            print(
+                f"polytopic bound {cons['polytopic_bound']:.6g} vs grid bound "
+                f"{cons['grid_bound']:.6g}: {cons['ratio']:.3g}x"
+            )
+    if args.out is not None:
+        print(f"wrote {args.out / 'schedule.json'} and {args.out / 'schedule.png'}")
+    return 0
