@@ -53,6 +53,7 @@ __all__ = [
     "design_schedule",
     "interpolate_gain",
     "load_schedule",
+    "performance_channel",
     "polytopic_design",
 ]
 
@@ -143,7 +144,9 @@ def closed_loop(A: np.ndarray, B: np.ndarray, K: Any, surge: float) -> np.ndarra
     return A + B @ K @ _guidance_T(surge)
 
 
-def _channel(scenario: str, plant: Any, disturbance: DisturbanceModel) -> PerformanceChannel:
+def performance_channel(
+    scenario: str, plant: Any, disturbance: DisturbanceModel
+) -> PerformanceChannel:
     """The scenario's performance channel (SPEC section 4: D_i := B, D_o := 0 for nominal)."""
     C = np.asarray(plant.C, dtype=float)
     if scenario == "nominal":
@@ -163,7 +166,7 @@ def _lmi_design(
 
     Calls ``auvcas.lmi.design`` (its cached DPP problem is re-filled at each speed).  When a
     result states its own system (``result.system`` with ``B_w, C_z, D_zw``), that channel
-    is used; otherwise the scenario policy of SPEC section 4 (:func:`_channel`).
+    is used; otherwise the scenario policy of SPEC section 4 (:func:`performance_channel`).
     """
     from auvcas import lmi
 
@@ -182,7 +185,7 @@ def _lmi_design(
             D_zw=np.asarray(get("D_zw"), float),
         )
     else:
-        channel = _channel(scenario, plant, disturbance)
+        channel = performance_channel(scenario, plant, disturbance)
     K = np.asarray(res.K, dtype=float).reshape(3)
     return K, float(res.alpha), res.certificate.to_dict(), channel
 
@@ -1066,7 +1069,7 @@ def design_schedule(
         return plants[U]
 
     def channel_at(plant: Any) -> PerformanceChannel:
-        return _channel(scenario, plant, dist)
+        return performance_channel(scenario, plant, dist)
 
     options = {
         "density": density,
@@ -1117,7 +1120,7 @@ def design_schedule(
         if dc.passed:
             return assemble(g, certs, bound, dc, None, "grid")
         mids = [0.5 * (a + b) for a, b in dc.failed_intervals]
-        if g.size + len(mids) > max_points:
+        if _round == max_refinements or g.size + len(mids) > max_points:
             break
         g = np.unique(np.concatenate([g, mids]))
     sched = assemble(g, certs, bound, dc, None, "grid")

@@ -20,8 +20,8 @@ import numpy as np
 from auvcas.certificate import hinf_norm
 from auvcas.controllers import HinfController
 from auvcas.metrics import MissionMetrics, mission_metrics
-from auvcas.schedule import GainSchedule, _channel, closed_loop, design_schedule
 from auvcas.scenarios import model_of, resolve_gain, scenario
+from auvcas.schedule import GainSchedule, closed_loop, design_schedule, performance_channel
 from auvcas.scheduled import ScheduledHinf
 from auvcas.simulate import SimulationResult, simulate
 from auvcas.speed import SpeedProfile
@@ -139,8 +139,12 @@ class RampComparison:
             "backend": self.backend,
             "fixed_gain": self.fixed_gain,
             "fixed_surge": self.fixed_surge,
-            "schedule": {"grid": self.schedule.grid, "K": self.schedule.K,
-                         "bound": self.schedule.bound, "method": self.schedule.method},  # fmt: skip
+            "schedule": {
+                "grid": self.schedule.grid,
+                "K": self.schedule.K,
+                "bound": self.schedule.bound,
+                "method": self.schedule.method,
+            },  # fmt: skip
             "scheduled": self.scheduled.to_dict(),
             "fixed": self.fixed.to_dict(),
             "frozen": self.frozen.to_dict(),
@@ -230,7 +234,7 @@ def compare_on_ramp(
     eig_f, eig_s, h_f, h_s = [], [], [], []
     for u in us:
         plant = model.linearize(surge=float(u))
-        ch = _channel(scenario_name, plant, sc.disturbance or _default_disturbance())
+        ch = performance_channel(scenario_name, plant, sc.disturbance or _default_disturbance())
         for Kx, E, H in ((K, eig_f, h_f), (schedule.gain(float(u)), eig_s, h_s)):
             A_cl = closed_loop(plant.A, plant.B, Kx, float(u))
             E.append(np.sort_complex(np.linalg.eigvals(A_cl)))

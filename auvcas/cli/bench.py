@@ -36,6 +36,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--no-lmi", action="store_true", help="skip the LMI solve timings (Theorems 2-4)"
     )
+    p.add_argument(
+        "--no-schedule",
+        action="store_true",
+        help="skip the gain-schedule timings (26-point grid with certificates and dense check; "
+        "polytopic design)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.set_defaults(func=run)
 
@@ -46,8 +52,14 @@ def run(args: argparse.Namespace) -> int:
 
     res = run_benchmark(repeats=args.repeats, c_repeats=args.c_repeats)
     lmi = [] if args.no_lmi else _lmi_timings()
+    sched = None
+    if not args.no_schedule:
+        from auvcas.schedule_bench import time_schedule
+
+        sched = time_schedule()
     if args.json:
-        print_json({**res.to_dict(), "lmi": [t.to_dict() for t in lmi]})
+        extra = {"schedule": None if sched is None else sched.to_dict()}
+        print_json({**res.to_dict(), "lmi": [t.to_dict() for t in lmi], **extra})
         return 0
     print("median seconds per 600-s mission (dt = 0.01 s):")
     for k, v in res.seconds.items():
@@ -66,6 +78,13 @@ def run(args: argparse.Namespace) -> int:
                 f"  {t.name:<28} first {t.first_solve_s * 1e3:7.1f} ms   "
                 f"median re-solve {t.median_resolve_s * 1e3:6.1f} ms"
             )
+    if sched is not None:
+        print(
+            f"gain schedule ({sched.scenario}, {sched.points} points, {sched.dense_points} "
+            f"dense-check points, every certificate): grid cold {sched.grid_cold_s:.2f} s, "
+            f"warm {sched.grid_warm_s:.2f} s; polytopic cold {sched.polytopic_cold_s:.2f} s, "
+            f"warm {sched.polytopic_warm_s:.2f} s"
+        )
     return 0
 
 
