@@ -42,10 +42,10 @@ class ControllerName(StrEnum):
     """Depth controllers by name."""
 
     HINF = "hinf"
-    HINF_SCHEDULED = "hinf-scheduled"
     FOFTSMC = "foftsmc"
     PID = "pid"
     OPEN_LOOP = "open-loop"
+    HINF_SCHEDULED = "hinf-scheduled"
 
 
 class RunStatus(StrEnum):

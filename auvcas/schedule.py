@@ -877,8 +877,6 @@ class GainSchedule:
 
     def to_dict(self) -> dict[str, Any]:
         """The ``schedule.json`` object."""
-        from auvcas import __version__
-
         return {
             "format": SCHEDULE_FORMAT,
             "method": self.method,
@@ -895,7 +893,7 @@ class GainSchedule:
             "polytopic": self.polytopic,
             "options": self.options,
             "design_time_s": self.design_time_s,
-            "versions": {"auvcas": __version__, **_versions()},
+            "versions": _versions(),
         }
 
     @classmethod
@@ -966,7 +964,7 @@ def _versions() -> dict[str, str]:
     from importlib import metadata
 
     out = {}
-    for pkg in ("numpy", "cvxpy", "clarabel", "casadi", "scipy"):
+    for pkg in ("auvcas", "numpy", "cvxpy", "clarabel", "casadi", "scipy"):
         try:
             out[pkg] = metadata.version(pkg)
         except metadata.PackageNotFoundError:  # pragma: no cover

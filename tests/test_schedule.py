@@ -40,10 +40,13 @@ def T(U: float) -> np.ndarray:
     return np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0 / U, 0.0, 1.0]])
 
 
-def sweep_peak(A, B, Cz, D, w=np.logspace(-4, 3, 4000)) -> float:
+OMEGA = np.logspace(-4, 3, 4000)  # rad/s
+
+
+def sweep_peak(A, B, Cz, D) -> float:
     """max_w sigma_max(G(jw)) on a frequency grid (a lower bound of the H-inf norm)."""
     out = 0.0
-    for wk in w:
+    for wk in OMEGA:
         G = Cz @ np.linalg.solve(1j * wk * np.eye(A.shape[0]) - A, B) + D
         out = max(out, float(np.linalg.svd(G, compute_uv=False)[0]))
     return out
