@@ -25,6 +25,8 @@ from auvcas.metrics import (
 from auvcas.model import STATE_LABELS, DivingPlaneModel, LinearPlant
 from auvcas.paper_audit import PaperAudit, audit_paper_results
 from auvcas.scenarios import DepthSchedule, Scenario, resolve_gain, scenario
+from auvcas.schedule import GainSchedule, design_schedule, load_schedule
+from auvcas.scheduled import ScheduledHinf
 from auvcas.simulate import SimulationResult, simulate
 from auvcas.speed import SpeedProfile
 from auvcas.vehicle import Vehicle, paper_vehicle
@@ -56,6 +58,10 @@ __all__ = [
     "resolve_gain",
     "HinfController",
     "make_controller",
+    "GainSchedule",
+    "ScheduledHinf",
+    "design_schedule",
+    "load_schedule",
     "SimulationResult",
     "simulate",
     "MissionMetrics",
