@@ -745,7 +745,7 @@ def polytopic_design(
         pr["kappa_sq"].value = mg_x * mg_x
     t0 = time.perf_counter()
     try:
-        prob.solve(solver="CLARABEL")
+        prob.solve(solver="CLARABEL", warm_start=False)  # history-independent (see report)
     except cp.SolverError as exc:
         raise SynthesisError(
             f"polytopic LMI on [{a:g}, {b:g}] m/s: status 'solver_error' ({exc})"
