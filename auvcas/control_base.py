@@ -21,7 +21,7 @@ from typing import Any, Protocol, runtime_checkable
 import casadi as ca
 import numpy as np
 
-from auvcas.guidance import Guidance
+from auvcas.guidance import Guidance, theta_d_expr
 from auvcas.layout import Layout, Unpacked
 from auvcas.model import DivingPlaneModel, model_family
 from auvcas.vehicle import VEHICLE_LAYOUT
@@ -32,6 +32,7 @@ __all__ = [
     "Controller",
     "context_symbols",
     "controller_layout",
+    "hinf_command",
     "saturate",
 ]
 
@@ -161,6 +162,20 @@ def saturate(u: Any, limit: Any) -> Any:
     """
     sat = ca.fmin(ca.fmax(u, -limit), limit)
     return ca.if_else(ca.fabs(u) < ca.inf, sat, float("nan"))
+
+
+def hinf_command(x: Any, z_ref: Any, U: Any, cs: Unpacked, K: Any) -> tuple[Any, Any]:
+    """The H-inf law of Eqs. 9-10 with guidance (Eq. 15), symbolic: ``(delta, theta_D)``.
+
+    ``delta = sat(K e - B+ f(x))``, ``e = (w, q, theta - theta_D)``,
+    ``theta_D = theta_I tanh(K_z (z - z_ref)) + atan(w / U)``, with ``cs`` from
+    :func:`context_symbols` and ``K`` a 1x3 gain (fixed, or K(U) of a schedule).
+    """
+    w, q, theta, z = x[0], x[1], x[2], x[3]
+    theta_d = theta_d_expr(z, z_ref, w, U, cs.theta_I, cs.K_z)
+    e = ca.vertcat(w, q, theta - theta_d)
+    u = ca.mtimes(K, e) - cs.cancellation(x)  # B+ f(x), f = F - A x at the measured U
+    return saturate(u, cs.stern_limit), theta_d
 
 
 @runtime_checkable

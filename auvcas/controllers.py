@@ -25,15 +25,15 @@ from auvcas.control_base import (
     Controller,
     context_symbols,
     controller_layout,
-    saturate,
+    hinf_command,
 )
 from auvcas.foftsmc import FOFTSMC
-from auvcas.guidance import theta_d_expr
 from auvcas.layout import Layout
 from auvcas.names import ControllerName
 from auvcas.open_loop import OpenLoop
 from auvcas.pid import PIDAutopilot
 from auvcas.scenarios import Scenario, resolve_gain
+from auvcas.scheduled import ScheduledHinf
 
 __all__ = [
     "CONTROLLER_NAMES",
@@ -41,7 +41,6 @@ __all__ = [
     "HinfController",
     "hinf_law",
     "make_controller",
-    "saturate",
 ]
 
 #: Names accepted by :func:`make_controller`.
@@ -113,13 +112,7 @@ def hinf_law() -> ca.Function:
     U = ca.SX.sym("U")
     p = ca.SX.sym("p", HINF_LAYOUT.size)
     pu = HINF_LAYOUT.unpack(p)
-    cs = context_symbols(pu.ctx, U)
-    K = pu.K.T
-    w, q, theta, z = x[0], x[1], x[2], x[3]
-    theta_d = theta_d_expr(z, z_ref, w, U, cs.theta_I, cs.K_z)
-    e = ca.vertcat(w, q, theta - theta_d)
-    u = ca.mtimes(K, e) - cs.cancellation(x)  # B+ f(x), f = F - A x at the measured U
-    delta = saturate(u, cs.stern_limit)
+    delta, theta_d = hinf_command(x, z_ref, U, context_symbols(pu.ctx, U), pu.K.T)
     return ca.Function(
         "hinf_law",
         [t, x, xc, z_ref, U, p],
@@ -134,8 +127,9 @@ def make_controller(name: str, scenario: Scenario, gain: Any = None, **options: 
 
     Parameters
     ----------
-    name : {"hinf", "foftsmc", "pid", "open-loop"}
+    name : {"hinf", "hinf-scheduled", "foftsmc", "pid", "open-loop"}
         ``"hinf"``: :class:`HinfController` with ``gain`` or the scenario's LMI gain.
+        ``"hinf-scheduled"``: :class:`auvcas.scheduled.ScheduledHinf` ``(schedule=...)``.
         ``"foftsmc"``: :class:`auvcas.foftsmc.FOFTSMC` ``(**options)``.
         ``"pid"``: :meth:`auvcas.pid.PIDAutopilot.tuned` for the scenario's controller
         vehicle at its design speed ``(**options)``.
@@ -161,6 +155,8 @@ def make_controller(name: str, scenario: Scenario, gain: Any = None, **options: 
         if options:
             raise ValueError(f"controller 'hinf' takes no options, got {sorted(options)}")
         return HinfController(resolve_gain(scenario) if gain is None else gain)
+    if name == ControllerName.HINF_SCHEDULED:  # options: schedule=GainSchedule
+        return ScheduledHinf(**options)
     if name == ControllerName.FOFTSMC:
         return FOFTSMC(**options)
     if name == ControllerName.PID:

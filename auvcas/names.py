@@ -45,6 +45,7 @@ class ControllerName(StrEnum):
     FOFTSMC = "foftsmc"
     PID = "pid"
     OPEN_LOOP = "open-loop"
+    HINF_SCHEDULED = "hinf-scheduled"
 
 
 class RunStatus(StrEnum):

@@ -23,6 +23,7 @@ COMMANDS: tuple[str, ...] = (
     "reproduce",
     "linearize",
     "design",
+    "schedule",
     "simulate",
     "codegen",
     "bench",
