@@ -32,6 +32,7 @@ from auvcas import c_backend, codegen
 from auvcas._io import atomic_write_text
 from auvcas._memo import Memo
 from auvcas._validate import positive_float
+from auvcas.actuator import ACTUATOR_LAYOUT, Actuator, fin_expressions
 from auvcas.control_base import ControlContext, Controller
 from auvcas.controllers import HinfController, resolve_gain
 from auvcas.errors import CodegenError, SimulationError
@@ -50,6 +51,7 @@ __all__ = [
     "ClosedLoop",
     "SimulationResult",
     "TimeGrid",
+    "actuated_plant_rhs",
     "build_closed_loop",
     "divergence_error",
     "plant_parameters",
@@ -127,7 +129,12 @@ class ClosedLoop:
     X0 : numpy.ndarray
         Initial closed-loop state (plant then controller states).
     key : tuple
-        Value key of the graph (controller law name and state count).
+        Value key of the graph (controller law name and state count; plus "actuator").
+    actuator : Actuator, optional
+        The stern-plane servo (issue 14): then ``X = (x, xc, delta)`` with the fin angle
+        ``delta`` last, ``pp`` is :data:`PLANT_LAYOUT` then
+        :data:`~auvcas.actuator.ACTUATOR_LAYOUT`, and the ``delta`` outputs of ``rhs``,
+        ``step`` and ``output`` are the law's *command*.
     """
 
     scenario: Scenario
@@ -140,6 +147,7 @@ class ClosedLoop:
     pp: np.ndarray
     X0: np.ndarray
     key: tuple
+    actuator: Actuator | None = None
 
     @property
     def n_x(self) -> int:
@@ -216,11 +224,86 @@ def _build_graph(key: tuple, law: ca.Function, n_c: int) -> _Graph:
     return _Graph(key=key, rhs=rhs, step=step, output=output, n_x=n_x)
 
 
-def build_closed_loop(sc: Scenario, controller: Controller | None = None) -> ClosedLoop:
+def actuated_plant_rhs(
+    t: ca.SX, x: ca.SX, fin: ca.SX, u: ca.SX, U: ca.SX, pp: ca.SX, active: ca.SX, trig=None
+) -> tuple[ca.SX, ca.SX]:
+    """Plant with the stern-plane servo (issue 14): ``(xdot[4], fin_dot)`` (symbolic).
+
+    ``pp`` is :data:`PLANT_LAYOUT` then :data:`~auvcas.actuator.ACTUATOR_LAYOUT`; ``u`` is
+    the law's command, ``fin`` the fin angle state, ``active`` the fault flag (0 or 1),
+    ``trig = (sin t, cos t)`` optionally passed in.  Disturbance and uncertainty as in the
+    ideal loop.
+    """
+    pl = PLANT_LAYOUT.unpack(pp[: PLANT_LAYOUT.size])
+    pa = pp[PLANT_LAYOUT.size :]
+    fin_dot, delta_plant = fin_expressions(fin, u, pa, active)
+    xdot = model_family().dynamics(x, delta_plant, U, pl.vehicle.vector)
+    s, c = (ca.sin(t), ca.cos(t)) if trig is None else trig
+    Delta_Nx = ca.vertcat(s, c, 2 * s * c) * ca.mtimes(pl.N, x[:3])
+    extra = s * pl.d + ca.mtimes(pl.M, Delta_Nx)
+    return xdot + ca.vertcat(extra, 0), fin_dot
+
+
+def _build_actuated_graph(key: tuple, law: ca.Function, n_c: int) -> _Graph:
+    """The closed loop with the fin angle as its last state (same signatures as ideal).
+
+    The fault flag is ``t >= t_fault`` in ``rhs`` (CVODES restarts at ``t_fault`` and
+    sets the flag per segment, see :func:`_run_cvodes`) and ``t + dt/2 >= t_fault`` for all
+    four stages of ``step`` (the switch happens at the first step starting at or after
+    ``t_fault``: exact for a fault time on the grid).
+    """
+    n_x = 5 + n_c
+    n_pp = PLANT_LAYOUT.size + ACTUATOR_LAYOUT.size
+    t, dt, z_ref, U = (ca.SX.sym(n) for n in ("t", "dt", "z_ref", "U"))
+    X = ca.SX.sym("X", n_x)
+    pc = ca.SX.sym("pc", law.size1_in(5))
+    pp = ca.SX.sym("pp", n_pp)
+    t_fault = ACTUATOR_LAYOUT.unpack(pp[PLANT_LAYOUT.size :]).t_fault
+
+    def rhs_expr(tt, XX, UU, active, trig=None):
+        x, xc, fin = XX[:4], XX[4 : 4 + n_c], XX[4 + n_c]
+        u, xc_dot, theta_d = law(tt, x, xc, z_ref, UU, pc)
+        xdot, fin_dot = actuated_plant_rhs(tt, x, fin, u, UU, pp, active, trig)
+        return ca.vertcat(xdot, xc_dot, fin_dot), u, theta_d
+
+    Xdot, u, theta_d = rhs_expr(t, X, U, ca.if_else(t >= t_fault, 1, 0))
+    io = ["t", "X", "z_ref", "U", "pc", "pp"]
+    rhs = ca.Function(
+        "cl_rhs", [t, X, z_ref, U, pc, pp], [Xdot, u, theta_d], io,
+        ["Xdot", "delta", "theta_d"], {"cse": True},
+    )  # fmt: skip
+    trig = ca.SX.sym("trig", 4)
+    U3 = ca.SX.sym("U", 3)
+    s0, c0, sh, ch = trig[0], trig[1], trig[2], trig[3]
+    s1, c1 = s0 * ch + c0 * sh, c0 * ch - s0 * sh
+    s2, c2 = s1 * ch + c1 * sh, c1 * ch - s1 * sh
+    act = ca.if_else(t + dt / 2 >= t_fault, 1, 0)
+    k1, u0, th0 = rhs_expr(t, X, U3[0], act, (s0, c0))
+    k2 = rhs_expr(t + dt / 2, X + dt / 2 * k1, U3[1], act, (s1, c1))[0]
+    k3 = rhs_expr(t + dt / 2, X + dt / 2 * k2, U3[1], act, (s1, c1))[0]
+    k4 = rhs_expr(t + dt, X + dt * k3, U3[2], act, (s2, c2))[0]
+    step = ca.Function(
+        "cl_step", [X, t, dt, z_ref, U3, pc, pp, trig],
+        [X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4), u0, th0],
+        ["X", "t", "dt", "z_ref", "U", "pc", "pp", "trig"], ["X_next", "delta", "theta_d"],
+        {"cse": True},
+    )  # fmt: skip
+    output = ca.Function(
+        "cl_output", [t, X, z_ref, U, pc, pp], [u, theta_d], io, ["delta", "theta_d"],
+        {"cse": True},
+    )  # fmt: skip
+    return _Graph(key=key, rhs=rhs, step=step, output=output, n_x=n_x)
+
+
+def build_closed_loop(
+    sc: Scenario, controller: Controller | None = None, actuator: Actuator | None = None
+) -> ClosedLoop:
     """Assemble the closed loop of ``controller`` (default: H-inf with the scenario's gain).
 
     The CasADi graph is built once per controller law (its name and state count) and
-    reused for every vehicle, gain, speed profile and scenario.
+    reused for every vehicle, gain, speed profile and scenario.  With an ``actuator`` a
+    separate graph (key ``(..., "actuator")``) carries the fin angle as the last state;
+    without one the loop is exactly the ideal one.
     """
     if not isinstance(sc, Scenario):
         raise ValueError(f"scenario must be an auvcas.Scenario, got {type(sc).__name__}")
@@ -236,12 +319,21 @@ def build_closed_loop(sc: Scenario, controller: Controller | None = None) -> Clo
     n_c = int(controller.n_states())
     law = controller.law()
     key = (law.name(), n_c)
-    g = _GRAPHS.get(key, lambda: _build_graph(key, law, n_c))
+    if actuator is not None:
+        key = (*key, "actuator")
+        g = _GRAPHS.get(key, lambda: _build_actuated_graph(key, law, n_c))
+    else:
+        g = _GRAPHS.get(key, lambda: _build_graph(key, law, n_c))
     pc = np.asarray(controller.parameters(ctx), dtype=float).reshape(-1)
     x0 = np.asarray(sc.x0, dtype=float)
     xc0 = np.asarray(controller.initial_state(x0, ctx), dtype=float).reshape(-1)
     if xc0.size != n_c:
         raise ValueError(f"controller initial state has {xc0.size} entries, expected {n_c}")
+    pp = plant_parameters(sc)
+    X0 = np.concatenate([x0, xc0])
+    if actuator is not None:
+        pp = np.concatenate([pp, actuator.parameters(sc.vehicle.stern_limit)])
+        X0 = np.append(X0, 0.0)  # the fin starts at 0 rad
     return ClosedLoop(
         scenario=sc,
         controller=controller,
@@ -250,9 +342,10 @@ def build_closed_loop(sc: Scenario, controller: Controller | None = None) -> Clo
         step=g.step,
         output=g.output,
         pc=pc,
-        pp=plant_parameters(sc),
-        X0=np.concatenate([x0, xc0]),
+        pp=pp,
+        X0=X0,
         key=key,
+        actuator=actuator,
     )
 
 
@@ -387,6 +480,9 @@ class SimulationResult:
         Step (fixed-step backends) or output sampling interval (cvodes) [s].
     labels : tuple of str
         Labels with units of ``t, w, q, theta, z, delta, z_ref, theta_d, U``.
+    delta_cmd : numpy.ndarray or None
+        The law's stern command [rad] when an actuator is in the loop (then ``delta`` is
+        the fin angle); None for the ideal stern plane.
     """
 
     t: np.ndarray
@@ -406,6 +502,7 @@ class SimulationResult:
             "t [s]", *STATE_LABELS, "delta [rad]", "z_ref [m]", "theta_d [rad]", "U [m/s]"
         )
     )  # fmt: skip
+    delta_cmd: np.ndarray | None = None
 
     @property
     def w(self) -> np.ndarray:
@@ -534,6 +631,9 @@ def _run_cvodes(
     jumps = getattr(cl.controller, "breakpoints", None)
     if callable(jumps):
         breaks |= {b for b in jumps() if 0.0 < b < duration - _SNAP * dt}
+    t_fault = _fault_time(cl)
+    if t_fault is not None and 0.0 < t_fault < duration - _SNAP * dt:
+        breaks.add(t_fault)
     edges = [0.0, *sorted(breaks), duration]
     X_out = np.empty((t.size, cl.n_x))
     X_out[0] = cl.X0
@@ -546,7 +646,7 @@ def _run_cvodes(
         if idx.size == 0 or abs(t[idx[-1]] - b) > _SNAP * dt:
             tout.append(b)  # breakpoint between samples: integrate to it, don't record it
         integ = ca.integrator("cl_cvodes", "cvodes", dae, a, np.array(tout), opts)
-        par = np.concatenate([[z_seg, Ua, slope, a], cl.pc, cl.pp])
+        par = np.concatenate([[z_seg, Ua, slope, a], cl.pc, _segment_pp(cl, t_fault, a)])
         try:
             xf = np.asarray(integ(x0=x_cur, p=par)["xf"])
         except RuntimeError as exc:
@@ -560,6 +660,22 @@ def _run_cvodes(
         t.reshape(1, -1), X_out.T, z_ref.reshape(1, -1), U.reshape(1, -1), cl.pc, cl.pp
     )
     return X_out, np.asarray(outs[0]).ravel(), np.asarray(outs[1]).ravel(), z_ref, U
+
+
+def _fault_time(cl: ClosedLoop) -> float | None:
+    """Start time of the run's stern-plane fault [s], or None."""
+    f = None if cl.actuator is None else cl.actuator.fault
+    return None if f is None else float(f.time)
+
+
+def _segment_pp(cl: ClosedLoop, t_fault: float | None, a: float) -> np.ndarray:
+    """``pp`` of the CVODES segment starting at ``a``: the fault flag constant on it."""
+    if t_fault is None:
+        return cl.pp
+    pp = cl.pp.copy()
+    i = PLANT_LAYOUT.size + ACTUATOR_LAYOUT.slice("t_fault").start
+    pp[i] = -1e300 if a >= t_fault - 1e-12 else 1e300
+    return pp
 
 
 def _cvodes_reason(exc: RuntimeError, a: float, b: float) -> str:
@@ -581,6 +697,7 @@ def simulate(
     dt: float = 0.01,
     duration: float | None = None,
     speed: SpeedProfile | None = None,
+    actuator: Actuator | None = None,
 ) -> SimulationResult:
     """Simulate the closed loop of a scenario.
 
@@ -602,6 +719,11 @@ def simulate(
     speed : SpeedProfile, optional
         Surge speed ``U(t)``; default ``scenario.profile`` (constant ``scenario.surge``
         unless the scenario has a profile).  The gain stays the scenario's.
+    actuator : Actuator, optional
+        Stern-plane servo and fault (:mod:`auvcas.actuator`); then ``delta`` of the result
+        is the fin angle state and ``delta_cmd`` the law's command.  Default: the ideal
+        (instantaneous) stern plane, exactly as without this argument.  For the sampled
+        loop, sensors and scenarios see :func:`auvcas.sampled.simulate_realistic`.
 
     Returns
     -------
@@ -634,7 +756,7 @@ def simulate(
     if dt > duration:
         raise ValueError(f"dt must be <= duration ({duration:g} s), got {dt!r}")
     check_steps(dt, duration)
-    cl = build_closed_loop(scenario, controller)
+    cl = build_closed_loop(scenario, controller, actuator)
     grid = time_grid(scenario, dt, duration)
     used = backend
     if backend == "c" and codegen.find_compiler() is None:
@@ -658,6 +780,9 @@ def simulate(
         X, delta, theta_d, z_ref, U_rec = _run_cvodes(cl, grid.t, dt)
         _check_finite(grid.t, X, delta)
     gain = getattr(cl.controller, "K", None)
+    delta_cmd = None
+    if actuator is not None:  # the fin angle is the last state; the law's output is the command
+        delta_cmd, delta, X = delta, X[:, -1].copy(), X[:, :-1]
     # without controller states X is x: no copy (a 600-s copy is ~2 MB of fresh pages)
     x, xc = (X, X[:, 4:]) if X.shape[1] == 4 else (X[:, :4].copy(), X[:, 4:].copy())
     return SimulationResult(
@@ -673,6 +798,7 @@ def simulate(
         controller=cl.controller.name,
         gain=None if gain is None else np.asarray(gain, dtype=float),
         dt=dt,
+        delta_cmd=delta_cmd,
     )
 
 
