@@ -1,0 +1,451 @@
+"""Sampled-data control with a zero-order hold, sensor noise, and the realism scenarios.
+
+The paper's controller is evaluated at every integrator instant on the true state.  Here
+(issue 14) the controller runs at ``f_s`` Hz: at each sample instant ``t_k = k h``
+(``h = 1 / f_s``) it reads the measurement ``y_k = x(t_k) + b + sigma n_k`` (bias ``b``,
+white noise ``n_k`` from a seeded generator, :class:`Sensors`), the depth command and the
+surge speed at ``t_k``, and returns a command held (ZOH) until ``t_(k+1)``; the plant,
+optionally with the stern servo (:mod:`auvcas.actuator`), integrates between samples with
+RK4 steps of ``dt``.  ``h`` must be a whole multiple of ``dt``.
+
+Controller states (FOFTSMC's Oustaloup filters and command filter, PID's integrator) are
+advanced over each period with the sampled inputs held, by ``ceil(h / CONTROLLER_SUBSTEP)``
+classical RK4 sub-steps: for the linear filters this is their ZOH-equivalent (exact)
+discretisation up to RK4 truncation (relative ~ (lambda h_s)^5 / 120 per sub-step), and the
+sub-step keeps ``|lambda| h_s`` inside RK4's stability region for FOFTSMC's fastest pole
+(~53 rad/s) at any control rate.  The sub-step does not depend on the plant's ``dt``.
+
+:func:`simulate_realistic` runs a :class:`Realism` (control rate, actuator, sensors) on a
+scenario; :data:`REALISM_SCENARIOS` names the documented variants used by the CLI and the
+extended study.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from auvcas._memo import Memo
+from auvcas._validate import positive_float
+from auvcas.actuator import ACTUATOR_LAYOUT, Actuator, Fault
+from auvcas.control_base import Controller
+from auvcas.model import model_family
+from auvcas.scenarios import Scenario
+from auvcas.simulate import (
+    PLANT_LAYOUT,
+    ClosedLoop,
+    SimulationResult,
+    actuated_plant_rhs,
+    build_closed_loop,
+    check_steps,
+    divergence_error,
+    simulate,
+    speed_samples,
+    step_trig,
+    time_grid,
+)
+
+__all__ = [
+    "CONTROLLER_SUBSTEP",
+    "DEFAULT_SIGMA",
+    "REALISM_SCENARIOS",
+    "Realism",
+    "SampledResult",
+    "Sensors",
+    "control_steps",
+    "realism_scenario",
+    "simulate_realistic",
+]
+
+#: Largest RK4 sub-step of the controller states within one control period [s].
+CONTROLLER_SUBSTEP = 0.01
+
+#: Default white-noise standard deviations of the measurement ``(w, q, theta, z)``:
+#: heave velocity 0.01 m/s (a DVL's single-ping velocity noise, order of Teledyne RDI
+#: Pathfinder-class specifications), pitch rate 5e-4 rad/s (MEMS AHRS gyro, ~0.01
+#: deg/s/sqrt(Hz) over a 5-Hz band), pitch 1.75e-3 rad = 0.1 deg (AHRS pitch, Xsens
+#: MTi-300-class), depth 0.01 m (strain-gauge pressure sensor noise, ~0.01 % of a 100-m
+#: range).  Orders of magnitude from datasheet classes, not checked against one datasheet.
+DEFAULT_SIGMA: tuple[float, float, float, float] = (0.01, 5e-4, 1.75e-3, 0.01)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Sensors:
+    """Measurement noise and bias of ``(w, q, theta, z)``, seeded.
+
+    Parameters
+    ----------
+    sigma : 4 floats
+        White-noise standard deviations ``(m/s, rad/s, rad, m)``, >= 0 (default
+        :data:`DEFAULT_SIGMA`).
+    bias : 4 floats
+        Constant biases, same units (default 0).
+    seed : int
+        Seed of :class:`numpy.random.SeedSequence` (one per run; a campaign spawns them).
+    """
+
+    sigma: tuple[float, float, float, float] = DEFAULT_SIGMA
+    bias: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("sigma", "bias"):
+            v = np.asarray(getattr(self, name), dtype=float).ravel()
+            if v.size != 4 or not np.all(np.isfinite(v)):
+                raise ValueError(
+                    f"sensor {name} must be 4 finite numbers, got {getattr(self, name)!r}"
+                )
+            object.__setattr__(self, name, tuple(float(a) for a in v))
+        if min(self.sigma) < 0:
+            raise ValueError(f"sensor sigma must be >= 0, got {self.sigma!r}")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"sensor seed must be an integer >= 0, got {self.seed!r}")
+
+    def table(self, n: int) -> np.ndarray:
+        """Measurement errors at ``n`` sample instants, ``(n, 4)``: ``bias + sigma N(0, 1)``."""
+        rng = np.random.default_rng(np.random.SeedSequence(self.seed))
+        return np.asarray(self.bias) + rng.standard_normal((n, 4)) * np.asarray(self.sigma)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Realism:
+    """What of the vehicle's reality a run includes (all optional: default = the ideal loop).
+
+    Parameters
+    ----------
+    control_rate : float, optional
+        Controller rate f_s [Hz]; None: the continuous loop (law at every integrator
+        evaluation).
+    actuator : Actuator, optional
+        Stern servo and fault.
+    sensors : Sensors, optional
+        Measurement noise (needs ``control_rate``).
+    """
+
+    control_rate: float | None = None
+    actuator: Actuator | None = None
+    sensors: Sensors | None = None
+
+    def __post_init__(self) -> None:
+        if self.control_rate is not None:
+            object.__setattr__(
+                self, "control_rate", positive_float("control rate", self.control_rate)
+            )
+        if self.sensors is not None and self.control_rate is None:
+            raise ValueError(
+                "sensor noise needs a control rate (it is sampled at control instants)"
+            )
+
+    def describe(self) -> str:
+        """One line naming the parts and their numbers."""
+        parts = []
+        if self.control_rate is not None:
+            parts.append(f"control at {self.control_rate:g} Hz (ZOH)")
+        a = self.actuator
+        if a is not None:
+            parts.append(f"servo tau = {a.tau:g} s, rate limit {a.rate_limit:g} rad/s")
+            if a.fault is not None:
+                parts.append(
+                    f"fault {a.fault.kind} at {a.fault.time:g} s (value {a.fault.value:g})"
+                )
+        if self.sensors is not None:
+            parts.append(
+                "noise sigma (w, q, theta, z) = " + ", ".join(f"{s:g}" for s in self.sensors.sigma)
+            )
+        return "; ".join(parts) or "ideal loop"
+
+
+#: Default control rate of the named scenarios [Hz] (a typical AUV autopilot, 10-50 Hz).
+SCENARIO_RATE = 10.0
+#: Fault time of the named fault scenarios [s]: during the 2 -> 8 m step (starts at 200 s).
+SCENARIO_FAULT_TIME = 210.0
+
+
+def _servo(fault: Fault | None = None) -> Actuator:
+    return Actuator(fault=fault)
+
+
+#: Named realism variants (issue 14).  All run at :data:`SCENARIO_RATE` Hz with the default
+#: servo; ``noisy`` adds :data:`DEFAULT_SIGMA` noise (seed 0); the fault scenarios start
+#: their fault at :data:`SCENARIO_FAULT_TIME` s: ``fault-loe`` keeps 50 % of the fin lift,
+#: ``fault-stuck`` holds the fin, ``fault-hardover`` drives it to the + limit.
+REALISM_SCENARIOS: dict[str, Realism] = {
+    "sampled": Realism(control_rate=SCENARIO_RATE, actuator=_servo()),
+    "noisy": Realism(control_rate=SCENARIO_RATE, actuator=_servo(), sensors=Sensors()),
+    "fault-loe": Realism(
+        control_rate=SCENARIO_RATE,
+        actuator=_servo(Fault(kind="loe", time=SCENARIO_FAULT_TIME, value=0.5)),
+    ),
+    "fault-stuck": Realism(
+        control_rate=SCENARIO_RATE, actuator=_servo(Fault(kind="stuck", time=SCENARIO_FAULT_TIME))
+    ),
+    "fault-hardover": Realism(
+        control_rate=SCENARIO_RATE,
+        actuator=_servo(Fault(kind="hardover", time=SCENARIO_FAULT_TIME, value=1.0)),
+    ),
+}
+
+
+def realism_scenario(name: str) -> Realism:
+    """The named :class:`Realism` (:data:`REALISM_SCENARIOS`); ValueError naming the valid ones."""
+    if name not in REALISM_SCENARIOS:
+        raise ValueError(
+            f"unknown realism scenario {name!r}; valid: {', '.join(REALISM_SCENARIOS)}"
+        )
+    return REALISM_SCENARIOS[name]
+
+
+@dataclass(frozen=True)
+class SampledResult(SimulationResult):
+    """A sampled-data run: a :class:`~auvcas.simulate.SimulationResult` plus its samples.
+
+    Attributes
+    ----------
+    control_rate : float
+        f_s [Hz].
+    t_sample : numpy.ndarray, shape (K,)
+        Sample instants [s].
+    y_sample : numpy.ndarray, shape (K, 4)
+        Measurements ``(w, q, theta, z)`` the controller read.
+    u_sample : numpy.ndarray, shape (K,)
+        Commands it returned [rad].
+    """
+
+    control_rate: float = 0.0
+    t_sample: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    y_sample: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    u_sample: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+def control_steps(control_rate: float, dt: float) -> int:
+    """Plant steps per control period, ``m = (1 / f_s) / dt``; ValueError if not whole.
+
+    Examples
+    --------
+    >>> control_steps(10.0, 0.01)
+    10
+    """
+    h = 1.0 / positive_float("control rate", control_rate)
+    m = round(h / dt)
+    if m < 1 or abs(m * dt - h) > 1e-9 * h:
+        raise ValueError(
+            f"control period 1/{control_rate:g} Hz = {h:g} s is not a whole multiple of "
+            f"dt = {dt:g} s; choose dt = h / m"
+        )
+    return m
+
+
+@dataclass(frozen=True)
+class _SampledGraph:
+    plant_step: ca.Function
+    ctrl_substep: ca.Function
+    law: ca.Function
+
+
+_SAMPLED: Memo[_SampledGraph] = Memo("sampled-data graphs", maxsize=16)
+_MAPS: Memo[ca.Function] = Memo("sampled-data maps", maxsize=64)
+
+
+def _build_sampled(law: ca.Function, n_c: int, actuated: bool) -> _SampledGraph:
+    fam = model_family()
+    n_p = 4 + int(actuated)
+    n_pp = PLANT_LAYOUT.size + (ACTUATOR_LAYOUT.size if actuated else 0)
+    Xp = ca.SX.sym("Xp", n_p)
+    t, dt, u = ca.SX.sym("t"), ca.SX.sym("dt"), ca.SX.sym("u")
+    U3, pp, trig = ca.SX.sym("U", 3), ca.SX.sym("pp", n_pp), ca.SX.sym("trig", 4)
+    pl = PLANT_LAYOUT.unpack(pp[: PLANT_LAYOUT.size])
+    act = 0
+    if actuated:
+        t_f = ACTUATOR_LAYOUT.unpack(pp[PLANT_LAYOUT.size :]).t_fault
+        act = ca.if_else(t + dt / 2 >= t_f, 1, 0)  # as in the continuous actuated loop
+
+    def f(XX, UU, sc):
+        x = XX[:4]
+        if actuated:
+            xdot, fin_dot = actuated_plant_rhs(None, x, XX[4], u, UU, pp, act, sc)
+            return ca.vertcat(xdot, fin_dot)
+        xdot = fam.dynamics(x, u, UU, pl.vehicle.vector)
+        s, c = sc
+        Delta_Nx = ca.vertcat(s, c, 2 * s * c) * ca.mtimes(pl.N, x[:3])
+        return xdot + ca.vertcat(s * pl.d + ca.mtimes(pl.M, Delta_Nx), 0)
+
+    s0, c0, sh, ch = trig[0], trig[1], trig[2], trig[3]
+    s1, c1 = s0 * ch + c0 * sh, c0 * ch - s0 * sh
+    s2, c2 = s1 * ch + c1 * sh, c1 * ch - s1 * sh
+    k1 = f(Xp, U3[0], (s0, c0))
+    k2 = f(Xp + dt / 2 * k1, U3[1], (s1, c1))
+    k3 = f(Xp + dt / 2 * k2, U3[1], (s1, c1))
+    k4 = f(Xp + dt * k3, U3[2], (s2, c2))
+    plant_step = ca.Function(
+        "plant_step", [Xp, t, dt, u, U3, pp, trig], [Xp + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)],
+        ["Xp", "t", "dt", "u", "U", "pp", "trig"], ["Xp_next"], {"cse": True},
+    )  # fmt: skip
+    # controller states: RK4 sub-step with the sample (y, z_ref, U) held
+    xc = ca.SX.sym("xc", n_c)
+    y, z_ref, Uk = ca.SX.sym("y", 4), ca.SX.sym("z_ref"), ca.SX.sym("Uk")
+    pc = ca.SX.sym("pc", law.size1_in(5))
+    hs = ca.SX.sym("hs")
+
+    def g(tt, xx):
+        return law(tt, y, xx, z_ref, Uk, pc)[1]
+
+    j1 = g(t, xc)
+    j2 = g(t + hs / 2, xc + hs / 2 * j1)
+    j3 = g(t + hs / 2, xc + hs / 2 * j2)
+    j4 = g(t + hs, xc + hs * j3)
+    ctrl_substep = ca.Function(
+        "ctrl_substep", [xc, t, hs, y, z_ref, Uk, pc], [xc + hs / 6 * (j1 + 2 * j2 + 2 * j3 + j4)],
+        ["xc", "t", "hs", "y", "z_ref", "U", "pc"], ["xc_next"],
+    )  # fmt: skip
+    return _SampledGraph(plant_step=plant_step, ctrl_substep=ctrl_substep, law=law)
+
+
+class PythonSampler:
+    """The sampled-data controller of a closed loop, in Python (CasADi): the reference.
+
+    ``sample(t, y, z_ref, U) -> (u, theta_d)`` returns the command at a sample instant and
+    advances the controller states over the period ``h`` (see the module docstring).
+    """
+
+    def __init__(self, cl: ClosedLoop, graph: _SampledGraph, h: float) -> None:
+        self._law, self._pc, self._h = graph.law, cl.pc, h
+        self._n_c = int(cl.controller.n_states())
+        self.xc = np.asarray(cl.X0[4 : 4 + self._n_c], dtype=float).copy()
+        n_sub = max(1, math.ceil(h / CONTROLLER_SUBSTEP - 1e-9))
+        self._hs = h / n_sub
+        self._n_sub = n_sub
+        key = ("ctrl", graph.law.name(), self._n_c, n_sub)
+        self._fold = _MAPS.get(key, lambda: graph.ctrl_substep.mapaccum("ctrl_period", n_sub))
+
+    def sample(self, t: float, y: np.ndarray, z_ref: float, U: float) -> tuple[float, float]:
+        """Command [rad] and theta_D [rad] at sample time ``t`` [s]; advances the states."""
+        u, _, th = self._law(t, y, self.xc, z_ref, U, self._pc)
+        if self._n_c:
+            ts = (t + self._hs * np.arange(self._n_sub)).reshape(1, -1)
+            xs = self._fold(self.xc, ts, self._hs, y, z_ref, U, self._pc)
+            self.xc = np.asarray(xs)[:, -1].copy()
+        return float(u), float(th)
+
+
+def simulate_realistic(
+    scenario: Scenario,
+    controller: Controller | None = None,
+    realism: Realism | None = None,
+    backend: str = "rk4",
+    dt: float = 0.01,
+    duration: float | None = None,
+    sampler: Any = None,
+) -> SimulationResult:
+    """Simulate a scenario with the parts of reality in ``realism``.
+
+    Parameters
+    ----------
+    scenario, controller, dt, duration
+        As :func:`auvcas.simulate.simulate`.
+    realism : Realism, optional
+        Default: the ideal loop (exactly :func:`~auvcas.simulate.simulate`).
+    backend : {"c", "rk4", "cvodes"}
+        The continuous loop (no control rate) runs on any backend; the sampled loop runs
+        on ``"rk4"`` only (the plant as CasADi RK4 steps of ``dt``; ``"c"``/``"cvodes"``
+        for the sampled loop are not implemented and raise ValueError).
+    sampler : object, optional
+        The sampled-data controller, an object with ``sample(t, y, z_ref, U) -> (u,
+        theta_d)``; default :class:`PythonSampler` of ``controller``.  The compiled C
+        controller (:mod:`auvcas.embedded`) is passed here for software-in-the-loop.
+
+    Returns
+    -------
+    SimulationResult, or SampledResult for the sampled loop.
+
+    Raises
+    ------
+    ValueError
+        Bad arguments, or a control period that is not a whole multiple of ``dt``.
+    auvcas.SimulationError
+        The run diverged.
+    """
+    realism = Realism() if realism is None else realism
+    if realism.control_rate is None:
+        if sampler is not None:
+            raise ValueError("a sampled controller needs a control rate")
+        return simulate(scenario, controller, backend=backend, dt=dt, duration=duration,
+                        actuator=realism.actuator)  # fmt: skip
+    if backend != "rk4":
+        raise ValueError(
+            f"the sampled-data loop runs on backend 'rk4' only, got {backend!r} "
+            "(c and cvodes sampled loops are not implemented)"
+        )
+    duration = scenario.duration if duration is None else positive_float("duration", duration)
+    dt = positive_float("dt", dt)
+    if dt > duration:
+        raise ValueError(f"dt must be <= duration ({duration:g} s), got {dt!r}")
+    check_steps(dt, duration)
+    m = control_steps(realism.control_rate, dt)
+    return _run_sampled(scenario, controller, realism, dt, duration, m, sampler)
+
+
+def _run_sampled(sc, controller, realism, dt, duration, m, sampler) -> SampledResult:
+    act = realism.actuator
+    cl = build_closed_loop(sc, controller, act)
+    n_c = int(cl.controller.n_states())
+    law = cl.controller.law()
+    key = (law.name(), n_c, act is not None)
+    graph = _SAMPLED.get(key, lambda: _build_sampled(law, n_c, act is not None))
+    h = m * dt
+    grid = time_grid(sc, dt, duration)
+    Us = speed_samples(sc.profile, dt, duration)
+    n = grid.n_steps
+    trig = step_trig(grid.t[:-1], grid.dt)
+    U3 = np.stack([Us[0:-1:2], Us[1::2], Us[2::2]])
+    n_samples = math.ceil(n / m) + (1 if n % m == 0 else 0)  # a sample at t_N if on the grid
+    noise = (
+        np.zeros((n_samples, 4)) if realism.sensors is None else realism.sensors.table(n_samples)
+    )
+    if sampler is None:
+        sampler = PythonSampler(cl, graph, h)
+    Xp = np.empty((n + 1, 4 + int(act is not None)))
+    Xp[0] = np.concatenate([cl.X0[:4], cl.X0[4 + n_c :]])
+    u_rec = np.empty(n + 1)
+    th_rec = np.empty(n + 1)
+    t_s, y_s, u_s = np.empty(n_samples), np.empty((n_samples, 4)), np.empty(n_samples)
+    for k in range(n_samples):
+        j0 = k * m
+        y = Xp[j0, :4] + noise[k]
+        u, th = sampler.sample(float(grid.t[j0]), y, float(grid.z_ref[j0]), float(Us[2 * j0]))
+        t_s[k], y_s[k], u_s[k] = grid.t[j0], y, u
+        j1 = min(j0 + m, n)
+        u_rec[j0 : j1 + 1] = u
+        th_rec[j0 : j1 + 1] = th
+        if j1 == j0:
+            break
+        if not math.isfinite(u):
+            raise divergence_error(float(grid.t[j0]))
+        steps = _MAPS.get(
+            ("plant", key, j1 - j0), lambda L=j1 - j0: graph.plant_step.mapaccum("plant_period", L)
+        )
+        out = steps(Xp[j0], grid.t[j0:j1].reshape(1, -1), grid.dt[j0:j1].reshape(1, -1), u,
+                    U3[:, j0:j1], cl.pp, trig[:, j0:j1])  # fmt: skip
+        Xp[j0 + 1 : j1 + 1] = np.asarray(out).T
+        if not np.all(np.abs(Xp[j1]) < 1e12):
+            bad = ~(np.abs(Xp[j0 + 1 : j1 + 1]) < 1e12).all(axis=1)
+            raise divergence_error(float(grid.t[j0 + 1 + int(np.argmax(bad))]))
+    x = Xp[:, :4].copy()
+    delta, delta_cmd = (u_rec, None) if act is None else (Xp[:, 4].copy(), u_rec)
+    gain = getattr(cl.controller, "K", None)
+    return SampledResult(
+        t=grid.t, x=x, delta=delta, z_ref=grid.z_ref, theta_d=th_rec, U=Us[0::2],
+        xc=np.zeros((n + 1, 0)), backend="rk4", scenario=sc, controller=cl.controller.name,
+        gain=None if gain is None else np.asarray(gain, dtype=float), dt=dt,
+        delta_cmd=delta_cmd, control_rate=float(realism.control_rate), t_sample=t_s[: k + 1],
+        y_sample=y_s[: k + 1], u_sample=u_s[: k + 1],
+    )  # fmt: skip
+
+
+def with_realism(realism: Realism, **changes: Any) -> Realism:
+    """``dataclasses.replace`` of a :class:`Realism` (for CLI overrides)."""
+    return dataclasses.replace(realism, **changes)
