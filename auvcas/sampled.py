@@ -59,6 +59,7 @@ __all__ = [
     "Sensors",
     "control_steps",
     "realism_scenario",
+    "reference_vectors",
     "simulate_realistic",
 ]
 
@@ -444,6 +445,35 @@ def _run_sampled(sc, controller, realism, dt, duration, m, sampler) -> SampledRe
         delta_cmd=delta_cmd, control_rate=float(realism.control_rate), t_sample=t_s[: k + 1],
         y_sample=y_s[: k + 1], u_sample=u_s[: k + 1],
     )  # fmt: skip
+
+
+def reference_vectors(
+    sc: Scenario, controller: Controller, rate_hz: float, n_random: int = 200, seed: int = 0
+) -> np.ndarray:
+    """Test vectors of a sampled-data controller: rows ``w, q, theta, z, z_ref, U, delta_cmd``.
+
+    The samples of a 600-s noisy mission at ``rate_hz`` (no servo, sensors seed ``seed``),
+    then ``n_random`` random measurements (w in +-1 m/s, q in +-0.5 rad/s, theta in +-0.5
+    rad, z and z_ref in [0, 10] m, U in [0.5, 3] m/s; many saturate).  Each command is the
+    Python sampled-data controller's; for a static law the rows are independent.
+    """
+    realism = Realism(control_rate=rate_hz, sensors=Sensors(seed=seed))
+    res = simulate_realistic(sc, controller, realism)
+    k = np.round(res.t_sample / res.dt).astype(int)
+    rows = [np.column_stack([res.y_sample, res.z_ref[k], res.U[k], res.u_sample])]
+    rng = np.random.default_rng(np.random.SeedSequence(seed))
+    lo = np.array([-1.0, -0.5, -0.5, 0.0, 0.0, 0.5])
+    hi = np.array([1.0, 0.5, 0.5, 10.0, 10.0, 3.0])
+    X = lo + (hi - lo) * rng.random((n_random, 6))
+    cl = build_closed_loop(sc, controller)
+    graph = _SAMPLED.get(
+        (cl.controller.law().name(), int(cl.controller.n_states()), False),
+        lambda: _build_sampled(cl.controller.law(), int(cl.controller.n_states()), False),
+    )
+    sampler = PythonSampler(cl, graph, 1.0 / rate_hz)
+    u = [sampler.sample(0.0, r[:4], r[4], r[5])[0] for r in X]
+    rows.append(np.column_stack([X, u]))
+    return np.vstack(rows)
 
 
 def with_realism(realism: Realism, **changes: Any) -> Realism:

@@ -1,0 +1,70 @@
+/* auvcas_ctrl.h: the embeddable discrete-time depth controller of auvcas (C99).
+ *
+ * The H-infinity law of the paper (Eqs. 9-10) with the Theorem-1 guidance (Eq. 15),
+ * evaluated once per control period on the sampled measurement:
+ *   theta_D = theta_I tanh(K_z (z - z_ref)) + atan(w / U)
+ *   e       = (w, q, theta - theta_D)
+ *   delta   = sat(K e - B+ (F(x) - A x))
+ * with F the controller model's (w, q, theta) drift and A, B its Jacobians at the design
+ * point and the measured surge speed U (closed forms of auvcas.model).  No malloc, no
+ * mutable globals, fixed sizes; libm: tanh, atan, sin, cos, fabs only.
+ * AUVCAS_NV (the vehicle coefficient count) and the field offsets AUVCAS_V_* come from the
+ * generated auvcas_ctrl_config.h.
+ */
+#ifndef AUVCAS_CTRL_H
+#define AUVCAS_CTRL_H
+
+#include "auvcas_ctrl_config.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Every number of the controller (auvcas.controllers.HINF_LAYOUT, plus the rate). */
+typedef struct {
+  double theta_I;          /* maximum approach angle [rad] */
+  double K_z;              /* guidance gain [1/m] */
+  double stern_limit;      /* stern-plane saturation [rad] */
+  double vehicle[AUVCAS_NV]; /* the controller's vehicle coefficients (VEHICLE_LAYOUT) */
+  double point[3];         /* design point (w0 [m/s], q0 [rad/s], theta0 [rad]) */
+  double K[3];             /* gain (k_w, k_q, k_theta) */
+  double rate_hz;          /* control rate f_s [Hz] */
+} auvcas_ctrl_params;
+
+/* Sampled measurement. */
+typedef struct {
+  double w;     /* heave velocity [m/s] */
+  double q;     /* pitch rate [rad/s] */
+  double theta; /* pitch [rad] */
+  double z;     /* depth [m, positive down] */
+} auvcas_ctrl_meas;
+
+/* Controller state (the H-inf law is static: the parameters, the sample count and the last
+ * desired pitch). */
+typedef struct {
+  auvcas_ctrl_params p;
+  long k;         /* samples taken */
+  double t;       /* time of the last sample [s] */
+  double theta_d; /* desired pitch of the last sample [rad] */
+} auvcas_ctrl_state;
+
+/* The parameters auvcas generated for this build (auvcas_ctrl_table.c, a const table). */
+extern const auvcas_ctrl_params auvcas_ctrl_default;
+
+/* Copy the parameters into the state and reset it.  Returns 0, or -1 if a pointer is null
+ * or the rate is not positive. */
+int auvcas_ctrl_init(auvcas_ctrl_state *s, const auvcas_ctrl_params *p);
+
+/* One control period: the stern command [rad] for measurement m, depth command z_ref [m]
+ * and surge speed surge [m/s] (> 0).  Returns 0; -1 on a null pointer; 1 if the command is
+ * not finite (then *delta_cmd is NaN: the loop is broken, do not clip it). */
+int auvcas_ctrl_step(auvcas_ctrl_state *s, const auvcas_ctrl_meas *m, double z_ref,
+                     double surge, double *delta_cmd);
+
+/* sizeof(auvcas_ctrl_params), for bindings that mirror the struct. */
+long auvcas_ctrl_params_size(void);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
