@@ -452,13 +452,15 @@ def reference_vectors(
 ) -> np.ndarray:
     """Test vectors of a sampled-data controller: rows ``w, q, theta, z, z_ref, U, delta_cmd``.
 
-    The samples of a 600-s noisy mission at ``rate_hz`` (no servo, sensors seed ``seed``),
+    The samples of a 600-s noisy mission at ``rate_hz`` (no servo, sensors seed ``seed``;
+    plant step ``dt = h / ceil(h / 0.01 s)``),
     then ``n_random`` random measurements (w in +-1 m/s, q in +-0.5 rad/s, theta in +-0.5
     rad, z and z_ref in [0, 10] m, U in [0.5, 3] m/s; many saturate).  Each command is the
     Python sampled-data controller's; for a static law the rows are independent.
     """
     realism = Realism(control_rate=rate_hz, sensors=Sensors(seed=seed))
-    res = simulate_realistic(sc, controller, realism)
+    h = 1.0 / positive_float("control rate", rate_hz)
+    res = simulate_realistic(sc, controller, realism, dt=h / max(1, math.ceil(h / 0.01 - 1e-9)))
     k = np.round(res.t_sample / res.dt).astype(int)
     rows = [np.column_stack([res.y_sample, res.z_ref[k], res.U[k], res.u_sample])]
     rng = np.random.default_rng(np.random.SeedSequence(seed))

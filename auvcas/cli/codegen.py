@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from auvcas.cli._common import positive, print_json, speed_profile, vector3
+from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
 
 HELP = "write C sources of the dynamics and the closed-loop step, a Makefile and mission.c"
 
@@ -43,6 +44,19 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="surge speed U(t) of the mission, knots t [s]:U [m/s] (default constant 2 m/s)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    # issue 14: the embeddable controller
+    p.add_argument(
+        "--controller-only",
+        action="store_true",
+        help="write only the embeddable C99 H-inf controller (guidance included) with a "
+        "Makefile whose 'make test' checks it against vectors.csv from auvcas's sampled-data "
+        "controller to 1e-12 rad",
+    )
+    p.add_argument(
+        "--rate", type=positive, default=None, metavar="HZ",
+        help="control rate f_s [Hz] of --controller-only (required there)",
+    )  # fmt: skip
+    add_vehicle_argument(p)
     p.set_defaults(func=run)
 
 
@@ -50,6 +64,11 @@ def run(args: argparse.Namespace) -> int:
     """Run ``auvcas codegen``."""
     from auvcas.mission_project import write_mission_project
     from auvcas.scenarios import scenario
+
+    if args.controller_only or args.rate is not None:
+        return _controller_only(args)
+    if args.vehicle is not None:
+        raise ValueError("--vehicle applies to --controller-only")
 
     overrides: dict = {} if args.gain is None else {"gain": args.gain}
     if args.speed_profile is not None:
@@ -61,4 +80,42 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print(f"wrote {len(proj.files)} files to {proj.folder}: {', '.join(proj.files)}")
     print(f"build and run: make -C {proj.folder} && {proj.folder / 'mission'}")
+    return 0
+
+
+def _controller_only(args: argparse.Namespace) -> int:
+    """``--controller-only``: the C99 controller library, Makefile and vectors.csv."""
+    from auvcas.embedded import write_controller_project
+    from auvcas.sampled import reference_vectors
+    from auvcas.scenarios import scenario
+    from auvcas.simulate import build_closed_loop
+
+    if not args.controller_only or args.rate is None:
+        raise ValueError("--rate HZ and --controller-only go together")
+    if args.speed_profile is not None or args.dt != 0.01:
+        raise ValueError("--speed-profile and --dt do not apply to --controller-only")
+    vehicle = vehicle_from_args(args)
+    overrides: dict = {"vehicle": vehicle, "surge": vehicle.nominal_speed}
+    if args.gain is not None:
+        overrides["gain"] = args.gain
+    sc = scenario("nominal", **overrides)
+    cl = build_closed_loop(sc)
+    vectors = reference_vectors(sc, cl.controller, args.rate)
+    proj = write_controller_project(args.out, cl.controller, cl.ctx, args.rate, vectors)
+    if args.json:
+        print_json(
+            {
+                "out": str(proj.folder),
+                "files": list(proj.files),
+                "n_vectors": proj.n_vectors,
+                "rate_hz": args.rate,
+                "gain": cl.controller.K.tolist(),
+                "vehicle": vehicle.name,
+            }
+        )
+        return 0
+    print(f"wrote {len(proj.files)} files to {proj.folder}: {', '.join(proj.files)}")
+    print(
+        f"self-check: make -C {proj.folder} test  ({proj.n_vectors} vectors, tolerance 1e-12 rad)"
+    )
     return 0
