@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from auvcas.cli._common import finite_pair_list, positive, print_json, speed_profile, vector3
+from auvcas.cli._realism_args import C_SIL, add_realism_arguments, realism_from_args, run_realistic
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
 from auvcas.controllers import make_controller
 from auvcas.metrics import run_status
@@ -52,9 +53,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--controller",
-        choices=[str(n) for n in ControllerName],
+        choices=[*(str(n) for n in ControllerName), C_SIL],
         default=str(ControllerName.HINF),
-        help="depth controller (default hinf); open-loop needs --stern-profile",
+        help="depth controller (default hinf); open-loop needs --stern-profile; c-sil: the "
+        "compiled C99 H-inf controller in the loop (needs --control-rate)",
     )
     p.add_argument(
         "--gain",
@@ -127,12 +129,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", type=Path, default=None, metavar="DIR", help="write DIR/trajectory.csv")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    add_realism_arguments(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas simulate``."""
-    if args.gain is not None and args.controller != ControllerName.HINF:
+    if args.gain is not None and args.controller not in (ControllerName.HINF, C_SIL):
         raise ValueError(f"--gain applies to --controller hinf only, not {args.controller!r}")
     if (args.controller == ControllerName.OPEN_LOOP) != (args.stern_profile is not None):
         raise ValueError("--stern-profile goes with --controller open-loop, and it needs one")
@@ -156,9 +159,14 @@ def run(args: argparse.Namespace) -> int:
     if dt > sc.duration:
         raise ValueError(f"--dt ({dt:g} s) must not exceed --duration ({sc.duration:g} s)")
     options = {"knots": args.stern_profile} if args.stern_profile is not None else {}
-    controller = make_controller(args.controller, sc, gain=args.gain, **options)
+    name = ControllerName.HINF if args.controller == C_SIL else args.controller
+    controller = make_controller(name, sc, gain=args.gain, **options)
+    realism = realism_from_args(args)
     try:
-        res = simulate(sc, controller, backend=args.backend, dt=dt)
+        if realism is None:
+            res = simulate(sc, controller, backend=args.backend, dt=dt)
+        else:
+            res = run_realistic(sc, controller, realism, args, dt)
     except DivergenceError as exc:
         return _diverged(args, sc, exc)
     status, why, metrics = run_status(res)
@@ -184,6 +192,9 @@ def run(args: argparse.Namespace) -> int:
                 "final_state": res.x[-1].tolist(),
             }
         )
+        if realism is not None:
+            out["realism"] = realism.describe()
+            out["controller"] = args.controller
         print_json(out)
         return EXIT_RUNAWAY if runaway else 0
     gain = "" if res.gain is None else f", K = {_fmt_list(res.gain)}"

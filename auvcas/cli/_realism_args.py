@@ -1,0 +1,105 @@
+"""Command-line options of the realism loop (issue 14): control rate, servo, noise, faults."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+
+from auvcas.cli._common import finite_pair_list, positive
+
+#: Controller name of software-in-the-loop: the compiled C99 H-inf controller.
+C_SIL = "c-sil"
+
+_SCENARIOS = ("sampled", "noisy", "fault-loe", "fault-stuck", "fault-hardover")
+
+
+def _fault(text: str):
+    from auvcas.actuator import parse_fault
+
+    return parse_fault(text)
+
+
+def add_realism_arguments(p: argparse.ArgumentParser) -> None:
+    """Add ``--realism --control-rate --actuator-tau --rate-limit --noise --seed --fault``."""
+    g = p.add_argument_group("realism (issue 14; default: the paper's ideal loop)")
+    g.add_argument(
+        "--realism", choices=_SCENARIOS, default=None,
+        help="named variant: 10 Hz ZOH with the default servo (tau 0.1 s, 0.5 rad/s); noisy "
+        "adds sensor noise; fault-* a fault at 210 s (loe keeps 50 %% lift, stuck, hard-over "
+        "to +limit). The flags below override its parts",
+    )  # fmt: skip
+    g.add_argument(
+        "--control-rate",
+        type=positive,
+        default=None,
+        metavar="HZ",
+        help="sampled-data control at HZ with a zero-order hold (1/HZ a multiple of --dt)",
+    )
+    g.add_argument(
+        "--actuator-tau",
+        type=positive,
+        default=None,
+        metavar="S",
+        help="stern servo time constant [s] (adds the servo; default 0.1 s)",
+    )
+    g.add_argument(
+        "--rate-limit",
+        type=positive,
+        default=None,
+        metavar="RAD_S",
+        help="stern servo rate limit [rad/s] (adds the servo; default 0.5 rad/s)",
+    )
+    g.add_argument(
+        "--noise",
+        action="store_true",
+        help="sensor noise with the default sigmas (needs --control-rate)",
+    )
+    g.add_argument("--seed", type=int, default=None, metavar="N", help="noise seed (default 0)")
+    g.add_argument("--fault", type=finite_pair_list(_fault), default=None, metavar="KIND:T[:VALUE]",
+                   help="stern fault: loe:T:KEPT_FRACTION, stuck:T, hardover:T[:+-1], bias:T:RAD "
+                   "(adds the servo)")  # fmt: skip
+
+
+def realism_from_args(args: argparse.Namespace):
+    """The :class:`~auvcas.sampled.Realism` the flags ask for, or None for the ideal loop."""
+    from auvcas.actuator import Actuator
+    from auvcas.sampled import Realism, Sensors, realism_scenario
+
+    base = realism_scenario(args.realism) if args.realism else Realism()
+    act = base.actuator
+    if any(v is not None for v in (args.actuator_tau, args.rate_limit, args.fault)):
+        act = act or Actuator()
+        changes: dict = {}
+        if args.actuator_tau is not None:
+            changes["tau"] = args.actuator_tau
+        if args.rate_limit is not None:
+            changes["rate_limit"] = args.rate_limit
+        if args.fault is not None:
+            changes["fault"] = args.fault
+        act = dataclasses.replace(act, **changes)
+    sensors = base.sensors
+    if args.noise or args.seed is not None:
+        sensors = dataclasses.replace(sensors or Sensors(), seed=args.seed or 0)
+    rate = args.control_rate if args.control_rate is not None else base.control_rate
+    if args.controller == C_SIL and rate is None:
+        raise ValueError("--controller c-sil needs --control-rate")
+    real = Realism(control_rate=rate, actuator=act, sensors=sensors)
+    return None if real == Realism() else real
+
+
+def run_realistic(sc, controller, realism, args: argparse.Namespace, dt: float):
+    """Simulate with ``realism`` (the C controller for ``--controller c-sil``)."""
+    from auvcas.sampled import Realism, simulate_realistic
+
+    realism = realism or Realism()
+    backend = args.backend
+    if realism.control_rate is not None and backend == "c":
+        backend = "rk4"  # the sampled loop's plant runs as CasADi RK4 steps
+    sampler = None
+    if args.controller == C_SIL:
+        from auvcas.embedded import CController
+        from auvcas.simulate import build_closed_loop
+
+        cl = build_closed_loop(sc, controller)
+        sampler = CController(cl.controller, cl.ctx, realism.control_rate)
+    return simulate_realistic(sc, controller, realism, backend=backend, dt=dt, sampler=sampler)

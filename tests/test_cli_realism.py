@@ -1,0 +1,65 @@
+"""``auvcas simulate`` realism flags and ``--controller c-sil`` (issue 14)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from auvcas import codegen
+from auvcas.actuator import Actuator, Fault
+from auvcas.cli import main
+from auvcas.sampled import Realism, simulate_realistic
+from auvcas.scenarios import scenario
+
+
+def _json(argv, capsys):
+    rc = main([*argv, "--json"])
+    return rc, json.loads(capsys.readouterr().out)
+
+
+def test_fault_flag_matches_python(capsys):
+    rc, out = _json(
+        ["simulate", "--duration", "60", "--fault", "loe:20:0.4", "--backend", "rk4"], capsys
+    )
+    assert rc == 0 and "fault loe at 20 s (value 0.4)" in out["realism"]
+    act = Actuator(fault=Fault(kind="loe", time=20.0, value=0.4))
+    res = simulate_realistic(scenario("nominal", duration=60.0), realism=Realism(actuator=act))
+    # the same computation on both sides: equal to the last bit of the JSON (17 digits)
+    np.testing.assert_array_equal(out["final_state"], res.x[-1])
+
+
+@pytest.mark.skipif(codegen.find_compiler() is None, reason="no C compiler")
+def test_c_sil_equals_python_sampled(capsys):
+    argv = ["simulate", "--duration", "100", "--control-rate", "10"]
+    rc1, py = _json([*argv, "--controller", "hinf"], capsys)
+    rc2, c = _json([*argv, "--controller", "c-sil"], capsys)
+    assert rc1 == rc2 == 0 and c["controller"] == "c-sil" and c["backend"] == "rk4"
+    # the C controller vs the Python sampled-data controller: round-off, 1e-12
+    assert np.abs(np.subtract(c["final_state"], py["final_state"])).max() <= 1e-12
+
+
+@pytest.mark.parametrize(
+    ("argv", "msg"),
+    [(["--control-rate", "7"], "not a whole multiple of dt = 0.01"),
+     (["--controller", "c-sil"], "c-sil needs --control-rate"),
+     (["--noise"], "needs a control rate"),
+     (["--fault", "melt:3"], "unknown fault kind 'melt'"),
+     (["--control-rate", "10", "--backend", "cvodes"], "backend 'rk4' only")],
+)  # fmt: skip
+def test_realism_flag_errors(argv, msg, capsys):
+    try:  # argparse type errors exit, ValueErrors of the run return 2
+        rc = main(["simulate", "--duration", "10", *argv])
+    except SystemExit as exc:
+        rc = exc.code
+    assert rc == 2
+    err = capsys.readouterr().err.strip()
+    assert msg in err and len(err.splitlines()) == 1
+
+
+def test_named_realism_stuck_is_reported_unbounded(capsys):
+    # the stuck fin at 210 s (a -ve fin angle during the 2 -> 8 m dive) loses the loop: the
+    # run is reported, with exit 3, not hidden
+    rc, out = _json(["simulate", "--realism", "fault-stuck", "--duration", "300"], capsys)
+    assert rc == 3 and out["status"] in ("unbounded", "diverged")
