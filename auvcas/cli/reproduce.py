@@ -52,6 +52,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="print one JSON object (the Table 2 rows and file names) on stdout",
     )
+    p.add_argument(
+        "--extended",
+        action="store_true",
+        help="also run the issue-14 study (servo, 10 Hz ZOH, noise, faults; H-inf, FOFTSMC, "
+        "PID): extended.csv, extended.md, extended_*.png (~35 s more)",
+    )
     p.set_defaults(func=run)
 
 
@@ -78,6 +84,11 @@ def run(args: argparse.Namespace) -> int:
         progress=say,
     )
     files = write_outputs(rep, out)
+    if args.extended:
+        from auvcas.extended_study import run_extended, write_extended
+
+        rows, results = run_extended(progress=say)
+        files = [*files, *write_extended(rows, results, out)]
     say(f"wrote {len(files)} files into {out}/")
     if args.json:
         print_json(
