@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from auvcas import lmi
 from auvcas._memo import clear_caches
+from auvcas.actuator import Actuator, Fault
 from auvcas.certificate import Certificate, hinf_norm
 from auvcas.controllers import HinfController, make_controller
 from auvcas.errors import AuvcasError, CodegenError, SimulationError, SynthesisError
@@ -24,6 +25,7 @@ from auvcas.metrics import (
 )
 from auvcas.model import STATE_LABELS, DivingPlaneModel, LinearPlant
 from auvcas.paper_audit import PaperAudit, audit_paper_results
+from auvcas.sampled import Realism, Sensors, simulate_realistic
 from auvcas.scenarios import DepthSchedule, Scenario, resolve_gain, scenario
 from auvcas.simulate import SimulationResult, simulate
 from auvcas.speed import SpeedProfile
@@ -32,6 +34,11 @@ from auvcas.vehicle import Vehicle, paper_vehicle
 __version__ = "0.1.0"
 
 __all__ = [
+    "Actuator",
+    "Fault",
+    "Realism",
+    "Sensors",
+    "simulate_realistic",
     "AnalysisResult",
     "Certificate",
     "PaperAudit",
