@@ -154,7 +154,9 @@ def test_unstabilisable_plant_raises_with_status():
     bad = SimpleNamespace(
         A=np.diag([1.0, -1.0, -2.0]), B=np.array([[0.0], [1.0], [1.0]]), C=np.array([[0, 0, 1.0]])
     )
-    with pytest.raises(SynthesisError, match=r"Theorem 3.*status 'infeasible'"):
+    # Clarabel reports 'infeasible' or 'infeasible_inaccurate' depending on earlier solves in
+    # the process (seen after resolve_gain; also on the base commit): both are infeasibility
+    with pytest.raises(SynthesisError, match=r"Theorem 3.*status 'infeasible(_inaccurate)?'"):
         lmi.synthesize_nominal(bad, max_gain=20.0)
     with pytest.raises(SynthesisError, match=r"Theorem 3, Eq. 21") as info:
         lmi.synthesize_perturbed(bad, DIST.Di, DIST.Do, max_gain=20.0)
