@@ -67,10 +67,16 @@ def test_position_limit(sc):
 
 
 def test_ideal_loop_unchanged(sc):
-    # no actuator: the graph of the ideal loop, bit for bit
+    # no actuator: the ideal graph (its key has no "actuator"), and the realism front end
+    # with nothing configured is that loop bit for bit
+    from auvcas.sampled import simulate_realistic
+
     a = simulate(sc, backend="rk4")
+    b = simulate_realistic(sc, backend="rk4")
+    np.testing.assert_array_equal(a.x, b.x)
+    np.testing.assert_array_equal(a.delta, b.delta)
     cl = build_closed_loop(sc)
-    assert cl.actuator is None and cl.key[-1] != "actuator" and a.delta_cmd is None
+    assert cl.actuator is None and cl.key == ("hinf_law", 0) and a.delta_cmd is None
 
 
 @pytest.mark.parametrize("backend", ["c", "cvodes"])
