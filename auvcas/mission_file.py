@@ -73,6 +73,9 @@ class Mission:
         Time step [s], ``0 < dt <= duration``.
     x0 : tuple of 4 floats
         Initial state ``(w [m/s], q [rad/s], theta [rad], z [m])``.
+    realism : tuple of (key, value) or None
+        The file's ``[realism]`` table, as given (issue 14: control rate, servo, noise,
+        fault); read by :func:`auvcas.sampled.realism_from_mapping`.
     """
 
     times: tuple[float, ...] = (0.0, 200.0, 400.0)
@@ -82,6 +85,7 @@ class Mission:
     duration: float = 600.0
     dt: float = 0.01
     x0: tuple[float, float, float, float] = (0.1, 0.1, 0.1, 0.0)
+    realism: tuple[tuple[str, Any], ...] | None = None
 
     def __post_init__(self) -> None:
         sched = self.schedule  # validates times, depths, z0
@@ -181,9 +185,11 @@ def mission_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>"
     """
     if not isinstance(data, Mapping):
         raise ValueError(f"{filename}: expected a table with a [mission] section")
-    extra = sorted(str(k) for k in data if k != "mission")
+    extra = sorted(str(k) for k in data if k not in ("mission", "realism"))
     if extra:
-        raise ValueError(f"{filename}: unknown top-level key(s) {extra}; expected only [mission]")
+        raise ValueError(
+            f"{filename}: unknown top-level key(s) {extra}; expected [mission] (and [realism])"
+        )
     if "mission" not in data:
         raise ValueError(f"{filename}: missing the [mission] table")
     table = data["mission"]
@@ -216,6 +222,10 @@ def mission_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>"
                 f"{filename}: mission.{given} has {len(kw[given])} entries; give mission."
                 f"{other} too (the default has {n_default})"
             )
+    if "realism" in data:  # issue 14; its keys are checked by auvcas.sampled
+        if not isinstance(data["realism"], Mapping):
+            raise ValueError(f"{filename}: realism must be a table, got {_kind(data['realism'])}")
+        kw["realism"] = tuple((str(k), v) for k, v in data["realism"].items())
     try:
         return Mission(**kw)
     except ValueError as exc:

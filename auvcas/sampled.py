@@ -58,6 +58,8 @@ __all__ = [
     "SampledResult",
     "Sensors",
     "control_steps",
+    "override_realism",
+    "realism_from_mapping",
     "realism_scenario",
     "reference_vectors",
     "simulate_realistic",
@@ -445,6 +447,98 @@ def _run_sampled(sc, controller, realism, dt, duration, m, sampler) -> SampledRe
         delta_cmd=delta_cmd, control_rate=float(realism.control_rate), t_sample=t_s[: k + 1],
         y_sample=y_s[: k + 1], u_sample=u_s[: k + 1],
     )  # fmt: skip
+
+
+def override_realism(
+    base: Realism,
+    *,
+    control_rate: float | None = None,
+    tau: float | None = None,
+    rate_limit: float | None = None,
+    fault: Fault | None = None,
+    noise: bool = False,
+    seed: int | None = None,
+) -> Realism:
+    """``base`` with the given parts replaced (None/False: keep ``base``'s).
+
+    A servo parameter or a fault adds the default servo when ``base`` has none; ``noise``
+    or ``seed`` adds the default sensors.
+    """
+    act = base.actuator
+    if tau is not None or rate_limit is not None or fault is not None:
+        changes: dict[str, Any] = {}
+        if tau is not None:
+            changes["tau"] = tau
+        if rate_limit is not None:
+            changes["rate_limit"] = rate_limit
+        if fault is not None:
+            changes["fault"] = fault
+        act = dataclasses.replace(act or Actuator(), **changes)
+    sensors = base.sensors
+    if noise or seed is not None:
+        sensors = dataclasses.replace(sensors or Sensors(), seed=seed or 0)
+    rate = base.control_rate if control_rate is None else control_rate
+    return Realism(control_rate=rate, actuator=act, sensors=sensors)
+
+
+#: Keys of a mission file's ``[realism]`` table, with units.
+REALISM_FIELDS: dict[str, str] = {
+    "scenario": "named variant (sampled, noisy, fault-loe, fault-stuck, fault-hardover)",
+    "control_rate": "Hz, sampled-data control with ZOH",
+    "actuator_tau": "s, servo time constant",
+    "rate_limit": "rad/s, servo rate limit",
+    "fault": "'KIND:T[:VALUE]' stern fault",
+    "noise": "true: sensor noise with the default sigmas",
+    "seed": "noise seed (integer >= 0)",
+}
+
+
+def realism_from_mapping(items: Any, *, filename: str = "<mapping>") -> Realism:
+    """The :class:`Realism` of a mission file's ``[realism]`` table (key/value pairs).
+
+    Raises
+    ------
+    ValueError
+        One line ``"<file>: realism.<key>: <what is wrong>"``.
+    """
+    from auvcas.actuator import parse_fault
+
+    table = dict(items)
+    kw: dict[str, Any] = {}
+    for key, value in table.items():
+        where = f"{filename}: realism.{key}"
+        if key not in REALISM_FIELDS:
+            raise ValueError(
+                f"{filename}: unknown field realism.{key!r}; fields: {list(REALISM_FIELDS)}"
+            )
+        try:
+            if key in ("scenario", "fault"):
+                if not isinstance(value, str):
+                    raise ValueError(f"must be a string, got {value!r}")
+                kw[key] = value if key == "scenario" else parse_fault(value)
+            elif key == "noise":
+                if not isinstance(value, bool):
+                    raise ValueError(f"must be true or false, got {value!r}")
+                kw[key] = value
+            elif key == "seed":
+                if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                    raise ValueError(f"must be an integer >= 0, got {value!r}")
+                kw[key] = value
+            else:
+                if isinstance(value, bool) or not isinstance(value, int | float):
+                    raise ValueError(f"must be a number, got {value!r}")
+                kw[key] = positive_float(key, value)
+        except ValueError as exc:
+            raise ValueError(f"{where}: {exc}") from None
+    try:
+        base = realism_scenario(kw.pop("scenario")) if "scenario" in kw else Realism()
+        return override_realism(
+            base, control_rate=kw.get("control_rate"), tau=kw.get("actuator_tau"),
+            rate_limit=kw.get("rate_limit"), fault=kw.get("fault"),
+            noise=kw.get("noise", False), seed=kw.get("seed"),
+        )  # fmt: skip
+    except ValueError as exc:
+        raise ValueError(f"{filename}: realism: {exc}") from None
 
 
 def reference_vectors(

@@ -63,3 +63,41 @@ def test_named_realism_stuck_is_reported_unbounded(capsys):
     # run is reported, with exit 3, not hidden
     rc, out = _json(["simulate", "--realism", "fault-stuck", "--duration", "300"], capsys)
     assert rc == 3 and out["status"] in ("unbounded", "diverged")
+
+
+def test_mission_file_realism_equals_flags(tmp_path, capsys):
+    f = tmp_path / "m.toml"
+    f.write_text(
+        "[mission]\nduration = 60.0\n\n[realism]\ncontrol_rate = 20.0\nactuator_tau = 0.2\n"
+        'fault = "bias:10:0.02"\nnoise = true\nseed = 4\n'
+    )
+    rc1, a = _json(["simulate", "--mission", str(f)], capsys)
+    flags = ["--control-rate", "20", "--actuator-tau", "0.2", "--fault", "bias:10:0.02",
+             "--noise", "--seed", "4"]  # fmt: skip
+    rc2, b = _json(["simulate", "--duration", "60", *flags], capsys)
+    assert rc1 == rc2 == 0 and a["realism"] == b["realism"]
+    assert "fault bias at 10 s (value 0.02)" in a["realism"] and "20 Hz" in a["realism"]
+    # the same run: equal to the last digit of the JSON
+    assert a["final_state"] == b["final_state"]
+    # a flag overrides the file
+    rc3, c = _json(["simulate", "--mission", str(f), "--control-rate", "10"], capsys)
+    assert "10 Hz" in c["realism"]
+
+
+@pytest.mark.parametrize(
+    ("table", "msg"),
+    [('fault = "melt:1"', "realism.fault: unknown fault kind 'melt'"),
+     ("control_rate = -1.0", "realism.control_rate: control_rate must be > 0"),
+     ("noise = 1", "realism.noise: must be true or false"),
+     ("colour = 1", "unknown field realism.'colour'"),
+     ('scenario = "fast"', "unknown realism scenario 'fast'")],
+)  # fmt: skip
+def test_mission_file_realism_errors(tmp_path, table, msg):
+    from auvcas.mission_file import load_mission
+    from auvcas.sampled import realism_from_mapping
+
+    f = tmp_path / "m.toml"
+    f.write_text(f"[mission]\nduration = 60.0\n\n[realism]\n{table}\n")
+    m = load_mission(f)
+    with pytest.raises(ValueError, match=msg):
+        realism_from_mapping(m.realism, filename=str(f))

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 
 from auvcas.cli._common import finite_pair_list, positive
 
@@ -61,29 +60,25 @@ def add_realism_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def realism_from_args(args: argparse.Namespace):
-    """The :class:`~auvcas.sampled.Realism` the flags ask for, or None for the ideal loop."""
-    from auvcas.actuator import Actuator
-    from auvcas.sampled import Realism, Sensors, realism_scenario
+    """The :class:`~auvcas.sampled.Realism` the flags ask for, or None for the ideal loop.
 
-    base = realism_scenario(args.realism) if args.realism else Realism()
-    act = base.actuator
-    if any(v is not None for v in (args.actuator_tau, args.rate_limit, args.fault)):
-        act = act or Actuator()
-        changes: dict = {}
-        if args.actuator_tau is not None:
-            changes["tau"] = args.actuator_tau
-        if args.rate_limit is not None:
-            changes["rate_limit"] = args.rate_limit
-        if args.fault is not None:
-            changes["fault"] = args.fault
-        act = dataclasses.replace(act, **changes)
-    sensors = base.sensors
-    if args.noise or args.seed is not None:
-        sensors = dataclasses.replace(sensors or Sensors(), seed=args.seed or 0)
-    rate = args.control_rate if args.control_rate is not None else base.control_rate
-    if args.controller == C_SIL and rate is None:
+    Precedence: the mission file's ``[realism]`` table, replaced by ``--realism NAME``,
+    then each flag overrides its part.
+    """
+    from auvcas.sampled import Realism, override_realism, realism_from_mapping, realism_scenario
+
+    mission = getattr(args, "mission", None)
+    base = Realism()
+    if mission is not None and mission.realism is not None:
+        base = realism_from_mapping(mission.realism, filename="mission file")
+    if args.realism:
+        base = realism_scenario(args.realism)
+    real = override_realism(
+        base, control_rate=args.control_rate, tau=args.actuator_tau,
+        rate_limit=args.rate_limit, fault=args.fault, noise=args.noise, seed=args.seed,
+    )  # fmt: skip
+    if args.controller == C_SIL and real.control_rate is None:
         raise ValueError("--controller c-sil needs --control-rate")
-    real = Realism(control_rate=rate, actuator=act, sensors=sensors)
     return None if real == Realism() else real
 
 
