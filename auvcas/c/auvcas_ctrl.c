@@ -1,0 +1,62 @@
+/* auvcas_ctrl.c: the embeddable discrete-time H-infinity depth controller (see the header). */
+#include "auvcas_ctrl.h"
+
+#include <math.h>
+#include <stddef.h>
+
+#define V(i) (p->vehicle[(i)])
+
+long auvcas_ctrl_params_size(void) { return (long)sizeof(auvcas_ctrl_params); }
+
+int auvcas_ctrl_init(auvcas_ctrl_state *s, const auvcas_ctrl_params *p) {
+  if (s == NULL || p == NULL || !(p->rate_hz > 0.0)) return -1;
+  s->p = *p;
+  s->k = 0;
+  s->t = 0.0;
+  s->theta_d = 0.0;
+  return 0;
+}
+
+/* Heave and pitch right-hand sides (auvcas.model, Eqs. 2 and 4 generalised) at delta = 0. */
+static void rows(const auvcas_ctrl_params *p, double U, double w, double q, double theta,
+                 double *f_w, double *f_q) {
+  *f_w = V(AUVCAS_V_HS_W) * cos(theta) + V(AUVCAS_V_Z_UW) * U * w +
+         V(AUVCAS_V_Z_UQ_M) * U * q + V(AUVCAS_V_Z_WW) * w * fabs(w) +
+         V(AUVCAS_V_Z_QQ) * q * fabs(q) + V(AUVCAS_V_Z_Q2) * q * q;
+  *f_q = V(AUVCAS_V_HS_Q_SIN) * sin(theta) + V(AUVCAS_V_M_UW) * U * w +
+         V(AUVCAS_V_M_UQ_M) * U * q + V(AUVCAS_V_HS_Q_COS) * cos(theta) +
+         V(AUVCAS_V_M_WW) * w * fabs(w) + V(AUVCAS_V_M_QQ) * q * fabs(q) +
+         V(AUVCAS_V_M_WQ) * w * q;
+}
+
+int auvcas_ctrl_step(auvcas_ctrl_state *s, const auvcas_ctrl_meas *m, double z_ref,
+                     double surge, double *delta_cmd) {
+  const auvcas_ctrl_params *p;
+  double U, w, q, th, fw, fq, theta_d, lin, cancel, u, lim;
+  if (s == NULL || m == NULL || delta_cmd == NULL) return -1;
+  p = &s->p;
+  U = surge;
+  w = m->w;
+  q = m->q;
+  th = m->theta;
+  /* guidance, Eq. 15 */
+  theta_d = p->theta_I * tanh(p->K_z * (m->z - z_ref)) + atan(w / U);
+  /* B+ f(x), f = F(x) - A x of the controller model at U (auvcas.control_base):
+   * (cr . r(x) - (g0 + U g1) . x) / U^2 with r the heave and pitch right-hand sides */
+  rows(p, U, w, q, th, &fw, &fq);
+  lin = (p->g0[0] + U * p->g1[0]) * w + (p->g0[1] + U * p->g1[1]) * q +
+        (p->g0[2] + U * p->g1[2]) * th;
+  cancel = (p->cr[0] * fw + p->cr[1] * fq - lin) / (U * U);
+  /* u = K e - B+ f, e = (w, q, theta - theta_D) (Eqs. 9-10) */
+  u = p->K[0] * w + p->K[1] * q + p->K[2] * (th - theta_d) - cancel;
+  s->k += 1;
+  s->t = (double)(s->k - 1) / p->rate_hz;
+  s->theta_d = theta_d;
+  if (!(fabs(u) < HUGE_VAL)) { /* NaN or infinite */
+    *delta_cmd = NAN;
+    return 1;
+  }
+  lim = p->stern_limit;
+  *delta_cmd = u > lim ? lim : (u < -lim ? -lim : u);
+  return 0;
+}
