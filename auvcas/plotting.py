@@ -16,20 +16,46 @@ from auvcas._io import atomic_write
 
 __all__ = [
     "MAX_PLOT_POINTS",
+    "COLOURS",
     "PANELS",
+    "colour_of",
+    "plot_side_by_side",
     "envelope",
     "plot_comparison",
     "plot_schedule",
     "save_figure",
 ]
 
-#: The four panels of the paper's Figs. 6-8: (title, y label, how to get the signal).
+#: The panels of a mission figure: the four of the paper's Figs. 6-8, then the pitch with
+#: its guidance command theta_D (dashed) and the surge speed U(t).
 PANELS: tuple[tuple[str, str], ...] = (
     ("Depth tracking", "depth z [m]"),
     ("Stern-plane angle", "delta [deg]"),
     ("Heave velocity", "w [m/s]"),
     ("Pitch rate", "q [rad/s]"),
+    ("Pitch and its command theta_D (dashed)", "theta [deg]"),
+    ("Surge speed", "U [m/s]"),
 )
+
+#: One colour per kind of run, the same in every figure: ours is always blue.
+COLOURS: dict[str, str] = {
+    "ours": "C0",
+    "paper": "C1",
+    "foftsmc": "C2",
+    "pid": "C3",
+    "sign flipped": "C4",
+    "feasibility": "C5",
+    "as printed": "C6",
+}
+
+
+def colour_of(label: str, index: int) -> str:
+    """The colour of a run by its label (:data:`COLOURS`), else the ``index``-th default."""
+    low = label.lower()
+    for key in ("sign flipped", "feasibility", "as printed", "ours", "paper", "foftsmc", "pid"):
+        if key in low:
+            return COLOURS[key]
+    return f"C{7 + index % 3}"
 
 
 #: Lines with more samples than this are drawn from a min/max envelope (see :func:`envelope`).
@@ -65,21 +91,28 @@ def envelope(t: np.ndarray, y: np.ndarray, max_points: int = MAX_PLOT_POINTS):
 
 def _signals(result: Any) -> tuple[np.ndarray, ...]:
     x = np.asarray(result.x)
-    return (x[:, 3], np.degrees(np.asarray(result.delta)), x[:, 0], x[:, 1])
+    U = getattr(result, "U", None)
+    U = np.full(x.shape[0], np.nan) if U is None else np.asarray(U)
+    return (
+        x[:, 3], np.degrees(np.asarray(result.delta)), x[:, 0], x[:, 1], np.degrees(x[:, 2]), U
+    )  # fmt: skip
 
 
 def _axes(axes: Sequence[Any] | None, title: str):
     import matplotlib.pyplot as plt
 
     if axes is None:
-        fig, grid = plt.subplots(2, 2, figsize=(11, 7), sharex=True, layout="constrained")
+        fig, grid = plt.subplots(3, 2, figsize=(11, 9.5), sharex=True, layout="constrained")
         axes = list(grid.ravel())
         fig.suptitle(title)
     else:
         axes = list(axes)
         fig = axes[0].figure
-    if len(axes) != 4:
-        raise ValueError(f"axes must hold 4 axes (depth, stern angle, w, q), got {len(axes)}")
+    if len(axes) != len(PANELS):
+        raise ValueError(
+            f"axes must hold {len(PANELS)} axes (depth, stern angle, w, q, theta, U), "
+            f"got {len(axes)}"
+        )
     return fig, axes
 
 
@@ -88,7 +121,7 @@ def _finish(axes: Sequence[Any], stern_limit_deg: float | None) -> None:
         ax.set_title(title)
         ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
-    for ax in axes[2:]:
+    for ax in axes[-2:]:
         ax.set_xlabel("time t [s]")
     axes[0].invert_yaxis()  # depth positive down: deeper is lower on the page
     if stern_limit_deg is not None:
@@ -105,14 +138,15 @@ def plot_comparison(
     title: str | None = None,
     stern_limit: float | None = None,
 ) -> Any:
-    """Overlay several missions on the four panels (paper Figs. 9-11).
+    """Overlay several missions on the panels of :data:`PANELS` (paper Figs. 9-11, plus the
+    pitch with theta_D and the surge speed).
 
     Parameters
     ----------
     results : mapping of label -> SimulationResult
         Missions to overlay; the first one's ``z_ref`` is drawn dashed as the reference.
     axes, title, stern_limit
-        Where to draw (4 axes; a new 2x2 figure when omitted), figure title, stern-plane
+        Where to draw (6 axes; a new 3x2 figure when omitted), figure title, stern-plane
         limit [rad] drawn dotted on the stern-angle panel.
 
     Returns
@@ -124,9 +158,13 @@ def plot_comparison(
     fig, axes = _axes(axes, title or "Comparison")
     first = next(iter(results.values()))
     axes[0].plot(*envelope(first.t, first.z_ref), "k--", lw=1.2, label="reference z_D")
-    for label, res in results.items():
+    for i, (label, res) in enumerate(results.items()):
+        colour = colour_of(label, i)
         for ax, sig in zip(axes, _signals(res), strict=True):
-            ax.plot(*envelope(res.t, sig), lw=1.1, label=label)
+            ax.plot(*envelope(res.t, sig), lw=1.1, label=label, color=colour)
+        theta_d = getattr(res, "theta_d", None)
+        if theta_d is not None:
+            axes[4].plot(*envelope(res.t, np.degrees(theta_d)), lw=0.9, ls="--", color=colour)
     _finish(axes, None if stern_limit is None else float(np.degrees(stern_limit)))
     return fig
 
@@ -361,4 +399,50 @@ def plot_schedule(schedule: Any) -> Any:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small", loc="best")
     fig.suptitle(f"{schedule.method} gain schedule, scenario {schedule.scenario}")
+    return fig
+
+
+def plot_side_by_side(
+    results: Mapping[str, Any], *, title: str | None = None, stern_limit: float | None = None
+) -> Any:
+    """One column per mission (depth with its reference, stern angle), so that runs whose
+    limit cycles would hide each other in one panel are each visible.
+
+    Parameters
+    ----------
+    results : mapping of label -> SimulationResult
+    title : str, optional
+    stern_limit : float, optional
+        Stern-plane limit [rad], drawn dotted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    if not results:
+        raise ValueError("results must hold at least one mission")
+    n = len(results)
+    fig, axes = plt.subplots(2, n, figsize=(4.2 * n, 6), sharex=True, layout="constrained",
+                             squeeze=False)  # fmt: skip
+    for j, (label, res) in enumerate(results.items()):
+        top, bottom = axes[0][j], axes[1][j]
+        top.plot(*envelope(res.t, res.z_ref), "k--", lw=1.0, label="reference z_D")
+        top.plot(*envelope(res.t, res.x[:, 3]), lw=1.0, color=colour_of("as printed", j))
+        top.set_title(label)
+        top.set_ylabel("depth z [m]")
+        top.invert_yaxis()
+        bottom.plot(
+            *envelope(res.t, np.degrees(res.delta)), lw=0.8, color=colour_of("as printed", j)
+        )
+        bottom.set_ylabel("delta [deg]")
+        bottom.set_xlabel("time t [s]")
+        if stern_limit is not None:
+            for sgn in (-1, 1):
+                bottom.axhline(sgn * np.degrees(stern_limit), color="0.5", lw=0.8, ls=":")
+        for ax in (top, bottom):
+            ax.grid(True, alpha=0.3)
+    if title:
+        fig.suptitle(title)
     return fig

@@ -24,6 +24,7 @@ EXPECTED_FILES = {
     "results.json",
     *(f"{s}_{kind}.png" for s in SCENARIOS for kind in ("hinf", "comparison")),
     "lmi_as_printed.png",
+    "settling_sensitivity.png",
     "manifest.json",
 }
 
@@ -59,16 +60,23 @@ def test_writes_every_file(reproduced):
 
 def test_progress_is_reported_per_run(reproduced):
     _, _, proc = reproduced
-    lines = [ln for ln in proc.stderr.splitlines() if "/13]" in ln]
-    assert len(lines) == 13, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if "/15]" in ln]
+    assert len(lines) == 15, proc.stderr
 
 
 def test_table_rows_and_paper_columns(reproduced, paper_values):
     out, _, _ = reproduced
     with open(out / "table2.csv", newline="", encoding="utf-8") as fh:
         rows = list(csv.DictReader(fh))
-    # 3 scenarios x {paper, ours, LMI as printed, FOFTSMC} + the nominal sign-flipped paper gain.
-    assert len(rows) == 13
+    # 3 scenarios x {paper, ours, LMI as printed, FOFTSMC} + the nominal sign-flipped paper
+    # gain + the feasibility solves at the printed alpha of cases 2 and 3.
+    assert len(rows) == 15
+    assert {(s, "hinf", "feasibility at printed alpha") for s in ("perturbed", "uncertain")} <= {
+        (r["scenario"], r["controller"], r["gain_source"]) for r in rows
+    }
+    feas = next(r for r in rows if r["gain_source"] == "feasibility at printed alpha"
+                and r["scenario"] == "perturbed")  # fmt: skip
+    assert float(feas["settling_time_s"]) == pytest.approx(63.0, abs=0.5)  # issue 10: 63.0 s
     keys = {(r["scenario"], r["controller"], r["gain_source"]) for r in rows}
     for s in SCENARIOS:
         assert {
@@ -93,7 +101,7 @@ def test_table_rows_and_paper_columns(reproduced, paper_values):
             assert (r["status"] == "settled") == (r["settling_time_s"] != "")
     md = (out / "table2.md").read_text(encoding="utf-8")
     body = [ln for ln in md.splitlines() if ln.startswith("| ")]
-    assert len(body) == 13 + 1  # header + one line per row (the separator starts with "|-")
+    assert len(body) == 15 + 1  # header + one line per row (the separator starts with "|-")
 
 
 def test_report_names_case1_findings(reproduced):
@@ -193,3 +201,20 @@ def test_sigterm_mid_set_leaves_no_partial_set(tmp_path):
     assert run.returncode != 0
     assert not (tmp_path / "set").exists()
     assert list(tmp_path.iterdir()) == []  # no .set.tmp-* left behind
+
+
+def test_sensitivity_table_recomputes(reproduced):
+    """One cell of the settling-sensitivity table against a run made here."""
+    import dataclasses as dc
+
+    import auvcas
+    from auvcas.guidance import Guidance
+
+    out, _, _ = reproduced
+    res = json.loads((Path(out) / "results.json").read_text())
+    rows = res["settling_sensitivity"]
+    cell = next(r for r in rows if (r["controller"], r["theta_I"], r["K_z"]) == ("hinf", 0.2, 0.4))
+    sc = dc.replace(auvcas.scenario("perturbed"), guidance=Guidance(theta_I=0.2, K_z=0.4))
+    m = auvcas.mission_metrics(auvcas.simulate(sc, backend="rk4"))
+    # reproduce ran the c backend (c vs rk4 <= 1e-9 m): the same 0.01-s sample, or the next
+    assert cell["settling_s"] == pytest.approx(m.worst_settling_time_s, abs=0.011)
