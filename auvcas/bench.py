@@ -88,7 +88,7 @@ from auvcas.simulate import DIVERGED_LIMIT, build_closed_loop, simulate
 sc = scenario("perturbed", gain=paper_gain("perturbed"))
 t1 = time.perf_counter()
 cl = build_closed_loop(sc)
-compiled_mission(cl.key, cl.step, cl.output, DIVERGED_LIMIT)
+compiled_mission(cl.key, cl.step, cl.output, DIVERGED_LIMIT, cl.signals)
 t2 = time.perf_counter()
 simulate(sc, backend="c")
 print(t2 - t1)
@@ -123,11 +123,11 @@ def run_benchmark(repeats: int = 5, c_repeats: int = 21, dt: float = 0.01) -> Be
     with tempfile.TemporaryDirectory(prefix="auvcas-bench-") as tmp:
         cl = build_closed_loop(sc)
         t0 = time.perf_counter()
-        files = c_backend.closed_loop_sources(cl.step, cl.output, DIVERGED_LIMIT)
+        files = c_backend.closed_loop_sources(cl.step, cl.output, DIVERGED_LIMIT, cl.signals)
         codegen.build_library(files, cache=Path(tmp))
         compile_s = time.perf_counter() - t0
     c_backend.compiled_mission(
-        cl.key, cl.step, cl.output, DIVERGED_LIMIT
+        cl.key, cl.step, cl.output, DIVERGED_LIMIT, cl.signals
     )  # warm the user cache for the runs and the child process
     res_c = simulate(sc, backend="c", dt=dt)
     seconds = {"c": _median_time(lambda: simulate(sc, backend="c", dt=dt), c_repeats)}

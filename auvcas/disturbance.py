@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,16 +36,23 @@ class DisturbanceModel:
         Sensor-noise coefficient [-].
     W_u : float
         Output disturbance associated with the control input [rad per unit omega].
+    amplitude, phase : float
+        The simulated ``omega(t) = amplitude sin(t + phase) (1, 1, 1)`` [-, rad]; default
+        1 and 0, the paper's ``sin(t) (1, 1, 1)`` (sampled by Monte Carlo campaigns).
     """
 
     g1: float = 0.01
     g2: float = 0.01
     eps: float = 0.001
     W_u: float = 0.01
+    amplitude: float = 1.0
+    phase: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("g1", "g2", "eps", "W_u"):
-            finite_float(f"DisturbanceModel.{name}", getattr(self, name))
+        for name in ("g1", "g2", "eps", "W_u", "amplitude", "phase"):
+            object.__setattr__(
+                self, name, finite_float(f"DisturbanceModel.{name}", getattr(self, name))
+            )
 
     @property
     def Di(self) -> np.ndarray:
@@ -62,12 +70,26 @@ class UncertaintyModel:
     """Norm-bounded uncertainty ``Delta A = M Delta N`` of Theorem 4 (paper Case 3).
 
     Defaults: ``M = I`` and ``N`` as printed in the paper (10 % uncertainty level).
+    The simulated realisation is ``Delta(t) = diag(sin(f_i t + phi_i))`` (``||Delta(t)|| <=
+    1``) with ``frequencies = (f_1, f_2, f_3)`` [rad/s] and ``phases = (phi_1, phi_2,
+    phi_3)`` [rad]; the defaults ``(1, 1, 2)`` and ``(0, pi/2, 0)`` give the paper's
+    ``diag(sin t, cos t, sin 2t)`` (sampled by Monte Carlo campaigns).
     """
 
     M: np.ndarray | None = None
     N: np.ndarray | None = None
+    frequencies: tuple[float, float, float] = (1.0, 1.0, 2.0)
+    phases: tuple[float, float, float] = (0.0, math.pi / 2, 0.0)
 
     def __post_init__(self) -> None:
+        for name in ("frequencies", "phases"):
+            vals = tuple(
+                finite_float(f"UncertaintyModel.{name}[{i}]", v)
+                for i, v in enumerate(getattr(self, name))
+            )
+            if len(vals) != 3:
+                raise ValueError(f"UncertaintyModel.{name} must have 3 entries, got {len(vals)}")
+            object.__setattr__(self, name, vals)
         case = load_paper_values()["lmi_results"]["uncertain"]
         for name, default in (("M", case["M"]), ("N", case["N"])):
             value = getattr(self, name)

@@ -199,7 +199,7 @@ def write_mission_project(
     folder = Path(out)
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        files = closed_loop_sources(cl.step, cl.output, DIVERGED_LIMIT)
+        files = closed_loop_sources(cl.step, cl.output, DIVERGED_LIMIT, cl.signals)
         files.update(codegen.generate([model_family().dynamics], "dynamics"))
         files["mission.c"] = _mission_main(cl, dt, n)
         files["Makefile"] = _MAKEFILE

@@ -3,8 +3,9 @@
 The H-inf mission written out by hand from the equations -- the vehicle's heave and pitch
 rows (:class:`~auvcas.vehicle.Vehicle`), the kinematics, Eq. 15 guidance, the Eq. 9-10 law
 with its design plant evaluated at the current surge speed, ``D_i omega(t)`` and
-``M Delta(t) N x`` -- with no CasADi and no layouts.  It is the truth source of the
-simulation tests and the reference of ``auvcas bench``.
+``M Delta(t) N x`` (with the scenario's signal amplitude, phases and frequencies) -- with
+no CasADi and no layouts.  It is the truth source of the simulation tests and the
+reference of ``auvcas bench``.
 """
 
 from __future__ import annotations
@@ -36,6 +37,14 @@ def scipy_rhs(
     Di = sc.disturbance.Di if sc.disturbance is not None else np.zeros((3, 3))
     M = sc.uncertainty.M if sc.uncertainty is not None else np.zeros((3, 3))
     N = sc.uncertainty.N if sc.uncertainty is not None else np.zeros((3, 3))
+    amp, phase = (
+        (1.0, 0.0) if sc.disturbance is None else (sc.disturbance.amplitude, sc.disturbance.phase)
+    )
+    freqs, phases = (
+        (np.ones(3), np.zeros(3))
+        if sc.uncertainty is None
+        else (np.asarray(sc.uncertainty.frequencies), np.asarray(sc.uncertainty.phases))
+    )
 
     def rows(u: Any, w: float, q: float, th: float, delta: float, veh: Any) -> np.ndarray:
         m = veh.mass
@@ -93,8 +102,10 @@ def scipy_rhs(
         w, q, th, _z = x
         u = float(profile.at(t))
         x3dot = np.append(rows(u, w, q, th, delta, v), q)
-        s, c = np.sin(t), np.cos(t)
-        x3dot = x3dot + Di @ (s * np.ones(3)) + M @ (np.array([s, c, 2 * s * c]) * (N @ x[:3]))
+        # omega(t) = A sin(t + phi) (1, 1, 1); Delta(t) = diag(sin(f_i t + phi_i))
+        omega = amp * np.sin(t + phase) * np.ones(3)
+        Delta = np.sin(freqs * t + phases)
+        x3dot = x3dot + Di @ omega + M @ (Delta * (N @ x[:3]))
         return np.append(x3dot, -u * np.sin(th) + w * np.cos(th))
 
     return rhs, law

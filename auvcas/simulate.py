@@ -45,6 +45,10 @@ __all__ = [
     "BACKENDS",
     "DIVERGED_LIMIT",
     "MAX_STEPS",
+    "N_OSC",
+    "PAPER_FREQ",
+    "PAPER_PHASE",
+    "TRIG_PER_OSC",
     "DivergenceError",
     "PLANT_LAYOUT",
     "ClosedLoop",
@@ -64,10 +68,25 @@ Backend = Literal["c", "rk4", "cvodes"]
 BACKENDS: tuple[str, ...] = ("c", "rk4", "cvodes")
 
 #: The plant parameter vector ``pp``: the simulated vehicle's coefficients, then the
-#: scenario's ``d = D_i (1, 1, 1)`` (``D_i omega(t) = sin(t) d``), ``M`` and ``N``.
+#: scenario's ``d = D_i (1, 1, 1)``, ``M`` and ``N``, then the signals as oscillators
+#: ``y_i(t) = amp_i sin(freq_i t + phase_i)`` [-, rad/s, rad]: ``omega(t) = y_0 (1, 1, 1)``
+#: and ``Delta(t) = diag(y_1, y_2, y_3)``.
 PLANT_LAYOUT = Layout(
-    "plant", [("vehicle", VEHICLE_LAYOUT), ("d", 3), ("M", (3, 3)), ("N", (3, 3))]
-)
+    "plant",
+    [
+        ("vehicle", VEHICLE_LAYOUT), ("d", 3), ("M", (3, 3)), ("N", (3, 3)),
+        ("freq", 4), ("phase", 4), ("amp", 4),
+    ],
+)  # fmt: skip
+
+#: Number of signal oscillators in ``pp`` (``omega(t)`` and the three entries of Delta).
+N_OSC = 4
+#: Entries of ``cl_step``'s ``trig`` input per oscillator (:func:`step_trig`).
+TRIG_PER_OSC = 6
+#: Frequencies [rad/s] of the paper's signals ``omega``, ``Delta_11..33`` (Section 5).
+PAPER_FREQ = (1.0, 1.0, 1.0, 2.0)
+#: Phases [rad] of the paper's ``omega = sin t`` and ``Delta(t) = diag(sin t, cos t, sin 2t)``.
+PAPER_PHASE = (0.0, 0.0, math.pi / 2, 0.0)
 
 #: Most integration steps (or output samples) one run may take; checked before anything
 #: is allocated (each step keeps ~50 bytes of results).
@@ -84,13 +103,24 @@ def plant_parameters(sc: Scenario) -> np.ndarray:
     """Plant parameter vector ``pp`` of a scenario (:data:`PLANT_LAYOUT`).
 
     Absent parts are zero, so a scenario without disturbance or uncertainty needs no
-    on/off flag (``omega(t) = sin(t) (1, 1, 1)`` makes ``D_i omega(t) = sin(t) D_i 1``).
+    on/off flag (``omega(t) = A sin(t + phi) (1, 1, 1)`` makes ``D_i omega(t) =
+    A sin(t + phi) D_i 1``).  The defaults (``A = 1, phi = 0``; Delta frequencies
+    ``(1, 1, 2)``, phases ``(0, pi/2, 0)``) give the paper's ``omega(t) = sin(t) (1,1,1)``
+    and ``Delta(t) = diag(sin t, cos t, sin 2t)`` (``cos t`` as ``sin(t + pi/2)``, equal
+    to ~1e-16).
     """
     d = np.zeros(3) if sc.disturbance is None else sc.disturbance.Di @ np.ones(3)
     M = N = np.zeros((3, 3))
+    freq, phase, amp = list(PAPER_FREQ), list(PAPER_PHASE), [1.0] * N_OSC
+    if sc.disturbance is not None:
+        amp[0], phase[0] = sc.disturbance.amplitude, sc.disturbance.phase
     if sc.uncertainty is not None:
         M, N = sc.uncertainty.M, sc.uncertainty.N
-    return PLANT_LAYOUT.pack(vehicle=model_of(sc.vehicle).coefficients, d=d, M=M, N=N)
+        freq[1:], phase[1:] = sc.uncertainty.frequencies, sc.uncertainty.phases
+    return PLANT_LAYOUT.pack(
+        vehicle=model_of(sc.vehicle).coefficients, d=d, M=M, N=N,
+        freq=freq, phase=phase, amp=amp,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -101,6 +131,7 @@ class _Graph:
     rhs: ca.Function
     step: ca.Function
     output: ca.Function
+    signals: ca.Function
     n_x: int
 
 
@@ -118,10 +149,15 @@ class ClosedLoop:
     step : casadi.Function
         ``cl_step(X, t, dt, z_ref, U[3], pc, pp, trig) -> (X_next, delta, theta_d)``: one
         classical RK4 step with ``z_ref`` held; ``U`` the speeds at ``t``, ``t + dt/2`` and
-        ``t + dt``; ``trig = (sin t, cos t, sin(dt/2), cos(dt/2))`` (:func:`step_trig`);
-        ``delta``, ``theta_d`` are the law's outputs at ``(t, X)``.
+        ``t + dt``; ``trig`` holds, for each signal ``A sin(f t + phi)`` of ``pp``,
+        ``A sin(f t + phi), A cos(f t + phi), sin(f dt/2), cos(f dt/2), sin(f dt),
+        cos(f dt)`` (:func:`step_trig`); ``delta``, ``theta_d`` are the law's outputs at
+        ``(t, X)``.
     output : casadi.Function
         ``cl_output(t, X, z_ref, U, pc, pp) -> (delta, theta_d)``: the law at one sample.
+    signals : casadi.Function
+        ``cl_signals(pp) -> (freq[4], phase[4], amp[4])``: the signals of a plant vector
+        (what the C loop needs to compute ``trig``).
     pc, pp : numpy.ndarray
         Controller and plant parameter vectors of this run.
     X0 : numpy.ndarray
@@ -140,6 +176,7 @@ class ClosedLoop:
     pp: np.ndarray
     X0: np.ndarray
     key: tuple
+    signals: ca.Function
 
     @property
     def n_x(self) -> int:
@@ -164,15 +201,16 @@ def _build_graph(key: tuple, law: ca.Function, n_c: int) -> _Graph:
     pl = PLANT_LAYOUT.unpack(pp)
 
     def rhs_expr(tt, XX, UU, trig=None):
-        # trig = (sin tt, cos tt); the RK4 step passes them in to share work between stages
+        # trig = [(sin f_i tt, cos f_i tt)] per oscillator; the RK4 step passes them in
         x = XX[:4]
         xc = XX[4:]
         delta, xc_dot, theta_d = law(tt, x, xc, z_ref, UU, pc)
         xdot = fam.dynamics(x, delta, UU, pl.vehicle.vector)
-        s, c = (ca.sin(tt), ca.cos(tt)) if trig is None else trig
-        # D_i omega(t) = sin(t) D_i (1, 1, 1); Delta(t) = diag(sin t, cos t, sin 2t)
-        Delta_Nx = ca.vertcat(s, c, 2 * s * c) * ca.mtimes(pl.N, x[:3])
-        extra = s * pl.d + ca.mtimes(pl.M, Delta_Nx)
+        if trig is None:
+            trig = [pl.amp[i] * ca.sin(pl.freq[i] * tt + pl.phase[i]) for i in range(N_OSC)]
+        # D_i omega(t), omega(t) = y_0(t) (1, 1, 1); Delta(t) = diag(y_1, y_2, y_3)
+        Delta_Nx = ca.vertcat(*trig[1:]) * ca.mtimes(pl.N, x[:3])
+        extra = trig[0] * pl.d + ca.mtimes(pl.M, Delta_Nx)
         return ca.vertcat(xdot + ca.vertcat(extra, 0), xc_dot), delta, theta_d
 
     Xdot, delta, theta_d = rhs_expr(t, X, U)
@@ -184,18 +222,21 @@ def _build_graph(key: tuple, law: ca.Function, n_c: int) -> _Graph:
         ["Xdot", "delta", "theta_d"],
         {"cse": True},
     )
-    # sin/cos of t and of dt/2 come in (step_trig): the C loop computes sin(dt/2), cos(dt/2)
-    # only when dt changes.  At t + dt/2 and t + dt they follow by the angle-addition
-    # theorem (exact identities; round-off ~1e-16) instead of two more sincos of t.
-    trig = ca.SX.sym("trig", 4)
+    # Each signal's quadrature pair y_i = A sin(theta), A cos(theta) at t comes in, with
+    # sin/cos of f_i dt/2 and f_i dt (step_trig; the C loop computes the dt parts only when
+    # dt changes).  At t + dt/2 and t + dt, y_i follows by the angle-addition theorem (exact
+    # identities; round-off ~1e-16) instead of two more sincos per signal.
+    trig = ca.SX.sym("trig", TRIG_PER_OSC * N_OSC)
     U3 = ca.SX.sym("U", 3)
-    s0, c0, sh, ch = trig[0], trig[1], trig[2], trig[3]
-    s1, c1 = s0 * ch + c0 * sh, c0 * ch - s0 * sh
-    s2, c2 = s1 * ch + c1 * sh, c1 * ch - s1 * sh
-    k1, delta0, theta_d0 = rhs_expr(t, X, U3[0], (s0, c0))
-    k2 = rhs_expr(t + dt / 2, X + dt / 2 * k1, U3[1], (s1, c1))[0]
-    k3 = rhs_expr(t + dt / 2, X + dt / 2 * k2, U3[1], (s1, c1))[0]
-    k4 = rhs_expr(t + dt, X + dt * k3, U3[2], (s2, c2))[0]
+    stages: list[list] = [[], [], []]
+    for i in range(N_OSC):
+        s0, c0, sh, ch, sf, cf = (trig[TRIG_PER_OSC * i + j] for j in range(TRIG_PER_OSC))
+        for stage, y in zip(stages, (s0, s0 * ch + c0 * sh, s0 * cf + c0 * sf), strict=True):
+            stage.append(y)
+    k1, delta0, theta_d0 = rhs_expr(t, X, U3[0], stages[0])
+    k2 = rhs_expr(t + dt / 2, X + dt / 2 * k1, U3[1], stages[1])[0]
+    k3 = rhs_expr(t + dt / 2, X + dt / 2 * k2, U3[1], stages[1])[0]
+    k4 = rhs_expr(t + dt, X + dt * k3, U3[2], stages[2])[0]
     X_next = X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     step = ca.Function(
         "cl_step",
@@ -213,7 +254,14 @@ def _build_graph(key: tuple, law: ca.Function, n_c: int) -> _Graph:
         ["delta", "theta_d"],
         {"cse": True},
     )
-    return _Graph(key=key, rhs=rhs, step=step, output=output, n_x=n_x)
+    signals = ca.Function(
+        "cl_signals",
+        [pp],
+        [pl.freq, pl.phase, pl.amp],
+        ["pp"],
+        ["freq", "phase", "amp"],
+    )
+    return _Graph(key=key, rhs=rhs, step=step, output=output, signals=signals, n_x=n_x)
 
 
 def build_closed_loop(sc: Scenario, controller: Controller | None = None) -> ClosedLoop:
@@ -253,6 +301,7 @@ def build_closed_loop(sc: Scenario, controller: Controller | None = None) -> Clo
         pp=plant_parameters(sc),
         X0=np.concatenate([x0, xc0]),
         key=key,
+        signals=g.signals,
     )
 
 
@@ -464,24 +513,40 @@ def _check_finite(t: np.ndarray, X: np.ndarray, delta: np.ndarray) -> None:
         raise divergence_error(float(t[int(np.argmax(bad))]))
 
 
-def step_trig(t: np.ndarray | float, dt: np.ndarray | float) -> np.ndarray:
-    """The ``trig`` input of ``cl_step``: rows ``sin t, cos t, sin(dt/2), cos(dt/2)``.
+def step_trig(
+    t: np.ndarray | float, dt: np.ndarray | float, pp: np.ndarray | None = None
+) -> np.ndarray:
+    """The ``trig`` input of ``cl_step``: for each signal ``A sin(f t + phi)`` of ``pp``
+    (``PLANT_LAYOUT`` ``freq, phase, amp``) rows ``A sin(f t + phi), A cos(f t + phi),
+    sin(f dt/2), cos(f dt/2), sin(f dt), cos(f dt)``.
 
     The rk4 backend evaluates them here for every step; the C loop computes the same values
-    itself (sin t, cos t by rotation between exact anchors, to ~1e-13; see
-    :mod:`auvcas.codegen`).
+    itself (``auvcas/c/auvcas_trig.h``: by rotation between exact anchors, to ~1e-13).
 
     Parameters
     ----------
     t, dt : array_like
         Step start times [s] and step lengths [s] (broadcast together).
+    pp : numpy.ndarray, optional
+        Plant parameter vector; default: the paper's signals (:data:`PAPER_FREQ`,
+        :data:`PAPER_PHASE`, amplitude 1).
 
     Returns
     -------
-    numpy.ndarray, shape (4,) or (4, N)
+    numpy.ndarray, shape (24,) or (24, N)
     """
     t, dt = np.broadcast_arrays(np.asarray(t, dtype=float), np.asarray(dt, dtype=float))
-    return np.stack([np.sin(t), np.cos(t), np.sin(dt / 2), np.cos(dt / 2)])
+    if pp is None:
+        freq, phase, amp = PAPER_FREQ, PAPER_PHASE, (1.0,) * N_OSC
+    else:
+        pl = PLANT_LAYOUT.unpack(pp)
+        freq, phase, amp = pl.freq, pl.phase, pl.amp
+    rows = []
+    for f, ph, a in zip(freq, phase, amp, strict=True):
+        arg = f * t + ph
+        rows += [a * np.sin(arg), a * np.cos(arg), np.sin(f * dt / 2), np.cos(f * dt / 2)]
+        rows += [np.sin(f * dt), np.cos(f * dt)]
+    return np.stack(rows)
 
 
 def _run_rk4(
@@ -492,7 +557,8 @@ def _run_rk4(
     U3 = np.stack([Us[0:-1:2], Us[1::2], Us[2::2]])
     Xs, d, th = mission(
         cl.X0, grid.t[:-1].reshape(1, -1), grid.dt.reshape(1, -1),
-        grid.z_step.reshape(1, -1), U3, cl.pc, cl.pp, step_trig(grid.t[:-1], grid.dt),
+        grid.z_step.reshape(1, -1), U3, cl.pc, cl.pp,
+        step_trig(grid.t[:-1], grid.dt, cl.pp),
     )  # fmt: skip
     X = np.vstack([cl.X0, np.asarray(Xs).T])
     d_last, th_last = cl.output(grid.t[-1], X[-1], grid.z_ref[-1], Us[-1], cl.pc, cl.pp)
@@ -504,7 +570,7 @@ def _run_rk4(
 def _run_c(
     cl: ClosedLoop, grid: TimeGrid, Us: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    lib = c_backend.compiled_mission(cl.key, cl.step, cl.output, DIVERGED_LIMIT)
+    lib = c_backend.compiled_mission(cl.key, cl.step, cl.output, DIVERGED_LIMIT, cl.signals)
     X, delta, theta_d, bad = lib.run(
         cl.X0, grid.t[:-1], grid.dt, grid.z_step, Us, float(grid.t[-1]),
         float(grid.z_ref[-1]), cl.pc, cl.pp,

@@ -34,7 +34,9 @@ def closed_loop():
 
 @pytest.fixture(scope="module")
 def files(closed_loop):
-    return c_backend.closed_loop_sources(closed_loop.step, closed_loop.output, DIVERGED_LIMIT)
+    return c_backend.closed_loop_sources(
+        closed_loop.step, closed_loop.output, DIVERGED_LIMIT, closed_loop.signals
+    )
 
 
 @pytest.mark.parametrize("base", [codegen.CFLAGS, codegen.PORTABLE_CFLAGS])
@@ -48,7 +50,9 @@ def test_external_matches_in_process(closed_loop, tmp_path):
     import casadi as ca
 
     lib = codegen.build_library(
-        c_backend.closed_loop_sources(closed_loop.step, closed_loop.output, DIVERGED_LIMIT),
+        c_backend.closed_loop_sources(
+            closed_loop.step, closed_loop.output, DIVERGED_LIMIT, closed_loop.signals
+        ),
         cache=tmp_path,
     )
     ext = ca.external("cl_step", str(lib))

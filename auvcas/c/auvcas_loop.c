@@ -6,17 +6,28 @@
 #include "auvcas_cl.h"
 #include "auvcas_config.h"
 #include "auvcas_loop.h"
-
-/* cl_step's sin t, cos t: computed afresh every AUVCAS_TRIG_ANCHOR steps (and whenever dt
- * changes), in between rotated by dt from the previous step (angle addition: 4 multiplies
- * instead of a sincos, -1.2 ms per 600-s mission).  Rounding drift over 64 rotations is
- * ~1e-14; the rotated value belongs to t[k-1] + dt[k-1], which differs from the stored t[k]
- * by its own rounding (<= ~1e-13 s at 600 s), so sin t is off by at most ~1e-13. */
-#define AUVCAS_TRIG_ANCHOR 64
+#include "auvcas_trig.h"
 
 long long auvcas_nx(void) { return (long long)cl_step_sparsity_in(0)[0]; }
 long long auvcas_npc(void) { return (long long)cl_step_sparsity_in(5)[0]; }
 long long auvcas_npp(void) { return (long long)cl_step_sparsity_in(6)[0]; }
+long long auvcas_nosc(void) { return (long long)cl_signals_sparsity_out(0)[0]; }
+
+int auvcas_signals(const double *pp, double *out) {
+  const casadi_real *arg[1];
+  casadi_real *res[3];
+  casadi_int iw[16];
+  casadi_real w[16];
+  casadi_int sz_arg, sz_res, sz_iw, sz_w;
+  cl_signals_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
+  if (sz_arg > 1 || sz_res > 3 || sz_iw > 16 || sz_w > 16 || auvcas_nosc() > AUVCAS_MAX_OSC)
+    return 2;
+  arg[0] = pp;
+  res[0] = out;
+  res[1] = out + AUVCAS_MAX_OSC;
+  res[2] = out + 2 * AUVCAS_MAX_OSC;
+  return cl_signals(arg, res, iw, w, 0) ? 1 : 0;
+}
 
 static casadi_int imax(casadi_int a, casadi_int b) { return a > b ? a : b; }
 
@@ -38,12 +49,14 @@ int auvcas_mission(const double *X0, const double *t, const double *dt, const do
   casadi_int *iw;
   casadi_real *w;
   long long k, i, nx = auvcas_nx();
-  /* cl_step's trig input: sin t, cos t (see AUVCAS_TRIG_ANCHOR), sin(dt/2), cos(dt/2); the
-   * dt parts are recomputed only when the step length changes (all steps but possibly the
-   * last have the same) */
-  double trig[4], dt_trig = NAN, dt_rot = NAN, sin_rot = 0, cos_rot = 1, s0;
+  /* cl_step's trig input (auvcas_trig.h) and the oscillator frequencies of this run */
+  double trig[AUVCAS_TRIG_PER_OSC * AUVCAS_MAX_OSC], freq[3 * AUVCAS_MAX_OSC];
+  auvcas_osc osc;
   int rc = 0;
   *bad = -1;
+  if (auvcas_nosc() > AUVCAS_MAX_OSC || auvcas_signals(pp, freq) ||
+      auvcas_osc_init(&osc, freq, freq + AUVCAS_MAX_OSC, freq + 2 * AUVCAS_MAX_OSC, auvcas_nosc()))
+    return 2;
   cl_step_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
   cl_output_work(&a2, &r2, &i2, &w2);
   sz_arg = imax(imax(sz_arg, a2), 8);
@@ -65,25 +78,7 @@ int auvcas_mission(const double *X0, const double *t, const double *dt, const do
     goto done;
   }
   for (k = 0; k < n; ++k) {
-    if (k % AUVCAS_TRIG_ANCHOR == 0 || !(dt[k - 1] == dt_rot)) {
-      trig[0] = sin(t[k]);
-      trig[1] = cos(t[k]);
-    } else {
-      /* sin, cos of t[k] = t[k-1] + dt[k-1] by angle addition from the previous step */
-      s0 = trig[0];
-      trig[0] = s0 * cos_rot + trig[1] * sin_rot;
-      trig[1] = trig[1] * cos_rot - s0 * sin_rot;
-    }
-    if (!(dt[k] == dt_trig)) {
-      dt_trig = dt[k];
-      trig[2] = sin(dt_trig / 2);
-      trig[3] = cos(dt_trig / 2);
-    }
-    if (!(dt[k] == dt_rot)) {
-      dt_rot = dt[k];
-      sin_rot = sin(dt_rot);
-      cos_rot = cos(dt_rot);
-    }
+    auvcas_osc_step(&osc, k, t, dt, trig);
     arg[0] = X + k * nx;
     arg[1] = t + k;
     arg[2] = dt + k;

@@ -7,6 +7,8 @@
  *   U: 2n+1 surge speeds [m/s]: U[2k] = U(t[k]), U[2k+1] = U(t[k] + dt[k]/2),
  *      U[2k+2] = U(t[k] + dt[k]) (the RK4 stage times; the speed is a runtime input);
  *   t_end, z_end: time and command of the last sample;
+ *   (cl_step's trig input is computed here from pp's oscillator frequencies, see
+ *   auvcas_trig.h);
  *   pc, pp: the controller and plant parameter vectors (auvcas layouts "hinf"/"foftsmc"
  *      and "plant": vehicle coefficients are runtime parameters).
  * X receives (n+1) x nx states row-major, delta and theta_d n+1 samples.
@@ -24,5 +26,13 @@ long long auvcas_nx(void);
 /* Lengths of the parameter vectors pc and pp the library was generated for. */
 long long auvcas_npc(void);
 long long auvcas_npp(void);
+
+/* Number of signal oscillators (the length of cl_signals' outputs, <= AUVCAS_MAX_OSC). */
+long long auvcas_nosc(void);
+
+/* The signals of a plant parameter vector pp (generated cl_signals): frequencies [rad/s]
+ * in out[0..), phases [rad] in out[AUVCAS_MAX_OSC..), amplitudes in out[2 AUVCAS_MAX_OSC..)
+ * (out has 3 AUVCAS_MAX_OSC entries).  Returns 0 on success. */
+int auvcas_signals(const double *pp, double *out);
 
 #endif
