@@ -39,7 +39,7 @@ from auvcas.layout import Layout
 from auvcas.model import STATE_LABELS, model_family
 from auvcas.scenarios import DepthSchedule, Scenario, model_of
 from auvcas.speed import SpeedProfile
-from auvcas.vehicle import VEHICLE_LAYOUT
+from auvcas.vehicle import VEHICLE_LAYOUT, vehicle_coefficients
 
 __all__ = [
     "BACKENDS",
@@ -118,7 +118,7 @@ def plant_parameters(sc: Scenario) -> np.ndarray:
         M, N = sc.uncertainty.M, sc.uncertainty.N
         freq[1:], phase[1:] = sc.uncertainty.frequencies, sc.uncertainty.phases
     return PLANT_LAYOUT.pack(
-        vehicle=model_of(sc.vehicle).coefficients, d=d, M=M, N=N,
+        vehicle=vehicle_coefficients(sc.vehicle), d=d, M=M, N=N,
         freq=freq, phase=phase, amp=amp,
     )  # fmt: skip
 
