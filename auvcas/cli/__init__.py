@@ -26,6 +26,7 @@ COMMANDS: tuple[str, ...] = (
     "codegen",
     "bench",
     "vehicles",
+    "montecarlo",
 )
 
 

@@ -127,11 +127,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", type=Path, default=None, metavar="DIR", help="write DIR/trajectory.csv")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    p.add_argument(
+        "--replay",
+        type=Path,
+        default=None,
+        metavar="FILE.json",
+        help="re-run one Monte Carlo case (DIR/worst/<case>.json of auvcas montecarlo) with "
+        "full trajectories, its figure (next to FILE, or in --out) and its metrics beside "
+        "the campaign's; the other options are ignored",
+    )
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas simulate``."""
+    if args.replay is not None:
+        from auvcas.cli._replay import run_replay
+
+        return run_replay(args)
     if args.gain is not None and args.controller != ControllerName.HINF:
         raise ValueError(f"--gain applies to --controller hinf only, not {args.controller!r}")
     if (args.controller == ControllerName.OPEN_LOOP) != (args.stern_profile is not None):

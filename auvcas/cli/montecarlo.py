@@ -1,0 +1,202 @@
+"""``auvcas montecarlo``: a seeded robustness campaign of sampled missions."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from auvcas.cli._common import print_json, vector3
+from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
+from auvcas.names import DEFAULT_DT, ScenarioName
+
+HELP = "Monte Carlo robustness campaign: sampled coefficients, signals and initial states"
+
+#: Exit status of a campaign stopped by SIGINT/SIGTERM (finished chunks are kept).
+EXIT_INTERRUPTED = 130
+
+
+def _runs(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number > 0, got {text!r}") from None
+    if n <= 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number > 0, got {text!r}")
+    return n
+
+
+def _seed(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
+    return n
+
+
+def _spread(text: str) -> float:
+    try:
+        s = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 0.9], got {text!r}") from None
+    if not 0 < s <= 0.9:  # also rejects NaN
+        raise argparse.ArgumentTypeError(f"spread must be in (0, 0.9], got {text!r}")
+    return s
+
+
+def _dt(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    return v
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``montecarlo`` sub-command to ``sub``."""
+    from auvcas.montecarlo import CONTROLLERS
+
+    p = sub.add_parser(
+        "montecarlo",
+        help=HELP,
+        description=(
+            "Run N missions of a scenario with vehicle coefficients (mass and inertia "
+            "included) each uniform within +/-SPREAD of the preset, a random amplitude and "
+            "phase of omega(t), random Delta(t) = diag(sin(f_i t + phi_i)) and a random "
+            "initial state (law: auvcas.sampling), on batched generated C across threads "
+            "or on a Dask cluster. The same --seed gives the same numbers whatever the "
+            "workers and the engine."
+        ),
+    )
+    p.add_argument("--scenario", choices=[str(n) for n in ScenarioName], required=True)
+    p.add_argument("--runs", type=_runs, required=True, metavar="N", help="missions, > 0")
+    p.add_argument("--seed", type=_seed, default=0, metavar="K", help="campaign seed (0)")
+    p.add_argument("--controller", choices=CONTROLLERS, default=CONTROLLERS[0],
+                   help="hinf (fixed gain) or foftsmc (default hinf)")  # fmt: skip
+    p.add_argument("--gain", type=vector3, default=None, metavar="k1,k2,k3",
+                   help="H-inf gain (default: the scenario's LMI gain)")  # fmt: skip
+    add_vehicle_argument(p)
+    p.add_argument("--spread", type=_spread, default=0.2,
+                   help="relative half-width of the coefficient factors, in (0, 0.9] "
+                   "(default 0.2)")  # fmt: skip
+    p.add_argument("--dt", type=_dt, default=DEFAULT_DT, metavar="S",
+                   help=f"RK4 step [s] (default {DEFAULT_DT:g})")  # fmt: skip
+    p.add_argument("--duration", type=_dt, default=None, metavar="S",
+                   help="mission length [s] (default 600)")  # fmt: skip
+    p.add_argument("--workers", type=_runs, default=os.cpu_count() or 1, metavar="W",
+                   help="threads, or LocalCluster processes with local-dask "
+                   "(default: the number of cores)")  # fmt: skip
+    p.add_argument("--scheduler", default=None, metavar="ADDR|local-dask",
+                   help="run on Dask: tcp://HOST:PORT of an existing scheduler, or local-dask "
+                   "to start a LocalCluster (default: the in-process thread pool)")  # fmt: skip
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="write runs.csv, summary.json, histograms.png, envelope.png and "
+                   "worst/ here")  # fmt: skip
+    p.add_argument("--resume", action="store_true",
+                   help="complete the interrupted campaign in --out DIR")  # fmt: skip
+    p.add_argument("--json", action="store_true", help="print summary.json")
+    p.set_defaults(func=run)
+
+
+def _check_writable(folder: Path) -> None:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".auvcas-probe-"):
+            pass
+    except OSError as exc:
+        raise ValueError(f"--out {folder} is not writable ({exc.strerror or exc})") from None
+
+
+class _Progress:
+    """tqdm bar (runs/s, ETA) when stdout is a terminal; else nothing until the end."""
+
+    def __init__(self, total: int) -> None:
+        self.bar = None
+        if sys.stdout.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, unit="run", file=sys.stderr, smoothing=0.1)
+        self.n = 0
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.bar is not None:
+            self.bar.update(done - self.n)
+        self.n = done
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``auvcas montecarlo``."""
+    from auvcas.campaign_report import write_campaign
+    from auvcas.montecarlo import (
+        CampaignInterrupted,
+        CampaignSpec,
+        connect,
+        plan_campaign,
+        run_campaign,
+        stop_on_signals,
+    )
+
+    if args.resume and args.out is None:
+        raise ValueError("--resume needs --out DIR (the folder of the interrupted campaign)")
+    if args.gain is not None and args.controller != "hinf":
+        raise ValueError(f"--gain applies to --controller hinf only, not {args.controller!r}")
+    if args.out is not None:
+        _check_writable(args.out)
+    spec = CampaignSpec(
+        scenario=args.scenario, runs=args.runs, seed=args.seed, controller=args.controller,
+        vehicle=vehicle_from_args(args), spread=args.spread, dt=args.dt,
+        duration=args.duration, gain=None if args.gain is None else tuple(args.gain),
+    )  # fmt: skip
+    client = cluster = None
+    if args.scheduler is not None:
+        client, cluster = connect(args.scheduler, args.workers)  # unreachable: exit 2
+    plan = plan_campaign(spec)
+    bar = _Progress(spec.runs)
+    try:
+        with stop_on_signals() as stop:
+            res = run_campaign(plan, workers=args.workers, client=client, out=args.out,
+                               resume=args.resume, progress=bar, stop=stop)  # fmt: skip
+    except CampaignInterrupted as exc:
+        bar.close()
+        print(f"auvcas montecarlo: {exc}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        bar.close()
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    if args.out is not None:
+        write_campaign(res, args.out)
+    summary = res.summary()
+    if args.json:
+        print_json(summary)
+        return 0
+    line = (
+        f"montecarlo: {spec.runs} runs of {spec.scenario}/{spec.controller} in "
+        f"{res.wall_s:.2f} s ({res.runs_per_s:.0f} runs/s, {res.engine}, {res.workers} "
+        f"workers): {summary['unsettled']} unsettled, {summary['unbounded']} unbounded, "
+        f"{summary['diverged']} diverged"
+    )
+    print(line)
+    st = summary["metrics"]["settling_time_s"]
+    if st["n"]:
+        print(f"settling time [s]: p5 {st['p5']:.2f}, p50 {st['p50']:.2f}, "
+              f"p95 {st['p95']:.2f}, max {st['max']:.2f}")  # fmt: skip
+    err = summary["metrics"]["max_depth_error_m"]
+    if err["n"]:
+        print(f"max depth error [m]: p50 {err['p50']:.3f}, p95 {err['p95']:.3f}, "
+              f"max {err['max']:.3f}")  # fmt: skip
+    if args.out is not None:
+        print(f"wrote {args.out}")
+    return 0
