@@ -1,0 +1,96 @@
+"""CLI ``montecarlo``: one-line exit-2 errors, the parsers (Hypothesis), --json, outputs."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from auvcas.cli import main
+from auvcas.cli.montecarlo import _runs, _spread
+from auvcas.paper import paper_gain
+
+GAIN = "--gain=" + ",".join(repr(float(k)) for k in paper_gain("uncertain"))
+
+
+def _run(argv, capsys):
+    try:
+        rc = main(argv)
+    except SystemExit as exc:
+        rc = exc.code
+    cap = capsys.readouterr()
+    return rc, cap.out, cap.err
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--runs", "0"], "--runs"),
+        (["--runs", "-3"], "--runs"),
+        (["--runs", "5", "--spread", "0"], "--spread"),
+        (["--runs", "5", "--spread", "0.95"], "--spread"),
+        (["--runs", "5", "--spread", "nan"], "--spread"),
+        (["--runs", "5", "--resume"], "--resume needs --out"),
+        (["--runs", "5", "--out", "/proc/auvcas-no"], "not writable"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(args, needle, capsys):
+    rc, out, err = _run(["montecarlo", "--scenario", "uncertain", *args], capsys)
+    assert rc == 2
+    assert needle in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_unreachable_scheduler_is_exit_2_after_the_timeout(capsys):
+    rc, _, err = _run(["montecarlo", "--scenario", "uncertain", "--runs", "2", GAIN,
+                       "--scheduler", "tcp://127.0.0.1:9"], capsys)  # fmt: skip
+    assert rc == 2
+    assert "cannot be reached within 5 s" in err and len(err.strip().splitlines()) == 1
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(allow_nan=True, allow_infinity=True))
+def test_spread_parser_accepts_exactly_the_interval(x):
+    ok = 0 < x <= 0.9
+    if ok:
+        assert _spread(repr(x)) == x
+    else:
+        with pytest.raises(argparse.ArgumentTypeError, match="spread"):
+            _spread(repr(x))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.one_of(st.integers(-(10**6), 10**6), st.text(max_size=6)))
+def test_runs_parser_accepts_positive_whole_numbers(v):
+    text = str(v)
+    try:
+        n = int(text)
+    except ValueError:
+        n = None
+    if n is not None and n > 0:
+        assert _runs(text) == n
+    else:
+        with pytest.raises(argparse.ArgumentTypeError, match="whole number"):
+            _runs(text)
+
+
+def test_json_prints_the_summary_and_files_are_written(tmp_path, capsys):
+    out = tmp_path / "camp"
+    rc, stdout, err = _run(["montecarlo", "--scenario", "uncertain", "--runs", "7", GAIN,
+                            "--duration", "30", "--workers", "2", "--out", str(out),
+                            "--json"], capsys)  # fmt: skip
+    assert rc == 0, err
+    summary = json.loads(stdout)  # stdout is not a TTY: no progress bar in it
+    assert summary == json.loads((out / "summary.json").read_text())
+    assert summary["runs"] == 7 and summary["engine"] == "threads" and summary["workers"] == 2
+    assert sum(summary["status_counts"].values()) == 7
+    rows = (out / "runs.csv").read_text().splitlines()
+    assert len(rows) == 8 and rows[0].startswith("index,seed,k_mass")
+    for name in ("histograms.png", "envelope.png", "worst/settling.json"):
+        assert (out / name).stat().st_size > 0
+    st_ = summary["metrics"]["settling_time_s"]
+    assert st_["n"] == 0 or st_["p5"] <= st_["p50"] <= st_["p95"] <= st_["max"]
+    assert math.isfinite(summary["runs_per_s"])
