@@ -36,12 +36,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--no-lmi", action="store_true", help="skip the LMI solve timings (Theorems 2-4)"
     )
+    p.add_argument(
+        "--montecarlo",
+        type=_count,
+        nargs="?",
+        const=1000,
+        default=None,
+        metavar="RUNS",
+        help="benchmark Monte Carlo campaigns instead (default 1000 runs): missions/s per "
+        "core, 1->2 worker speed-up, Dask LocalCluster overhead, ratio to solve_ivp",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas bench``."""
+    if args.montecarlo is not None:
+        return _montecarlo(args)
     from auvcas.bench import run_benchmark
 
     res = run_benchmark(repeats=args.repeats, c_repeats=args.c_repeats)
@@ -73,3 +85,24 @@ def _lmi_timings() -> list:
     from auvcas.lmi_bench import time_solves
 
     return time_solves()
+
+
+def _montecarlo(args: argparse.Namespace) -> int:
+    from auvcas.mc_bench import run_montecarlo_benchmark
+
+    r = run_montecarlo_benchmark(runs=args.montecarlo, repeats=min(args.repeats, 3))
+    if args.json:
+        print_json(r.to_dict())
+        return 0
+    print(f"Monte Carlo, uncertain scenario, H-inf, 600-s missions, dt = 0.01 s "
+          f"(medians of {r.repeats}):")  # fmt: skip
+    print(f"  {r.runs} runs on 2 threads: {r.campaign_s:.2f} s ({r.runs / r.campaign_s:.0f} "
+          "missions/s)")  # fmt: skip
+    print(f"  1 thread: {r.missions_per_s_1:.0f} missions/s per core, "
+          f"{r.cpu_ms_per_mission:.2f} ms CPU per mission")  # fmt: skip
+    print(f"  2 threads: {r.missions_per_s_2:.0f} missions/s, speed-up {r.speedup_2:.2f}x")
+    print(f"  Dask LocalCluster (2 processes): start {r.dask_start_s:.2f} s; {r.small} runs "
+          f"in {r.dask_campaign_s:.2f} s vs {r.threads_campaign_s:.2f} s on threads")  # fmt: skip
+    print(f"  solve_ivp loop: {r.scipy_s_per_mission:.2f} s per mission, "
+          f"{r.scipy_ratio:.0f}x the batch on one core")  # fmt: skip
+    return 0
