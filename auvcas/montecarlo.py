@@ -519,26 +519,42 @@ def connect(address: str, workers: int) -> tuple[Any, Any]:
 
 
 def _threads(common, chunks, workers, on_done, stop) -> None:
+    # chunks is a generator: each is packed (Python, ~0.3 ms per run) while the threads
+    # already run earlier chunks in C with the GIL released
     with cf.ThreadPoolExecutor(max_workers=workers, thread_name_prefix="auvcas-mc") as ex:
-        pending = {ex.submit(run_chunk, common, ch) for ch in chunks}
-        while pending:
-            done, pending = cf.wait(pending, timeout=0.2, return_when=cf.FIRST_COMPLETED)
+        pending: set = set()
+
+        def drain(timeout: float | None) -> None:
+            nonlocal pending
+            done, pending = cf.wait(pending, timeout=timeout, return_when=cf.FIRST_COMPLETED)
             for f in done:
                 on_done(f.result())
+
+        for ch in chunks:
             if stop is not None and stop.is_set():
-                for f in pending:
-                    f.cancel()
-                for f in cf.as_completed([f for f in pending if not f.cancelled()]):
-                    on_done(f.result())  # running chunks finish and are kept
-                return
+                break
+            pending.add(ex.submit(run_chunk, common, ch))
+            drain(0)
+        while pending and not (stop is not None and stop.is_set()):
+            drain(0.2)
+        for f in pending:
+            f.cancel()
+        for f in cf.as_completed([f for f in pending if not f.cancelled()]):
+            on_done(f.result())  # chunks already running finish and are kept
 
 
 def _dask(common, chunks, client, on_done, stop) -> None:
     from dask.distributed import as_completed
 
     shared = client.scatter(common, broadcast=True)
-    futures = [client.submit(run_chunk, shared, ch, pure=False) for ch in chunks]
-    ac = as_completed(futures)
+    ac = as_completed()
+    futures = []
+    for ch in chunks:
+        if stop is not None and stop.is_set():
+            break
+        f = client.submit(run_chunk, shared, ch, pure=False)
+        futures.append(f)
+        ac.add(f)
     for f in ac:
         on_done(f.result())
         if stop is not None and stop.is_set():
@@ -623,9 +639,9 @@ def run_campaign(
         if client is not None:
             engine = "dask"
             workers = len(client.scheduler_info().get("workers", {})) or workers
-            _dask(plan._common, list(chunks), client, on_done, stop)
+            _dask(plan._common, chunks, client, on_done, stop)
         else:
-            _threads(plan._common, list(chunks), workers, on_done, stop)
+            _threads(plan._common, chunks, workers, on_done, stop)
         nominal = run_chunk(plan._common, plan.nominal_chunk())
     finally:
         if own:
