@@ -94,3 +94,40 @@ def test_json_prints_the_summary_and_files_are_written(tmp_path, capsys):
     st_ = summary["metrics"]["settling_time_s"]
     assert st_["n"] == 0 or st_["p5"] <= st_["p50"] <= st_["p95"] <= st_["max"]
     assert math.isfinite(summary["runs_per_s"])
+
+
+@pytest.mark.slow
+def test_sigint_keeps_chunks_and_resume_completes(tmp_path):
+    """A real SIGINT to ``auvcas montecarlo``: exit 130, finished chunks kept; --resume
+    then writes the runs.csv of an uninterrupted campaign, byte for byte."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[1]
+    env = dict(os.environ, PYTHONPATH=str(repo))  # this checkout's auvcas
+    base = [sys.executable, "-m", "auvcas", "montecarlo", "--scenario", "uncertain",
+            "--runs", "300", GAIN, "--workers", "1", "--seed", "4"]  # fmt: skip
+    part = tmp_path / "part"
+    proc = subprocess.Popen([*base, "--out", str(part)], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    deadline = time.monotonic() + 60
+    while not list((part / "chunks").glob("chunk_*.npz")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "--resume" in err and "Traceback" not in err
+    kept = len(list((part / "chunks").glob("chunk_*.npz")))
+    assert 1 <= kept < 6 and not (part / "summary.json").exists()
+    done = subprocess.run([*base, "--out", str(part), "--resume"], env=env,
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    full = subprocess.run([*base, "--out", str(tmp_path / "full")], env=env,
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert full.returncode == 0, full.stderr
+    assert (part / "runs.csv").read_bytes() == (tmp_path / "full" / "runs.csv").read_bytes()
+    assert json.loads((part / "summary.json").read_text())["resumed_chunks"] == kept
