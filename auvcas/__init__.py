@@ -23,6 +23,7 @@ from auvcas.metrics import (
     step_metrics,
 )
 from auvcas.model import STATE_LABELS, DivingPlaneModel, LinearPlant
+from auvcas.montecarlo import CampaignResult, CampaignSpec, run_campaign
 from auvcas.paper_audit import PaperAudit, audit_paper_results
 from auvcas.scenarios import DepthSchedule, Scenario, resolve_gain, scenario
 from auvcas.simulate import SimulationResult, simulate
@@ -64,4 +65,7 @@ __all__ = [
     "step_metrics",
     "FOFTSMC",
     "OustaloupFilter",
+    "CampaignSpec",
+    "CampaignResult",
+    "run_campaign",
 ]
