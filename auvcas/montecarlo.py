@@ -254,6 +254,8 @@ class CampaignPlan:
     n_chunks : int
     t_env : numpy.ndarray
         Times of the stored depth samples [s].
+    sampling_s : float
+        Wall time of the draws [s] (part of a campaign's ``wall_s``).
     """
 
     spec: CampaignSpec
@@ -264,6 +266,7 @@ class CampaignPlan:
     dt: float
     n_chunks: int
     t_env: np.ndarray
+    sampling_s: float
     _common: _Common = field(repr=False)
     _ctx: Any = field(repr=False)
 
@@ -337,11 +340,13 @@ def plan_campaign(spec: CampaignSpec) -> CampaignPlan:
         z_ref=np.asarray(grid.z_ref), U=Us, segments=segments(np.asarray(grid.t), base.schedule),
         schedule=base.schedule, decim=decim,
     )  # fmt: skip
+    t0 = time.perf_counter()
     samples = sample_campaign(spec.runs, spec.seed, SamplingLaw(spec.spread))
+    sampling_s = time.perf_counter() - t0
     return CampaignPlan(
         spec=spec, base=base, controller=controller, samples=samples, duration=duration, dt=dt,
         n_chunks=-(-spec.runs // CHUNK_SIZE), t_env=np.asarray(grid.t)[::decim].copy(),
-        _common=common, _ctx=cl.ctx,
+        sampling_s=sampling_s, _common=common, _ctx=cl.ctx,
     )  # fmt: skip
 
 
@@ -360,7 +365,9 @@ class CampaignResult:
     nominal : ChunkOutput
         The unsampled run.
     wall_s : float
-        Wall time of the runs, sampling and statistics [s] (figures and files excluded).
+        Wall time of the draws, the packing, the runs (a first compile included) and the
+        statistics [s]; the gain design, the code generation and the output files are not
+        included.
     engine : str
         ``threads`` or ``dask``.
     workers : int
@@ -609,8 +616,8 @@ def run_campaign(
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be a whole number >= 1, got {workers!r}")
-    t0 = time.perf_counter()
     plan = spec if isinstance(spec, CampaignPlan) else plan_campaign(spec)
+    t0 = time.perf_counter() - plan.sampling_s
     spec = plan.spec
     store = _Store(Path(out), spec, resume) if out is not None else None
     results = store.load(plan.n_chunks) if (store is not None and resume) else {}
