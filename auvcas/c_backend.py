@@ -38,9 +38,11 @@ CL_NAME = "auvcas_cl"
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 
 #: Hand-written C files (package data ``auvcas/c``) compiled with every closed loop: the
-#: mission loop, the incremental signal trig, and the batched Monte Carlo entry point.
+#: mission loop, the incremental signal trig, the batched Monte Carlo entry point and the
+#: faster tanh the generated step uses (``auvcas_fastmath.h``).
 LOOP_FILES = (
     "auvcas_loop.c", "auvcas_loop.h", "auvcas_trig.h", "auvcas_batch.c", "auvcas_batch.h",
+    "auvcas_fastmath.h",
 )  # fmt: skip
 
 
@@ -72,6 +74,13 @@ def closed_loop_sources(
     if names != ("cl_step", "cl_output", "cl_signals"):
         raise ValueError(f"expected Functions cl_step, cl_output, cl_signals, got {names}")
     files = codegen.generate([step, output, signals], CL_NAME)
+    # the faster tanh of auvcas_fastmath.h, right after the generated <math.h>
+    src = files[f"{CL_NAME}.c"]
+    if "#include <math.h>\n" not in src:
+        raise CodegenError(f"generated {CL_NAME}.c does not include <math.h>")
+    files[f"{CL_NAME}.c"] = src.replace(
+        "#include <math.h>\n", '#include <math.h>\n#include "auvcas_fastmath.h"\n', 1
+    )
     files.update(loop_sources(diverged_limit))
     return files
 

@@ -244,3 +244,35 @@ def test_replay_equals_the_batch(tmp_path):
 
     assert main(["simulate", "--replay", str(tmp_path / "worst" / "settling.json")]) == 0
     assert (tmp_path / "worst" / "settling.png").stat().st_size > 0
+
+
+def test_fast_tanh(tmp_path):
+    """auvcas_fastmath.h's tanh vs numpy's (glibc) on 2e5 points and the special values:
+    absolute error <= 3e-16 (its stated bound: one exp rounding carried through
+    (1 - t)/(1 + t)), exact at 0 and +/-inf, NaN for NaN, the sign of -0 kept."""
+    import ctypes
+    from importlib import resources
+
+    from auvcas import codegen
+
+    header = (resources.files("auvcas") / "c" / "auvcas_fastmath.h").read_text()
+    src = (
+        '#include "auvcas_fastmath.h"\n'
+        "void many(const double *x, double *y, long long n) {\n"
+        "  long long i;\n  for (i = 0; i < n; ++i) y[i] = tanh(x[i]);\n}\n"
+    )
+    lib = codegen.load_library(
+        codegen.build_library({"t.c": src, "auvcas_fastmath.h": header}, cache=tmp_path)
+    )
+    P = ctypes.POINTER(ctypes.c_double)
+    lib.many.argtypes = [P, P, ctypes.c_longlong]
+    rng = np.random.default_rng(0)
+    tiny = np.sign(rng.uniform(-1, 1, 100_000)) * 10.0 ** rng.uniform(-12, 1.5, 100_000)
+    x = np.concatenate([rng.uniform(-1, 1, 50_000), rng.uniform(-25, 25, 50_000), tiny,
+                        [0.0, -0.0, np.inf, -np.inf, np.nan, 1e-300, 710.0, -710.0]])  # fmt: skip
+    y = np.empty_like(x)
+    lib.many(x.ctypes.data_as(P), y.ctypes.data_as(P), x.size)
+    fin = np.isfinite(x)
+    assert np.max(np.abs(y[fin] - np.tanh(x[fin]))) <= 3e-16
+    assert y[-8] == 0.0 and not np.signbit(y[-8]) and np.signbit(y[-7])
+    assert y[-6] == 1.0 and y[-5] == -1.0 and np.isnan(y[-4])
