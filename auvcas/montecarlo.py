@@ -3,8 +3,9 @@
 A campaign (:class:`CampaignSpec`) is a base scenario, a controller and a seeded sampling
 law (:mod:`auvcas.sampling`).  :func:`plan_campaign` draws every run and packs its numbers
 (initial state, controller and plant vectors); the runs are cut into fixed chunks, and
-each chunk is one call of the batched C entry point (:mod:`auvcas.c_batch`), which keeps
-metrics online instead of 60 001-sample trajectories.  Chunks run on an engine:
+each chunk is one call of the batched C entry point (:mod:`auvcas.campaign_chunks`,
+:mod:`auvcas.c_batch`), which keeps metrics online instead of 60 001-sample trajectories.
+Chunks run on an engine (:mod:`auvcas.campaign_engines`):
 
 * ``threads`` (default, no services): a :class:`~concurrent.futures.ThreadPoolExecutor` of
   ``workers`` threads in this process (ctypes releases the GIL during the C call);
@@ -27,16 +28,13 @@ stored atomically (``DIR/chunks``), so an interrupted campaign (SIGINT/SIGTERM:
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import dataclasses
 import hashlib
-import io
 import json
 import math
 import threading
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -44,9 +42,16 @@ from typing import Any
 import numpy as np
 
 from auvcas import c_backend
-from auvcas._io import atomic_write_bytes, atomic_write_text, dumps
-from auvcas.c_batch import BatchOutput, Segments, batch_library
-from auvcas.campaign_metrics import RUN_METRICS, finish, segments
+from auvcas._io import dumps
+from auvcas.campaign_chunks import ChunkInput, ChunkOutput, SharedInput, run_chunk
+from auvcas.campaign_engines import (
+    ChunkStore,
+    connect,
+    run_dask,
+    run_threads,
+    stop_on_signals,
+)
+from auvcas.campaign_metrics import RUN_METRICS, segments
 from auvcas.controllers import make_controller
 from auvcas.errors import AuvcasError
 from auvcas.names import ControllerName, RunStatus
@@ -86,9 +91,6 @@ CHUNK_SIZE = 50
 
 #: Controllers a campaign can run.
 CONTROLLERS: tuple[str, ...] = (str(ControllerName.HINF), str(ControllerName.FOFTSMC))
-
-#: Seconds to wait for a Dask scheduler before giving up.
-CONNECT_TIMEOUT_S = 5.0
 
 
 @dataclass(frozen=True)
@@ -169,77 +171,6 @@ class CampaignInterrupted(AuvcasError):
 
 
 @dataclass(frozen=True)
-class _Common:
-    """What every chunk of a campaign shares (shipped once to each Dask worker)."""
-
-    files: dict[str, str]
-    t: np.ndarray
-    dt: np.ndarray
-    z_ref: np.ndarray
-    U: np.ndarray
-    segments: Segments
-    schedule: Any
-    decim: int
-
-
-@dataclass(frozen=True)
-class _Chunk:
-    index: int
-    start: int
-    X0: np.ndarray
-    pc: np.ndarray
-    pp: np.ndarray
-    limit: np.ndarray
-
-
-@dataclass(frozen=True)
-class ChunkOutput:
-    """Results of one chunk of runs.
-
-    Attributes
-    ----------
-    index, start : int
-        Chunk number and its first run.
-    metrics : numpy.ndarray, shape (R, len(RUN_METRICS))
-    status : numpy.ndarray of str, shape (R,)
-    z : numpy.ndarray, shape (R, n_env)
-        Depth every ``envelope_step_s`` [m].
-    """
-
-    index: int
-    start: int
-    metrics: np.ndarray
-    status: np.ndarray
-    z: np.ndarray
-
-    def to_bytes(self) -> bytes:
-        """``.npz`` bytes of the chunk."""
-        buf = io.BytesIO()
-        np.savez(buf, index=self.index, start=self.start, metrics=self.metrics,
-                 status=self.status.astype("U16"), z=self.z)  # fmt: skip
-        return buf.getvalue()
-
-    @classmethod
-    def from_bytes(cls, data: bytes) -> ChunkOutput:
-        """Inverse of :meth:`to_bytes`."""
-        with np.load(io.BytesIO(data), allow_pickle=False) as f:
-            return cls(int(f["index"]), int(f["start"]), f["metrics"], f["status"].astype(str),
-                       f["z"])  # fmt: skip
-
-
-def run_chunk(common: _Common, chunk: _Chunk) -> ChunkOutput:
-    """Run one chunk on the batched C library built from ``common.files`` (thread pool
-    threads and Dask workers alike)."""
-    lib = batch_library(common.files)
-    out: BatchOutput = lib.run(
-        chunk.X0, chunk.pc, chunk.pp, chunk.limit, common.t, common.dt, common.z_ref,
-        common.U, common.segments, decim=common.decim,
-    )  # fmt: skip
-    metrics, status = finish(out, common.t, common.schedule)
-    return ChunkOutput(chunk.index, chunk.start, metrics, status, out.z)
-
-
-@dataclass(frozen=True)
 class CampaignPlan:
     """A campaign ready to run: the base scenario, its draws and the packed chunks.
 
@@ -267,14 +198,14 @@ class CampaignPlan:
     n_chunks: int
     t_env: np.ndarray
     sampling_s: float
-    _common: _Common = field(repr=False)
+    _common: SharedInput = field(repr=False)
     _ctx: Any = field(repr=False)
 
     def scenario_of(self, i: int) -> Scenario:
         """The sampled scenario of run ``i`` (what a replay simulates)."""
         return _sampled_scenario(self.base, self.samples.row(i))
 
-    def chunk(self, c: int) -> _Chunk:
+    def chunk(self, c: int) -> ChunkInput:
         """Packed inputs of chunk ``c`` (runs ``c * CHUNK_SIZE ...``)."""
         start = c * CHUNK_SIZE
         stop = min(start + CHUNK_SIZE, self.spec.runs)
@@ -288,12 +219,12 @@ class CampaignPlan:
         pc = np.asarray(self.controller.parameters(self._ctx), dtype=float).reshape(-1)
         R = stop - start
         limit = np.full(R, self.base.controller_vehicle.stern_limit)
-        return _Chunk(c, start, np.array(X0), np.tile(pc, (R, 1)), np.array(pp), limit)
+        return ChunkInput(c, start, np.array(X0), np.tile(pc, (R, 1)), np.array(pp), limit)
 
-    def nominal_chunk(self) -> _Chunk:
+    def nominal_chunk(self) -> ChunkInput:
         """The base scenario as a one-run chunk (index -1)."""
         cl = build_closed_loop(self.base, self.controller)
-        return _Chunk(-1, -1, cl.X0[None], cl.pc[None], cl.pp[None],
+        return ChunkInput(-1, -1, cl.X0[None], cl.pc[None], cl.pp[None],
                       np.array([self.base.controller_vehicle.stern_limit]))  # fmt: skip
 
 
@@ -335,7 +266,7 @@ def plan_campaign(spec: CampaignSpec) -> CampaignPlan:
     Us = np.asarray(speed_samples(base.profile, dt, duration))
     files = c_backend.closed_loop_sources(cl.step, cl.output, DIVERGED_LIMIT, cl.signals)
     decim = max(1, round(spec.envelope_step_s / dt))
-    common = _Common(
+    common = SharedInput(
         files=files, t=np.asarray(grid.t), dt=np.asarray(grid.dt),
         z_ref=np.asarray(grid.z_ref), U=Us, segments=segments(np.asarray(grid.t), base.schedule),
         schedule=base.schedule, decim=decim,
@@ -433,144 +364,6 @@ class CampaignResult:
         }
 
 
-# ----------------------------------------------------------------------------- stopping
-
-
-@contextmanager
-def stop_on_signals() -> Iterator[threading.Event]:
-    """Within the block, SIGINT/SIGTERM set the yielded event (a campaign then stops after
-    its running chunks, keeping them); a second signal raises KeyboardInterrupt."""
-    import signal
-
-    stop = threading.Event()
-
-    def handler(signum: int, frame: Any) -> None:
-        if stop.is_set():
-            raise KeyboardInterrupt
-        stop.set()
-
-    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield stop
-    finally:
-        for s, h in old.items():
-            signal.signal(s, h)
-
-
-# ----------------------------------------------------------------------------- storage
-
-
-class _Store:
-    """Finished chunks of a campaign in ``DIR/chunks`` (each file written atomically)."""
-
-    def __init__(self, folder: Path, spec: CampaignSpec, resume: bool) -> None:
-        self.dir = folder / "chunks"
-        self.dir.mkdir(parents=True, exist_ok=True)
-        ident = dumps(spec.to_dict())
-        manifest = self.dir / "campaign.json"
-        if resume and manifest.exists() and manifest.read_text() != ident:
-            raise ValueError(
-                f"--resume: {folder} holds a different campaign; use another --out or drop --resume"
-            )
-        if not resume or not manifest.exists():
-            for p in self.dir.glob("chunk_*.npz"):
-                p.unlink()
-            atomic_write_text(manifest, ident)
-
-    def _path(self, c: int) -> Path:
-        return self.dir / f"chunk_{c:05d}.npz"
-
-    def load(self, n_chunks: int) -> dict[int, ChunkOutput]:
-        out = {}
-        for c in range(n_chunks):
-            p = self._path(c)
-            if p.exists():
-                try:
-                    out[c] = ChunkOutput.from_bytes(p.read_bytes())
-                except (OSError, ValueError, KeyError):
-                    continue  # unreadable: run it again
-        return out
-
-    def save(self, ch: ChunkOutput) -> None:
-        atomic_write_bytes(self._path(ch.index), ch.to_bytes())
-
-
-# ----------------------------------------------------------------------------- engines
-
-
-def connect(address: str, workers: int) -> tuple[Any, Any]:
-    """A ``dask.distributed.Client`` of ``address`` (``tcp://HOST:PORT``) or of a new
-    ``LocalCluster`` (``local-dask``, ``workers`` processes of one thread).
-
-    Returns ``(client, cluster or None)``.
-
-    Raises
-    ------
-    ValueError
-        The scheduler cannot be reached within :data:`CONNECT_TIMEOUT_S` (one line).
-    """
-    from dask.distributed import Client, LocalCluster
-
-    if address == "local-dask":
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)  # fmt: skip
-        return Client(cluster), cluster
-    try:
-        return Client(address, timeout=CONNECT_TIMEOUT_S), None
-    except (OSError, TimeoutError, ValueError) as exc:
-        reason = " ".join(str(exc).split()) or type(exc).__name__
-        raise ValueError(
-            f"--scheduler {address!r} cannot be reached within {CONNECT_TIMEOUT_S:g} s "
-            f"({reason[:160]})"
-        ) from None
-
-
-def _threads(common, chunks, workers, on_done, stop) -> None:
-    # chunks is a generator: each is packed (Python, ~0.3 ms per run) while the threads
-    # already run earlier chunks in C with the GIL released
-    with cf.ThreadPoolExecutor(max_workers=workers, thread_name_prefix="auvcas-mc") as ex:
-        pending: set = set()
-
-        def drain(timeout: float | None) -> None:
-            nonlocal pending
-            done, pending = cf.wait(pending, timeout=timeout, return_when=cf.FIRST_COMPLETED)
-            for f in done:
-                on_done(f.result())
-
-        for ch in chunks:
-            if stop is not None and stop.is_set():
-                break
-            pending.add(ex.submit(run_chunk, common, ch))
-            drain(0)
-        while pending and not (stop is not None and stop.is_set()):
-            drain(0.2)
-        for f in pending:
-            f.cancel()
-        for f in cf.as_completed([f for f in pending if not f.cancelled()]):
-            on_done(f.result())  # chunks already running finish and are kept
-
-
-def _dask(common, chunks, client, on_done, stop) -> None:
-    from dask.distributed import as_completed
-
-    shared = client.scatter(common, broadcast=True)
-    ac = as_completed()
-    futures = []
-    for ch in chunks:
-        if stop is not None and stop.is_set():
-            break
-        f = client.submit(run_chunk, shared, ch, pure=False)
-        futures.append(f)
-        ac.add(f)
-    for f in ac:
-        on_done(f.result())
-        if stop is not None and stop.is_set():
-            for g in futures:
-                if not g.done():
-                    g.cancel()
-            return
-
-
 def run_campaign(
     spec: CampaignSpec | CampaignPlan,
     *,
@@ -619,7 +412,7 @@ def run_campaign(
     plan = spec if isinstance(spec, CampaignPlan) else plan_campaign(spec)
     t0 = time.perf_counter() - plan.sampling_s
     spec = plan.spec
-    store = _Store(Path(out), spec, resume) if out is not None else None
+    store = ChunkStore(Path(out), dumps(spec.to_dict()), resume) if out is not None else None
     results = store.load(plan.n_chunks) if (store is not None and resume) else {}
     resumed = len(results)
     todo = [c for c in range(plan.n_chunks) if c not in results]
@@ -646,9 +439,9 @@ def run_campaign(
         if client is not None:
             engine = "dask"
             workers = len(client.scheduler_info().get("workers", {})) or workers
-            _dask(plan._common, chunks, client, on_done, stop)
+            run_dask(plan._common, chunks, client, on_done, stop)
         else:
-            _threads(plan._common, chunks, workers, on_done, stop)
+            run_threads(plan._common, chunks, workers, on_done, stop)
         nominal = run_chunk(plan._common, plan.nominal_chunk())
     finally:
         if own:
