@@ -24,6 +24,7 @@ from auvcas.metrics import (
     step_metrics,
 )
 from auvcas.model import STATE_LABELS, DivingPlaneModel, LinearPlant
+from auvcas.montecarlo import CampaignResult, CampaignSpec, run_campaign
 from auvcas.paper_audit import PaperAudit, audit_paper_results
 from auvcas.sampled import Realism, Sensors, simulate_realistic
 from auvcas.scenarios import DepthSchedule, Scenario, resolve_gain, scenario
@@ -80,4 +81,7 @@ __all__ = [
     "step_metrics",
     "FOFTSMC",
     "OustaloupFilter",
+    "CampaignSpec",
+    "CampaignResult",
+    "run_campaign",
 ]

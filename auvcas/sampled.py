@@ -37,15 +37,19 @@ from auvcas.control_base import Controller
 from auvcas.model import model_family
 from auvcas.scenarios import Scenario
 from auvcas.simulate import (
+    N_OSC,
     PLANT_LAYOUT,
+    TRIG_PER_OSC,
     ClosedLoop,
     SimulationResult,
     actuated_plant_rhs,
     build_closed_loop,
     check_steps,
+    disturbance_term,
     divergence_error,
     simulate,
     speed_samples,
+    stage_signals,
     step_trig,
     time_grid,
 )
@@ -260,30 +264,27 @@ def _build_sampled(law: ca.Function, n_c: int, actuated: bool) -> _SampledGraph:
     n_pp = PLANT_LAYOUT.size + (ACTUATOR_LAYOUT.size if actuated else 0)
     Xp = ca.SX.sym("Xp", n_p)
     t, dt, u = ca.SX.sym("t"), ca.SX.sym("dt"), ca.SX.sym("u")
-    U3, pp, trig = ca.SX.sym("U", 3), ca.SX.sym("pp", n_pp), ca.SX.sym("trig", 4)
+    U3, pp = ca.SX.sym("U", 3), ca.SX.sym("pp", n_pp)
+    trig = ca.SX.sym("trig", TRIG_PER_OSC * N_OSC)
     pl = PLANT_LAYOUT.unpack(pp[: PLANT_LAYOUT.size])
     act = 0
     if actuated:
         t_f = ACTUATOR_LAYOUT.unpack(pp[PLANT_LAYOUT.size :]).t_fault
         act = ca.if_else(t + dt / 2 >= t_f, 1, 0)  # as in the continuous actuated loop
 
-    def f(XX, UU, sc):
+    def f(XX, UU, y):
         x = XX[:4]
         if actuated:
-            xdot, fin_dot = actuated_plant_rhs(None, x, XX[4], u, UU, pp, act, sc)
+            xdot, fin_dot = actuated_plant_rhs(None, x, XX[4], u, UU, pp, act, y)
             return ca.vertcat(xdot, fin_dot)
         xdot = fam.dynamics(x, u, UU, pl.vehicle.vector)
-        s, c = sc
-        Delta_Nx = ca.vertcat(s, c, 2 * s * c) * ca.mtimes(pl.N, x[:3])
-        return xdot + ca.vertcat(s * pl.d + ca.mtimes(pl.M, Delta_Nx), 0)
+        return xdot + ca.vertcat(disturbance_term(pl, x[:3], y), 0)
 
-    s0, c0, sh, ch = trig[0], trig[1], trig[2], trig[3]
-    s1, c1 = s0 * ch + c0 * sh, c0 * ch - s0 * sh
-    s2, c2 = s1 * ch + c1 * sh, c1 * ch - s1 * sh
-    k1 = f(Xp, U3[0], (s0, c0))
-    k2 = f(Xp + dt / 2 * k1, U3[1], (s1, c1))
-    k3 = f(Xp + dt / 2 * k2, U3[1], (s1, c1))
-    k4 = f(Xp + dt * k3, U3[2], (s2, c2))
+    y0, y1, y2 = stage_signals(trig)
+    k1 = f(Xp, U3[0], y0)
+    k2 = f(Xp + dt / 2 * k1, U3[1], y1)
+    k3 = f(Xp + dt / 2 * k2, U3[1], y1)
+    k4 = f(Xp + dt * k3, U3[2], y2)
     plant_step = ca.Function(
         "plant_step", [Xp, t, dt, u, U3, pp, trig], [Xp + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)],
         ["Xp", "t", "dt", "u", "U", "pp", "trig"], ["Xp_next"], {"cse": True},
@@ -403,7 +404,7 @@ def _run_sampled(sc, controller, realism, dt, duration, m, sampler) -> SampledRe
     grid = time_grid(sc, dt, duration)
     Us = speed_samples(sc.profile, dt, duration)
     n = grid.n_steps
-    trig = step_trig(grid.t[:-1], grid.dt)
+    trig = step_trig(grid.t[:-1], grid.dt, cl.pp)
     U3 = np.stack([Us[0:-1:2], Us[1::2], Us[2::2]])
     n_samples = math.ceil(n / m) + (1 if n % m == 0 else 0)  # a sample at t_N if on the grid
     noise = (

@@ -28,6 +28,7 @@ COMMANDS: tuple[str, ...] = (
     "codegen",
     "bench",
     "vehicles",
+    "montecarlo",
 )
 
 
