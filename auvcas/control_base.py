@@ -21,6 +21,7 @@ from typing import Any, Protocol, runtime_checkable
 import casadi as ca
 import numpy as np
 
+from auvcas._memo import Memo
 from auvcas.guidance import Guidance, theta_d_expr
 from auvcas.layout import Layout, Unpacked
 from auvcas.model import DivingPlaneModel, model_family
@@ -66,17 +67,30 @@ class ControlContext:
 
     def context(self) -> dict[str, Any]:
         """Values of the :data:`CONTEXT_LAYOUT` fields."""
-        A0, A1, Bp2 = design_plant_coefficients(self.model, self.point)
-        Minv = VEHICLE_LAYOUT.unpack(self.model.coefficients).Minv
+        cr, g0, g1 = _CANCELLATION.get(
+            (self.model.vehicle, tuple(self.point)), lambda: _cancellation(self.model, self.point)
+        )
         return {
             "theta_I": self.guidance.theta_I,
             "K_z": self.guidance.K_z,
             "stern_limit": self.stern_limit,
             "vehicle": self.model.coefficients,
-            "cr": Bp2 @ Minv,
-            "g0": Bp2 @ A0,
-            "g1": Bp2 @ A1,
+            "cr": cr,
+            "g0": g0,
+            "g1": g1,
         }
+
+
+_CANCELLATION: Memo[tuple[np.ndarray, np.ndarray, np.ndarray]] = Memo(
+    "cancellation coefficients", maxsize=256
+)
+
+
+def _cancellation(model: DivingPlaneModel, point: Any) -> tuple[np.ndarray, ...]:
+    """``(cr, g0, g1)`` of :func:`context_symbols` for ``model`` at ``point``."""
+    A0, A1, Bp2 = design_plant_coefficients(model, point)
+    Minv = VEHICLE_LAYOUT.unpack(model.coefficients).Minv
+    return Bp2 @ Minv, Bp2 @ A0, Bp2 @ A1
 
 
 def design_plant_coefficients(
