@@ -17,7 +17,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -104,7 +104,12 @@ def _median_time(fn, repeats: int) -> float:
     return statistics.median(times)
 
 
-def run_benchmark(repeats: int = 5, c_repeats: int = 21, dt: float = 0.01) -> BenchResult:
+def run_benchmark(
+    repeats: int = 5,
+    c_repeats: int = 21,
+    dt: float = 0.01,
+    progress: Callable[[str], None] | None = None,
+) -> BenchResult:
     """Time every backend and the SciPy reference on the 600-s perturbed mission.
 
     Parameters
@@ -130,15 +135,21 @@ def run_benchmark(repeats: int = 5, c_repeats: int = 21, dt: float = 0.01) -> Be
         cl.key, cl.step, cl.output, DIVERGED_LIMIT, cl.signals
     )  # warm the user cache for the runs and the child process
     res_c = simulate(sc, backend="c", dt=dt)
+    say = progress or (lambda _m: None)
+    say(f"compiled the C library in {compile_s:.2f} s; timing c ({c_repeats} runs)")
     seconds = {"c": _median_time(lambda: simulate(sc, backend="c", dt=dt), c_repeats)}
+    say(f"c: {seconds['c'] * 1e3:.2f} ms; timing rk4 ({repeats} runs)")
     seconds["rk4"] = _median_time(lambda: simulate(sc, backend="rk4", dt=dt), repeats)
+    say(f"rk4: {seconds['rk4'] * 1e3:.1f} ms; timing cvodes ({repeats} runs)")
     seconds["cvodes"] = _median_time(lambda: simulate(sc, backend="cvodes", dt=dt), repeats)
+    say(f"cvodes: {seconds['cvodes'] * 1e3:.1f} ms; timing scipy solve_ivp ({repeats} runs)")
     holder: dict[str, np.ndarray] = {}
 
     def _scipy() -> None:
         holder["x"] = scipy_mission(sc, K, dt=dt)[1]
 
     seconds["scipy"] = _median_time(_scipy, repeats)
+    say(f"scipy: {seconds['scipy']:.2f} s; timing a fresh process with a warm cache")
     env = dict(os.environ, AUVCAS_CACHE=str(codegen.cache_dir()))
     t0 = time.perf_counter()
     out = subprocess.run(

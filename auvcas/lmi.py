@@ -622,6 +622,23 @@ def _solve(built: _Built, solver: str, theorem: Theorem, hint: str = "") -> tupl
     return status, elapsed
 
 
+def _inaccurate_alpha(exc: SynthesisError, o: Any, shape: tuple) -> float | None:
+    """alpha of a minimisation that ended 'optimal_inaccurate', when centring follows.
+
+    Only used to place the centring feasibility solve (which must itself end 'optimal');
+    None when there is no centring, another status, or no finite positive value.
+    """
+    if exc.status != "optimal_inaccurate" or o.alpha_slack is None:
+        return None
+    n, m, p, nw, nq, bound, effort = shape
+    key = ("synth", n, m, p, nw, nq, bound, "min_alpha", effort)
+    built = _get(key, _build_synthesis, n, m, p, nw, nq, bound, "min_alpha", effort)
+    val = built.vars["alpha"].value
+    if val is None or not np.isfinite(float(val)) or float(val) <= 0:
+        return None
+    return float(val)
+
+
 def _value(var: cp.Expression, theorem: Theorem) -> np.ndarray:
     val = var.value
     if val is None:  # pragma: no cover - cvxpy sets values when status is optimal
@@ -897,22 +914,37 @@ def _synthesize(
     # First as given (only the exact power-of-two input scaling); on a failure, once more
     # with the state balanced; then, if that fails too, name the failure (diagnosis).
     d = scaled(balance=False)
+    estimate = None  # alpha of a minimisation that ended 'optimal_inaccurate'
     try:
         built, status, elapsed = solve(d, o.objective, o.alpha)
     except SynthesisError as first:
         d = scaled(balance=True)
         try:
             built, status, elapsed = solve(d, o.objective, o.alpha)
-        except SynthesisError:
+        except SynthesisError as second:
             if o.objective != "min_alpha":
                 raise first from None
-            _diagnose(first, d, theorem, o, n, m, nq, r, hint)
-            raise  # pragma: no cover - _diagnose always raises
+            estimate = _inaccurate_alpha(second, o, (n, m, p, nw, nq, bound, effort))
+            if estimate is None:
+                _diagnose(first, d, theorem, o, n, m, nq, r, hint)
+                raise  # pragma: no cover - _diagnose always raises
+            elapsed = 0.0
     alpha_min = None
     if o.alpha_slack is not None:
         # Centring (module docstring): a feasibility solve at alpha = (1 + slack) alpha_min.
-        alpha_min = float(_value(built.vars["alpha"], theorem))
-        built, status, elapsed2 = solve(d, "feasibility", (1.0 + o.alpha_slack) * alpha_min)
+        # After an inaccurate minimisation its alpha is only an estimate: the feasibility
+        # solve (which must end 'optimal') is tried at 1, 2 and 4 slacks above it, and the
+        # independent certificate below checks the result either way.
+        alpha_min = float(_value(built.vars["alpha"], theorem)) if estimate is None else estimate
+        for k in (1.0, 2.0, 4.0) if estimate is not None else (1.0,):
+            try:
+                built, status, elapsed2 = solve(
+                    d, "feasibility", (1.0 + k * o.alpha_slack) * alpha_min
+                )
+                break
+            except SynthesisError:
+                if k == 4.0 or estimate is None:
+                    raise
         elapsed += elapsed2
 
     Si, s = d["Si"], d["s"]

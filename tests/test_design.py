@@ -113,3 +113,18 @@ def test_bad_input(plant2):
         design.design("nominal", plant2, coordinates="z")
     with pytest.raises(ValueError, match="plant.surge"):
         design.design("nominal", type("P", (), {"A": plant2.A, "B": plant2.B, "C": plant2.C}))
+
+
+def test_inaccurate_minimisation_still_centres_to_a_certified_gain():
+    """Nominal at U = 2.25 m/s: Clarabel ends the alpha minimisation 'optimal_inaccurate'
+    (seen through `auvcas bench`); the centring feasibility solve placed from its estimate
+    must end 'optimal' and the gain pass the independent certificate."""
+    import auvcas
+    from auvcas.design import design as make
+
+    plant = auvcas.DivingPlaneModel(auvcas.paper_vehicle()).linearize(surge=2.25)
+    res = make("nominal", plant)
+    assert res.status == "optimal" and res.certificate.passed
+    sys_ = res.certificate.system
+    norm = auvcas.hinf_norm(sys_.A_cl, sys_.B_w, sys_.C_z, sys_.D_zw)
+    assert norm <= res.alpha * (1 + 1e-6)  # the bound holds by an independent method

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import sys
+import time
 
 from auvcas.cli._common import print_json
 
@@ -62,12 +64,21 @@ def run(args: argparse.Namespace) -> int:
         return _montecarlo(args)
     from auvcas.bench import run_benchmark
 
-    res = run_benchmark(repeats=args.repeats, c_repeats=args.c_repeats)
+    t0 = time.perf_counter()
+
+    def say(msg: str) -> None:  # progress on stderr, so that --json stays one object
+        print(f"[{time.perf_counter() - t0:5.1f} s] {msg}", file=sys.stderr, flush=True)
+
+    say("timing the backends on the 600-s perturbed mission")
+    res = run_benchmark(repeats=args.repeats, c_repeats=args.c_repeats, progress=say)
+    if not args.no_lmi:
+        say("timing the LMI solves")
     lmi = [] if args.no_lmi else _lmi_timings()
     sched = None
     if not args.no_schedule:
         from auvcas.schedule_bench import time_schedule
 
+        say("timing the 26-point gain schedule and the polytopic design")
         sched = time_schedule()
     if args.json:
         extra = {"schedule": None if sched is None else sched.to_dict()}
