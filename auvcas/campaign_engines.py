@@ -103,7 +103,13 @@ def connect(address: str, workers: int) -> tuple[Any, Any]:
     ValueError
         The scheduler cannot be reached within :data:`CONNECT_TIMEOUT_S` (one line).
     """
-    from dask.distributed import Client, LocalCluster
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise ValueError(
+            f"--scheduler {address} needs Dask: pip install 'auvcas[dask]' (or leave out "
+            "--scheduler for the in-process thread pool)"
+        ) from None
 
     if address == "local-dask":
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,

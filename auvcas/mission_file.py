@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from auvcas._toml_values import kind, number
 from auvcas.scenarios import DepthSchedule, Scenario
 from auvcas.speed import SpeedProfile
 
@@ -147,28 +148,10 @@ def apply_mission(scenario: Scenario, mission: Mission) -> Scenario:
 
 def _numbers(where: str, value: Any, n: int | None = None) -> tuple[float, ...]:
     if not isinstance(value, list):
-        raise ValueError(f"{where} must be an array of numbers, got {_kind(value)}")
+        raise ValueError(f"{where} must be an array of numbers, got {kind(value)}")
     if n is not None and len(value) != n:
         raise ValueError(f"{where} must have {n} entries, got {len(value)}")
-    return tuple(_number(f"{where}[{i}]", v) for i, v in enumerate(value))
-
-
-def _number(where: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ValueError(f"{where} must be a number, got {_kind(value)}")
-    try:
-        out = float(value)
-    except OverflowError:
-        raise ValueError(f"{where} is too large for a float") from None
-    if not math.isfinite(out):
-        raise ValueError(f"{where} must be finite, got {out!r}")
-    return out
-
-
-def _kind(value: Any) -> str:
-    return {bool: "a boolean", str: "a string", list: "an array", dict: "a table"}.get(
-        type(value), type(value).__name__
-    )
+    return tuple(number(f"{where}[{i}]", v) for i, v in enumerate(value))
 
 
 def _one_line(exc: BaseException) -> str:
@@ -194,7 +177,7 @@ def mission_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>"
         raise ValueError(f"{filename}: missing the [mission] table")
     table = data["mission"]
     if not isinstance(table, Mapping):
-        raise ValueError(f"{filename}: mission must be a table, got {_kind(table)}")
+        raise ValueError(f"{filename}: mission must be a table, got {kind(table)}")
     kw: dict[str, Any] = {}
     for key, value in table.items():
         where = f"{filename}: mission.{key}"
@@ -213,7 +196,7 @@ def mission_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>"
                 raise ValueError(f"{where} must be a non-empty array of [t, U] knots")
             kw[key] = tuple(_numbers(f"{where}[{i}]", k, 2) for i, k in enumerate(value))
         else:
-            kw[key] = _number(where, value)
+            kw[key] = number(where, value)
     if ("times" in kw) != ("depths" in kw):
         given, other = ("times", "depths") if "times" in kw else ("depths", "times")
         n_default = len(getattr(Mission(), other))
@@ -224,7 +207,7 @@ def mission_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>"
             )
     if "realism" in data:  # issue 14; its keys are checked by auvcas.sampled
         if not isinstance(data["realism"], Mapping):
-            raise ValueError(f"{filename}: realism must be a table, got {_kind(data['realism'])}")
+            raise ValueError(f"{filename}: realism must be a table, got {kind(data['realism'])}")
         kw["realism"] = tuple((str(k), v) for k, v in data["realism"].items())
     try:
         return Mission(**kw)
@@ -235,7 +218,7 @@ def mission_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>"
 def loads_mission(text: str, *, filename: str = "<string>") -> Mission:
     """The :class:`Mission` of TOML ``text``; one-line ``ValueError`` on any problem."""
     if not isinstance(text, str):
-        raise ValueError(f"{filename}: expected TOML text, got {_kind(text)}")
+        raise ValueError(f"{filename}: expected TOML text, got {kind(text)}")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -18,7 +18,6 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import json
-import math
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
@@ -26,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from auvcas._toml_values import kind, number, short
 from auvcas.vehicle import Vehicle, vehicle_coefficients
 from auvcas.vehicles import GRAVITY, PRESETS, remus100
 
@@ -80,32 +80,6 @@ def _fields() -> tuple[str, ...]:
     return tuple(f.name for f in dataclasses.fields(Vehicle))
 
 
-def _number(where: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ValueError(f"{where} must be a number, got {_kind(value)} {_short(value)}")
-    try:
-        out = float(value)
-    except OverflowError:
-        raise ValueError(f"{where} is too large for a float, got {_short(value)}") from None
-    if not math.isfinite(out):
-        raise ValueError(f"{where} must be finite, got {out!r}")
-    return out
-
-
-def _kind(value: Any) -> str:
-    return {
-        bool: "a boolean",
-        str: "a string",
-        list: "an array",
-        dict: "a table",
-    }.get(type(value), type(value).__name__)
-
-
-def _short(value: Any, n: int = 60) -> str:
-    text = repr(value)
-    return text if len(text) <= n else text[: n - 3] + "..."
-
-
 def vehicle_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>") -> Vehicle:
     """The vehicle of a parsed file (the whole document, with its ``vehicle`` table).
 
@@ -132,7 +106,7 @@ def vehicle_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>"
         raise ValueError(f"{filename}: missing the [vehicle] table")
     table = data["vehicle"]
     if not isinstance(table, Mapping):
-        raise ValueError(f"{filename}: vehicle must be a table, got {_kind(table)}")
+        raise ValueError(f"{filename}: vehicle must be a table, got {kind(table)}")
     valid = _fields()
     values: dict[str, Any] = {}
     base = None
@@ -140,7 +114,7 @@ def vehicle_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>"
         where = f"{filename}: vehicle.{key}"
         if key == "base":
             if not isinstance(value, str):
-                raise ValueError(f"{where} must be a preset name (a string), got {_kind(value)}")
+                raise ValueError(f"{where} must be a preset name (a string), got {kind(value)}")
 
             if value not in PRESETS:
                 raise ValueError(
@@ -151,20 +125,20 @@ def vehicle_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>"
         if key not in valid:
             near = difflib.get_close_matches(str(key), valid, n=1)
             hint = f" (did you mean {near[0]!r}?)" if near else ""
-            raise ValueError(f"{filename}: unknown field vehicle.{_short(key)}{hint}")
+            raise ValueError(f"{filename}: unknown field vehicle.{short(key)}{hint}")
         if key in _TEXT:
             if not isinstance(value, str):
-                raise ValueError(f"{where} must be a string, got {_kind(value)}")
+                raise ValueError(f"{where} must be a string, got {kind(value)}")
             values[key] = value
         elif key == "speed_range":
             if not isinstance(value, list) or len(value) != 2:
                 raise ValueError(f"{where} must be an array [min, max] of two speeds [m/s]")
-            lo, hi = (_number(f"{where}[{i}]", v) for i, v in enumerate(value))
+            lo, hi = (number(f"{where}[{i}]", v) for i, v in enumerate(value))
             if not 0 < lo < hi:
                 raise ValueError(f"{where} must satisfy 0 < min < max, got [{lo!r}, {hi!r}]")
             values[key] = (lo, hi)
         else:
-            values[key] = _number(where, value)
+            values[key] = number(where, value)
             if key in _POSITIVE and not values[key] > 0:
                 unit = FIELD_DOCS[key][0]
                 raise ValueError(f"{where} must be > 0 {unit}, got {values[key]!r}")
@@ -208,7 +182,7 @@ def loads_vehicle(text: str, *, filename: str = "<string>") -> Vehicle:
         One line; a TOML syntax error gives its line and column.
     """
     if not isinstance(text, str):
-        raise ValueError(f"{filename}: expected TOML text, got {_kind(text)}")
+        raise ValueError(f"{filename}: expected TOML text, got {kind(text)}")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
