@@ -291,12 +291,15 @@ def plot_design_vs_surge(sweep: Any) -> Any:
 
 
 def plot_bode(systems: Mapping[str, Any], omega: Any = None) -> Any:
-    """Bode plot (python-control ``bode_plot``) of several closed loops, one line each.
+    """Bode plot of several certified systems, from each input ``omega_i`` to ``theta``.
+
+    Magnitude [dB] and phase [deg] per input channel; the phase is unwrapped along the
+    frequency axis (no jumps of 360 deg) and starts in (-180, 180] at the lowest frequency.
 
     Parameters
     ----------
     systems : mapping of label -> control.StateSpace
-        Systems with the same numbers of inputs and outputs.
+        Systems with the same number of inputs; the first output is plotted.
     omega : array_like, optional
         Frequencies [rad/s]; default 500 log-spaced points on ``[1e-3, 1e2]``.
 
@@ -310,12 +313,27 @@ def plot_bode(systems: Mapping[str, Any], omega: Any = None) -> Any:
     if not systems:
         raise ValueError("systems must hold at least one system")
     w = np.logspace(-3, 2, 500) if omega is None else np.asarray(omega, dtype=float)
-    sys0 = next(iter(systems.values()))
-    fig = plt.figure(figsize=(4 * max(sys0.ninputs, 1) + 2, 6), layout="constrained")
-    responses = [control.frequency_response(s, w) for s in systems.values()]
-    for resp, label in zip(responses, systems, strict=True):
-        resp.sysname = label
-    control.bode_plot(responses, dB=True, Hz=False, deg=True, title="Closed loop omega -> theta")
+    n_in = max(next(iter(systems.values())).ninputs, 1)
+    fig, axes = plt.subplots(2, n_in, figsize=(4 * n_in + 2, 6.5), sharex=True,
+                             layout="constrained", squeeze=False)  # fmt: skip
+    for k, (label, sys_) in enumerate(systems.items()):
+        resp = control.frequency_response(sys_, w)
+        H = np.asarray(resp.complex).reshape(sys_.noutputs, sys_.ninputs, w.size)
+        for j in range(n_in):
+            h = H[0, j]
+            phase = np.unwrap(np.angle(h))
+            phase -= 2 * np.pi * np.round(phase[0] / (2 * np.pi))  # start in (-pi, pi]
+            axes[0][j].semilogx(w, 20 * np.log10(np.abs(h)), color=f"C{k}", label=label)
+            axes[1][j].semilogx(w, np.degrees(phase), color=f"C{k}")
+    for j in range(n_in):
+        axes[0][j].set_title(f"omega{j + 1} -> theta")
+        axes[0][j].set_ylabel("magnitude [dB]")
+        axes[1][j].set_ylabel("phase [deg]")
+        axes[1][j].set_xlabel("frequency [rad/s]")
+        for ax in (axes[0][j], axes[1][j]):
+            ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].legend(fontsize="small")
+    fig.suptitle("Certified closed loops, omega -> theta")
     return fig
 
 

@@ -25,6 +25,7 @@ import numpy as np
 from auvcas import _io
 from auvcas.errors import SimulationError
 from auvcas.metrics import MAX_DEPTH_ERROR_M, MAX_PITCH_RAD, run_status
+from auvcas.scenarios import scenario as _scenario
 from auvcas.sensitivity import plot_sensitivity, sensitivity_markdown, settling_sensitivity
 
 __all__ = [
@@ -426,8 +427,29 @@ def _design_line(rep: Reproduction, name: str, d: Any) -> str:
         f"decay rate {d.decay_rate:g} 1/s, effort weight rho = {d.effort_weight:g}); "
         f"certificate {'passed' if cert.passed else 'FAILED'}: independent closed-loop H∞ "
         f"= {cert.closed_loop_hinf:.4g} ≤ alpha, LMI margin = {cert.lmi_margin:.3g}; "
-        f"eig(A + B K T) = {format_values(_loop_eigs(rep, d.K), digits=3)}"
+        f"eig(A + B K T) = {format_values(_loop_eigs(rep, d.K), digits=3)}; with depth and "
+        f"guidance (4 states, not saturated) {format_values(depth_loop_eigenvalues(d.K), 3)}"
     )
+
+
+def depth_loop_eigenvalues(K: Any, z_ref: float = 2.0) -> np.ndarray:
+    """Eigenvalues of the whole nonlinear loop (w, q, theta, z) linearised at rest at depth.
+
+    The Jacobian of the nominal closed loop (model, guidance with tanh and atan, the law's
+    cancellation) at ``x = (0, 0, 0, z_ref)`` with ``z_ref`` commanded, computed by CasADi;
+    the stern plane is unsaturated there.  Unlike ``A + B K T`` it includes the depth
+    dynamics and the guidance gain K_z [1/s].
+    """
+    import casadi as ca
+
+    from auvcas.controllers import HinfController as _H
+    from auvcas.simulate import build_closed_loop
+
+    sc = replace(_scenario("nominal"), gain=np.asarray(K, float).ravel())
+    cl = build_closed_loop(sc, _H(np.asarray(K, float).ravel()))
+    X = ca.SX.sym("X", cl.n_x)
+    J = ca.Function("J", [X], [ca.jacobian(cl.rhs(0.0, X, z_ref, sc.surge, cl.pc, cl.pp)[0], X)])
+    return np.linalg.eigvals(np.asarray(J(np.array([0.0, 0.0, 0.0, z_ref]))))
 
 
 def _design_section(rep: Reproduction) -> str:
@@ -467,9 +489,10 @@ def _discussion(rep: Reproduction, rows: list[dict[str, Any]]) -> str:
             f"gain: with theta_I = {rep.options.theta_I} rad the depth loop's time constant "
             f"1/(U theta_I K_z) = {1 / (2.0 * rep.options.theta_I * 0.4):.1f} s, not the inner "
             "pitch loop, decides. The paper's spread (37–69 s) and its ordering (uncertain "
-            "fastest) are therefore not reproduced, and the sensitivity table below shows that "
-            "no single guidance setting gives the paper's three H-inf times at once: at any "
-            "(theta_I, K_z) our three scenarios settle within a few seconds of each other."
+            "fastest) are therefore not reproduced: at the default guidance our three H-inf "
+            "scenarios settle within a few seconds of each other, the paper's 21 s apart. The "
+            "sensitivity table below (perturbed scenario) shows how far the guidance moves the "
+            "settling time."
         )
     out.append(
         "- **Robustness is cheap here.** The disturbance (1 % of the stern authority) and the "

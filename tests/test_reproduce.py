@@ -218,3 +218,25 @@ def test_sensitivity_table_recomputes(reproduced):
     m = auvcas.mission_metrics(auvcas.simulate(sc, backend="rk4"))
     # reproduce ran the c backend (c vs rk4 <= 1e-9 m): the same 0.01-s sample, or the next
     assert cell["settling_s"] == pytest.approx(m.worst_settling_time_s, abs=0.011)
+
+
+def test_depth_loop_eigenvalues_against_finite_differences():
+    """The 4-state loop (with depth and guidance) by CasADi vs central differences."""
+    import auvcas
+    from auvcas.reproduce import depth_loop_eigenvalues
+    from auvcas.simulate import build_closed_loop
+
+    K = np.array([5.171, 2.139, 3.777])
+    sc = auvcas.scenario("nominal", gain=K)
+    cl = build_closed_loop(sc)
+    x0, h = np.array([0.0, 0.0, 0.0, 2.0]), 1e-6
+
+    def f(x):
+        return np.asarray(cl.rhs(0.0, x, 2.0, 2.0, cl.pc, cl.pp)[0]).ravel()
+
+    J = np.column_stack([(f(x0 + h * e) - f(x0 - h * e)) / (2 * h) for e in np.eye(4)])
+    want = np.sort_complex(np.linalg.eigvals(J))
+    got = np.sort_complex(depth_loop_eigenvalues(K))
+    # O(h^2) truncation and eps/h rounding (~1e-10) on O(1) entries: 1e-6 leaves margin
+    np.testing.assert_allclose(got, want, atol=1e-6)
+    assert np.all(got.real < 0)  # the running loop with depth is stable at rest
