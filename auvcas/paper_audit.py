@@ -295,7 +295,42 @@ def audit_paper_results(disturbance: DisturbanceModel | None = None) -> PaperAud
         "Cases 2-3 LMI checks use our D_i, D_o defaults (g1 = g2 = 0.01, eps = 0.001, "
         "W_u = 0.01), because the paper prints no g1, g2, eps, W_u."
     )
+    findings.extend(case1_findings(A, B, C, printed))
     return PaperAudit(cases=cases, findings=findings)
+
+
+def case1_findings(A: np.ndarray, B: np.ndarray, C: np.ndarray, lmi: dict) -> list[str]:
+    """Why case 1 is a failed solve printed as a result (numbers computed here).
+
+    Eq. 18 has ``-alpha`` on its diagonal, so it needs alpha > 0 for every P; and its
+    optimum equals the open-loop norm (bounded-real lemma), so no alpha below that norm is
+    feasible either.  The printed (X, W) satisfy the u = +K x Lyapunov block with X
+    indefinite; by the inertia theorem ``A + B K`` then has as many unstable poles as X has
+    negative eigenvalues.  The u = -K x block is indefinite, so nothing supports flipping
+    the sign of K.
+    """
+    c = lmi["nominal"]
+    alpha = float(c["alpha"])
+    X = np.array(c["X"], float)
+    W = np.array(c["W"], float).reshape(1, 3)
+    K = W @ np.linalg.inv(X)
+    norm = hinf_norm(A, B, C)
+    plus = A @ X + B @ W
+    minus = A @ X - B @ W
+    neg_X = int(np.sum(np.linalg.eigvalsh(0.5 * (X + X.T)) < 0))
+    unstable = int(np.sum(np.linalg.eigvals(A + B @ K).real > 0))
+    return [
+        f"Case 1: Eq. 18 is infeasible for every P > 0, not only for the readings above: "
+        f"-alpha = {-alpha:+.4g} sits on its diagonal, and even alpha = {abs(alpha):.4g} lies "
+        f"below the open-loop norm {norm:.4g} that Theorem 2's optimum equals. Eq. 18 holds "
+        "no W or K, yet the case prints them: a failed solve printed as a result.",
+        f"Case 1: the printed (X, W) satisfy the u = +K x Lyapunov block (max eigenvalue "
+        f"{_max_eig(plus + plus.T):.4g}) with X indefinite ({neg_X} negative eigenvalue); by "
+        f"the inertia theorem A + B K has {neg_X} unstable pole, and it has {unstable}.",
+        f"Case 1: the u = -K x block is indefinite (max eigenvalue "
+        f"{_max_eig(minus + minus.T):+.4g}), so the 'paper, sign flipped' row is our guess, "
+        "not something the paper supports.",
+    ]
 
 
 def _case_findings(label: str, a: CaseAudit) -> list[str]:
