@@ -525,6 +525,45 @@ def _discussion(rep: Reproduction, rows: list[dict[str, Any]]) -> str:
     return "\n".join(out)
 
 
+def _reader_checks(rep: Reproduction) -> str:
+    """The stern plane, FOFTSMC vs H-inf effort, and the climb above the surface, measured."""
+    lim = rep.stern_limit
+    lines = [
+        "| scenario | run | delta range after 5 s [rad] | time at the stern limit [s] "
+        "| energy ∫δ² dt [rad² s] | shallowest depth [m] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rep.runs:
+        if r.result is None or not r.bounded or r.gain_source not in ("ours", "paper", "-"):
+            continue
+        res = r.result
+        late = res.t > 5.0
+        sat = float(np.sum(np.abs(res.delta[:-1]) >= lim * (1 - 1e-9)) * res.dt)
+        lines.append(
+            f"| {r.scenario} | {r.label} | {res.delta[late].min():+.3f} … "
+            f"{res.delta[late].max():+.3f} | {sat:.2f} | {r.metrics.energy:.3g} "
+            f"| {res.z.min():+.3f} |"
+        )
+    return (
+        "\n".join(lines)
+        + f"""
+
+- **The stern plane.** The paper's figure keeps δ within −0.12 … 0.15 rad; the stern limit
+  here is ±{lim:.3f} rad. Every run starts at x0 = (0.1, 0.1, 0.1, 0) (0.1 rad/s of pitch
+  rate at t = 0), which saturates the stern plane for the first fraction of a second; after
+  that the ranges above hold. Likely reasons for the difference: the paper's figure may come
+  from a run without the initial offset, or show a differently scaled signal (it prints no
+  stern limit).
+- **FOFTSMC vs H-inf effort.** Compare the energy column: our FOFTSMC is a standard design,
+  not the paper's ref. [6], so the paper's claim that FOFTSMC uses more energy can only be
+  checked against ours.
+- **The climb above the surface.** Every run first rises (the shallowest depth is negative:
+  above z = 0) because it starts with 0.1 rad nose up at z = 0; the model has no free
+  surface, and we simulate it as written.
+"""
+    )
+
+
 def report_markdown(rep: Reproduction, rows: list[dict[str, Any]], figures: list[str]) -> str:
     """The ``report.md`` text: setup, LMI results, the paper audit, Table 2 and figures."""
     o = rep.options
@@ -576,6 +615,10 @@ The paper's Table 2 settling times cannot be tied to a definition
 ## Discussion
 
 {_discussion(rep, rows)}
+
+## What a paper reader checks first
+
+{_reader_checks(rep)}
 
 ## Settling time against the guidance parameters (perturbed scenario)
 
