@@ -57,6 +57,9 @@ class ControlContext:
     point : tuple of 3 floats
         Design operating point ``(w0 [m/s], q0 [rad/s], theta0 [rad])`` of the design
         plant (default the origin, the paper's choice).
+    trim_delta : float or None
+        Stern angle of a trim at ``point`` [rad]: the H-inf law then regulates about the
+        trim (:func:`hinf_command`).  None (default): about the origin, as the paper.
     """
 
     model: DivingPlaneModel
@@ -64,6 +67,7 @@ class ControlContext:
     guidance: Guidance
     stern_limit: float
     point: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    trim_delta: float | None = None
 
     def context(self) -> dict[str, Any]:
         """Values of the :data:`CONTEXT_LAYOUT` fields."""
@@ -78,7 +82,25 @@ class ControlContext:
             "cr": cr,
             "g0": g0,
             "g1": g1,
+            **_trim_offsets(self),
         }
+
+
+def _trim_offsets(ctx: ControlContext) -> dict[str, Any]:
+    """``e0`` and ``c_off`` of :func:`hinf_command`: zero without a trim.
+
+    About a trim ``(x0, delta0)`` the law is ``delta0 + K (e - e0) - B+ (f(x) - f(x0))``,
+    i.e. ``K (e - e0) - B+ f(x) + c_off`` with ``e0 = (w0, q0, 0)`` (at depth, theta_D =
+    atan(w0 / U) = theta0 in level trim) and ``c_off = delta0 + B+ f(x0)``, evaluated at
+    the design speed ``ctx.surge``.
+    """
+    if ctx.trim_delta is None:
+        return {"e0": np.zeros(3), "c_off": 0.0}
+    x0 = np.asarray(ctx.point, dtype=float)
+    plant = ctx.model.linearize(surge=ctx.surge, point=x0)
+    F = np.asarray(ctx.model.drift(x0, ctx.surge), dtype=float).ravel()
+    c0 = float((np.linalg.pinv(plant.B) @ (F[:3] - plant.A @ x0)).item())
+    return {"e0": np.array([x0[0], x0[1], 0.0]), "c_off": float(ctx.trim_delta) + c0}
 
 
 _CANCELLATION: Memo[tuple[np.ndarray, np.ndarray, np.ndarray]] = Memo(
@@ -131,6 +153,9 @@ CONTEXT_LAYOUT = Layout(
         ("cr", 2),
         ("g0", 3),
         ("g1", 3),
+        # regulation about a trim (zero: about the origin, the paper's law)
+        ("e0", 3),
+        ("c_off", 1),
     ],
 )
 
@@ -188,7 +213,8 @@ def hinf_command(x: Any, z_ref: Any, U: Any, cs: Unpacked, K: Any) -> tuple[Any,
     w, q, theta, z = x[0], x[1], x[2], x[3]
     theta_d = theta_d_expr(z, z_ref, w, U, cs.theta_I, cs.K_z)
     e = ca.vertcat(w, q, theta - theta_d)
-    u = ca.mtimes(K, e) - cs.cancellation(x)  # B+ f(x), f = F - A x at the measured U
+    # B+ f(x), f = F - A x at the measured U; e0, c_off: about a trim (0 about the origin)
+    u = ca.mtimes(K, e - cs.e0) - cs.cancellation(x) + cs.c_off
     return saturate(u, cs.stern_limit), theta_d
 
 

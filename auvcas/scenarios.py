@@ -23,6 +23,7 @@ from auvcas.disturbance import DisturbanceModel, UncertaintyModel
 from auvcas.guidance import Guidance
 from auvcas.model import DivingPlaneModel, LinearPlant
 from auvcas.speed import SpeedProfile
+from auvcas.trim import Trim, trim
 from auvcas.vehicle import Vehicle, paper_vehicle
 
 __all__ = [
@@ -134,6 +135,7 @@ def design_plant(vehicle: Vehicle, surge: float) -> LinearPlant:
 _MODELS: Memo[DivingPlaneModel] = Memo("vehicle models", maxsize=64)
 _PLANTS: Memo[LinearPlant] = Memo("design plants", maxsize=256)
 _GAINS: Memo[np.ndarray] = Memo("scenario gains", maxsize=256)
+_TRIMS: Memo[Trim] = Memo("design trims", maxsize=64)
 
 
 def model_of(vehicle: Vehicle) -> DivingPlaneModel:
@@ -174,6 +176,10 @@ class Scenario:
     design_vehicle : Vehicle or None
         The controller's model of the vehicle (its design plant and cancellation terms).
         None: the simulated ``vehicle`` itself.
+    design_point : {None, "trim"}
+        None: design plant at the origin and the law about it (the paper).  ``"trim"``:
+        about the level-flight trim at ``surge`` (:func:`auvcas.trim.trim`), for vehicles
+        with ``W != B`` or ``x_G != x_B``, whose origin is no equilibrium.
     """
 
     name: str
@@ -188,6 +194,7 @@ class Scenario:
     uncertainty: UncertaintyModel | None = None
     gain: np.ndarray | None = None
     design_vehicle: Vehicle | None = None
+    design_point: str | None = None
 
     def __post_init__(self) -> None:
         if self.name not in SCENARIO_NAMES:
@@ -222,6 +229,8 @@ class Scenario:
             raise ValueError(
                 f"design_vehicle must be an auvcas.Vehicle or None, got {self.design_vehicle!r}"
             )
+        if self.design_point not in (None, "trim"):
+            raise ValueError(f"design_point must be None or 'trim', got {self.design_point!r}")
         if self.speed is not None and not isinstance(self.speed, SpeedProfile):
             if isinstance(self.speed, int | float) and not isinstance(self.speed, bool):
                 object.__setattr__(self, "speed", SpeedProfile.constant(self.speed))
@@ -239,9 +248,20 @@ class Scenario:
         return self.design_vehicle if self.design_vehicle is not None else self.vehicle
 
     @property
-    def plant(self) -> LinearPlant:
-        """Design plant: Jacobian of the controller's vehicle at the origin at ``surge``."""
+    def trim(self) -> Trim | None:
+        """The level-flight trim of the design (``design_point="trim"``), else None."""
+        if self.design_point != "trim":
+            return None
         v = self.controller_vehicle
+        return _TRIMS.get((v, self.surge), lambda: trim(v, self.surge))
+
+    @property
+    def plant(self) -> LinearPlant:
+        """Design plant: Jacobian of the controller's vehicle at ``surge``, at the origin or
+        at the trim (``design_point``)."""
+        v, tr = self.controller_vehicle, self.trim
+        if tr is not None:
+            return _PLANTS.get((v, self.surge, tr.point), tr.plant)
         return _PLANTS.get((v, self.surge), lambda: design_plant(v, self.surge))
 
 

@@ -385,11 +385,14 @@ def build_closed_loop(
     if controller is None:
         controller = HinfController(resolve_gain(sc))
     U0 = float(sc.profile.at(0.0))
+    tr = sc.trim
     ctx = ControlContext(
         model=model_of(sc.controller_vehicle),
         surge=U0,
         guidance=sc.guidance,
         stern_limit=sc.controller_vehicle.stern_limit,
+        point=(0.0, 0.0, 0.0) if tr is None else tr.point,
+        trim_delta=None if tr is None else tr.delta,
     )
     n_c = int(controller.n_states())
     law = controller.law()

@@ -132,6 +132,8 @@ def run_vehicle_study(
         pid, pid_info = None, {"error": " ".join(str(exc).split())}
     for name in ScenarioName:
         kw: dict[str, Any] = {"vehicle": vehicle, "surge": U}
+        if vehicle.weight != vehicle.buoyancy or vehicle.x_G != vehicle.x_B:
+            kw["design_point"] = "trim"  # the origin is no equilibrium: regulate about trim
         if name != ScenarioName.NOMINAL:
             kw["disturbance"] = dist
         if name == ScenarioName.UNCERTAIN:

@@ -170,7 +170,11 @@ def test_plots_return_figures(sweep):
     ]
     assert [len(f.axes) for f in figs[:2]] == [4, 2]
     # magnitude and phase for each of the 3 inputs omega and 2 outputs (theta, rho delta)
-    assert len(figs[2].axes) == 12
+    assert len(figs[2].axes) == 6  # omega_i -> theta for the 3 inputs: magnitude and phase
+    for ax in figs[2].axes[3:]:  # phase panels: unwrapped, no 360-degree jumps
+        for line in ax.get_lines():
+            y = line.get_ydata()
+            assert np.max(np.abs(np.diff(y))) < 90 and -360 < np.min(y) <= np.max(y) <= 180
     with pytest.raises(ValueError, match="at least one"):
         plotting.plot_bode({})
     with pytest.raises(ValueError, match="at least one"):

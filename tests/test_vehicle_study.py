@@ -64,3 +64,25 @@ def test_study_rows_match_an_independent_rerun(remus_out):
     # study ran the c backend: c vs rk4 agree to 1e-9 m, settling on a 0.01-s grid may
     # move by one sample at most
     assert row["settling_s"] == pytest.approx(m.worst_settling_time_s, abs=0.011)
+
+
+def test_hinf_about_the_trim_holds_the_trim():
+    """design_point="trim": at the trim state at the commanded depth the law commands the
+    trim fin angle, so the trim is an equilibrium of the closed loop (truth: the trim
+    solver's residual, 1e-10, and its delta)."""
+    from auvcas.simulate import build_closed_loop
+    from auvcas.trim import trim
+
+    v = remus100()
+    tr = trim(v, 1.5)
+    sc = auvcas.scenario("nominal", vehicle=v, surge=1.5, design_point="trim")
+    K = auvcas.resolve_gain(sc)
+    cl = build_closed_loop(sc, auvcas.HinfController(K))
+    x = np.array([*tr.point, 4.0])  # at the commanded depth z_ref = 4 m
+    xdot, delta, _ = (np.asarray(a).ravel() for a in cl.rhs(0.0, x, 4.0, 1.5, cl.pc, cl.pp))
+    assert float(delta[0]) == pytest.approx(tr.delta, abs=1e-12)  # same sums, round-off
+    np.testing.assert_allclose(xdot, 0.0, atol=1e-10)  # the trim residual bound
+    # about the origin (the paper's law) the same state is not held
+    plain = build_closed_loop(auvcas.scenario("nominal", vehicle=v, surge=1.5, gain=K))
+    d2 = float(np.asarray(plain.rhs(0.0, x, 4.0, 1.5, plain.pc, plain.pp)[1]).ravel()[0])
+    assert abs(d2 - tr.delta) > 1e-3

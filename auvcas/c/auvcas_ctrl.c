@@ -48,7 +48,8 @@ int auvcas_ctrl_step(auvcas_ctrl_state *s, const auvcas_ctrl_meas *m, double z_r
         (p->g0[2] + U * p->g1[2]) * th;
   cancel = (p->cr[0] * fw + p->cr[1] * fq - lin) / (U * U);
   /* u = K e - B+ f, e = (w, q, theta - theta_D) (Eqs. 9-10) */
-  u = p->K[0] * w + p->K[1] * q + p->K[2] * (th - theta_d) - cancel;
+  u = p->K[0] * (w - p->e0[0]) + p->K[1] * (q - p->e0[1]) + p->K[2] * (th - theta_d - p->e0[2]) -
+      cancel + p->c_off;
   s->k += 1;
   s->t = (double)(s->k - 1) / p->rate_hz;
   s->theta_d = theta_d;

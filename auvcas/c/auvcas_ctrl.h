@@ -4,7 +4,7 @@
  * evaluated once per control period on the sampled measurement:
  *   theta_D = theta_I tanh(K_z (z - z_ref)) + atan(w / U)
  *   e       = (w, q, theta - theta_D)
- *   delta   = sat(K e - B+ (F(x) - A x))
+ *   delta   = sat(K (e - e0) - B+ (F(x) - A x) + c_off)   (e0 = 0, c_off = 0: the paper)
  * with F the controller model's (w, q, theta) drift and A, B its Jacobians at the design
  * point and the measured surge speed U, taken as A(U) = A0 + U A1, B(U)+ = Bp2 / U^2 and
  * packed as cr = Bp2 Minv, g0 = Bp2 A0, g1 = Bp2 A1 (auvcas.control_base).  No malloc, no
@@ -30,6 +30,8 @@ typedef struct {
   double cr[2];            /* cancellation: B+ F = cr . r(x) / U^2 */
   double g0[3];            /* cancellation: B+ A x = (g0 + U g1) . x / U^2 */
   double g1[3];
+  double e0[3];            /* regulation about a trim: e0 = (w0, q0, 0) (0 about the origin) */
+  double c_off;            /* ... and the constant c_off = delta0 + B+ f(x0) [rad] */
   double K[3];             /* gain (k_w, k_q, k_theta) */
   double rate_hz;          /* control rate f_s [Hz] */
 } auvcas_ctrl_params;
