@@ -26,6 +26,7 @@ from auvcas import _io
 from auvcas.errors import SimulationError
 from auvcas.metrics import MAX_DEPTH_ERROR_M, MAX_PITCH_RAD, run_status
 from auvcas.scenarios import scenario as _scenario
+from auvcas.schedule_study import compare_on_ramp
 from auvcas.sensitivity import plot_sensitivity, sensitivity_markdown, settling_sensitivity
 
 __all__ = [
@@ -118,6 +119,7 @@ class Reproduction:
     files: list[str] = field(default_factory=list)
     sensitivity: list[Any] = field(default_factory=list)
     started: float = 0.0  # time.perf_counter() at the start of the study
+    ramp: Any = None  # schedule_study.RampComparison
 
     @property
     def backends_used(self) -> list[str]:
@@ -243,7 +245,10 @@ def run_reproduction(
 
     sensitivity = settling_sensitivity(scenarios["perturbed"], backend=opts.backend)
     say("measured the settling time against theta_I and K_z")
+    ramp = compare_on_ramp("perturbed", backend=opts.backend)
+    say("flew the gain schedule and the fixed gain on a speed ramp")
     return Reproduction(
+        ramp=ramp,
         started=t_start,
         sensitivity=sensitivity,
         options=opts,
@@ -379,6 +384,11 @@ def write_figures(rep: Reproduction, out: Path) -> list[str]:
     if plain:
         title = "Gains from the LMIs as printed (u = K x), run in the loop u = K e"
         save(plot_side_by_side(plain, title=title, stern_limit=limit), "lmi_as_printed.png")
+    if rep.ramp is not None:
+        runs = {"scheduled K(U)": rep.ramp.scheduled.result,
+                f"fixed K ({rep.ramp.fixed_surge:g} m/s)": rep.ramp.fixed.result}  # fmt: skip
+        title = "Speed ramp: gain schedule vs the fixed 2 m/s gain"
+        save(plot_comparison(runs, title=title, stern_limit=limit), "schedule_ramp.png")
     if rep.sensitivity:
         times = [r["settling_time_s"] for r in rep.paper_table]
         fig = plot_sensitivity(rep.sensitivity, (min(times), max(times)))
@@ -525,6 +535,19 @@ def _discussion(rep: Reproduction, rows: list[dict[str, Any]]) -> str:
     return "\n".join(out)
 
 
+def _ramp_section(rep: Reproduction) -> str:
+    """The scheduled controller against the fixed 2 m/s gain on the ramp (issue 13)."""
+    if rep.ramp is None:
+        return "not run"
+    r = rep.ramp
+    return (
+        f"Speed profile {r.profile.to_text()} (t [s]:U [m/s]); the schedule is designed over "
+        "the ramp's speeds and certified at and between its grid points "
+        "(`auvcas schedule`); the fixed gain is the 2 m/s design. Per step, measured:\n\n"
+        f"```\n{r.table()}\n```\n\nFigure: `schedule_ramp.png`."
+    )
+
+
 def _reader_checks(rep: Reproduction) -> str:
     """The stern plane, FOFTSMC vs H-inf effort, and the climb above the surface, measured."""
     lim = rep.stern_limit
@@ -619,6 +642,10 @@ The paper's Table 2 settling times cannot be tied to a definition
 ## What a paper reader checks first
 
 {_reader_checks(rep)}
+
+## Gain scheduling on a speed ramp (perturbed scenario)
+
+{_ramp_section(rep)}
 
 ## Settling time against the guidance parameters (perturbed scenario)
 

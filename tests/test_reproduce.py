@@ -25,6 +25,7 @@ EXPECTED_FILES = {
     *(f"{s}_{kind}.png" for s in SCENARIOS for kind in ("hinf", "comparison")),
     "lmi_as_printed.png",
     "settling_sensitivity.png",
+    "schedule_ramp.png",
     "manifest.json",
 }
 
