@@ -31,8 +31,10 @@ from auvcas._io import atomic_write_text, dumps
 from auvcas.campaign_metrics import RUN_METRICS, result_metrics
 from auvcas.controllers import make_controller
 from auvcas.errors import SimulationError
+from auvcas.metrics import run_status
 from auvcas.montecarlo import CampaignResult, CampaignSpec, base_scenario
 from auvcas.names import RunStatus
+from auvcas.plotting import save_figure
 from auvcas.sampling import SAMPLE_NAMES, sampled_scenario
 from auvcas.simulate import DivergenceError, SimulationResult, simulate
 from auvcas.vehicle import Vehicle
@@ -107,8 +109,6 @@ def replay_record(res: CampaignResult, i: int, case: str) -> dict[str, Any]:
 def _histograms(res: CampaignResult, path: Path) -> None:
     import matplotlib.pyplot as plt
 
-    from auvcas.plotting import save_figure
-
     fig, axes = plt.subplots(2, 4, figsize=(14, 6), layout="constrained")
     for ax, name in zip(axes.ravel(), HISTOGRAM_METRICS, strict=True):
         col = res.column(name)
@@ -129,8 +129,6 @@ def _histograms(res: CampaignResult, path: Path) -> None:
 
 def _envelope(res: CampaignResult, path: Path) -> None:
     import matplotlib.pyplot as plt
-
-    from auvcas.plotting import save_figure
 
     t = res.plan.t_env
     z = res.z_env[res.status != str(RunStatus.DIVERGED)]
@@ -255,7 +253,6 @@ def replay(path: str | Path) -> Replay:
     try:
         res: SimulationResult | None = simulate(sc, controller, backend="c", dt=spec.dt)
         metrics = result_metrics(res, limit)
-        from auvcas.metrics import run_status
 
         status = str(run_status(res)[0])
     except DivergenceError as exc:

@@ -51,6 +51,7 @@ import numpy as np
 
 from auvcas import lmi
 from auvcas._validate import positive_float
+from auvcas.disturbance import DisturbanceModel, UncertaintyModel
 from auvcas.lmi import SynthesisResult
 
 __all__ = [
@@ -122,7 +123,6 @@ def scenario_data(
     ``disturbance``) ``.Di, .Do``; ``"uncertain"`` adds ``UncertaintyModel()`` (or
     ``uncertainty``) ``.M, .N``.
     """
-    from auvcas.disturbance import DisturbanceModel, UncertaintyModel
 
     _check_scenario(scenario)
     if scenario == "nominal":

@@ -23,6 +23,7 @@ from auvcas.controllers import make_controller
 from auvcas.errors import SimulationError
 from auvcas.metrics import run_status
 from auvcas.names import RunStatus
+from auvcas.plotting import save_figure
 from auvcas.sampled import REALISM_SCENARIOS, Realism, simulate_realistic
 from auvcas.scenarios import scenario
 
@@ -190,8 +191,6 @@ def write_extended(
 
 def _figures(results: dict, out: Path, variants: dict[str, Realism]) -> list[Path]:
     import matplotlib.pyplot as plt
-
-    from auvcas.plotting import save_figure
 
     paths = []
     for v in variants:

@@ -67,6 +67,7 @@ from auvcas.simulate import (
     time_grid,
 )
 from auvcas.vehicle import Vehicle
+from auvcas.vehicles import PRESETS
 
 __all__ = [
     "CHUNK_SIZE",
@@ -230,7 +231,6 @@ class CampaignPlan:
 
 def base_scenario(spec: CampaignSpec) -> Scenario:
     """The campaign's unsampled scenario, with the H-inf gain resolved once."""
-    from auvcas.vehicles import PRESETS
 
     vehicle = spec.vehicle if spec.vehicle is not None else PRESETS["paper"]()
     overrides: dict[str, Any] = {"vehicle": vehicle, "surge": vehicle.nominal_speed}

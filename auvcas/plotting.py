@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from auvcas._io import atomic_write
+from auvcas.schedule import interpolate_gain
 
 __all__ = [
     "MAX_PLOT_POINTS",
@@ -389,8 +390,6 @@ def plot_schedule(schedule: Any) -> Any:
     matplotlib.figure.Figure
     """
     import matplotlib.pyplot as plt
-
-    from auvcas.schedule import interpolate_gain
 
     fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True, layout="constrained")
     g = schedule.grid

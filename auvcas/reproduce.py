@@ -23,11 +23,21 @@ from typing import Any
 import numpy as np
 
 from auvcas import _io
+from auvcas.controllers import HinfController
+from auvcas.controllers import HinfController as _H
+from auvcas.design import design, guidance_transform
 from auvcas.errors import SimulationError
+from auvcas.foftsmc import FOFTSMC
+from auvcas.guidance import Guidance
 from auvcas.metrics import MAX_DEPTH_ERROR_M, MAX_PITCH_RAD, run_status
+from auvcas.paper import load_paper_values, paper_gain
+from auvcas.paper_audit import audit_paper_results, format_values
+from auvcas.plotting import plot_comparison, plot_side_by_side, save_figure
+from auvcas.scenarios import scenario
 from auvcas.scenarios import scenario as _scenario
 from auvcas.schedule_study import compare_on_ramp
 from auvcas.sensitivity import plot_sensitivity, sensitivity_markdown, settling_sensitivity
+from auvcas.simulate import build_closed_loop, simulate
 
 __all__ = [
     "SCENARIOS",
@@ -157,14 +167,6 @@ def run_reproduction(
     -------
     Reproduction
     """
-    from auvcas.controllers import HinfController
-    from auvcas.design import design
-    from auvcas.foftsmc import FOFTSMC
-    from auvcas.guidance import Guidance
-    from auvcas.paper import load_paper_values, paper_gain
-    from auvcas.paper_audit import audit_paper_results
-    from auvcas.scenarios import scenario
-    from auvcas.simulate import simulate
 
     opts = options or ReproduceOptions()
     say = progress or (lambda _msg: None)
@@ -360,7 +362,6 @@ def write_figures(rep: Reproduction, out: Path) -> list[str]:
     ``lmi_as_printed.png`` shows the runs whose gains solve the LMIs as printed: their limit
     cycles would hide everything else in the per-scenario figures.
     """
-    from auvcas.plotting import plot_comparison, plot_side_by_side, save_figure
 
     def save(fig: Any, fname: str) -> None:
         save_figure(fig, out / fname, dpi=rep.options.dpi, close=True)
@@ -428,14 +429,12 @@ def _step_table(rep: Reproduction) -> str:
 
 def _loop_eigs(rep: Reproduction, K: Any) -> np.ndarray:
     """Eigenvalues of the loop the controller really closes, A + B K T (e = T x, Eq. 15)."""
-    from auvcas.design import guidance_transform
 
     T = guidance_transform(3, rep.plant.surge)
     return np.linalg.eigvals(rep.plant.A + rep.plant.B @ np.atleast_2d(K) @ T)
 
 
 def _design_line(rep: Reproduction, name: str, d: Any) -> str:
-    from auvcas.paper_audit import format_values
 
     cert = d.certificate
     beta = "" if d.beta is None else f", beta = {d.beta:.4g}"
@@ -459,9 +458,6 @@ def depth_loop_eigenvalues(K: Any, z_ref: float = 2.0) -> np.ndarray:
     dynamics and the guidance gain K_z [1/s].
     """
     import casadi as ca
-
-    from auvcas.controllers import HinfController as _H
-    from auvcas.simulate import build_closed_loop
 
     sc = replace(_scenario("nominal"), gain=np.asarray(K, float).ravel())
     cl = build_closed_loop(sc, _H(np.asarray(K, float).ravel()))

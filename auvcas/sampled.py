@@ -32,7 +32,7 @@ import numpy as np
 
 from auvcas._memo import Memo
 from auvcas._validate import positive_float
-from auvcas.actuator import ACTUATOR_LAYOUT, Actuator, Fault
+from auvcas.actuator import ACTUATOR_LAYOUT, Actuator, Fault, parse_fault
 from auvcas.control_base import Controller
 from auvcas.model import model_family
 from auvcas.scenarios import Scenario
@@ -502,7 +502,6 @@ def realism_from_mapping(items: Any, *, filename: str = "<mapping>") -> Realism:
     ValueError
         One line ``"<file>: realism.<key>: <what is wrong>"``.
     """
-    from auvcas.actuator import parse_fault
 
     table = dict(items)
     kw: dict[str, Any] = {}

@@ -19,6 +19,7 @@ import numpy as np
 
 from auvcas.certificate import hinf_norm
 from auvcas.controllers import HinfController
+from auvcas.disturbance import DisturbanceModel
 from auvcas.metrics import MissionMetrics, mission_metrics
 from auvcas.scenarios import model_of, resolve_gain, scenario
 from auvcas.schedule import GainSchedule, closed_loop, design_schedule, performance_channel
@@ -250,6 +251,5 @@ def compare_on_ramp(
 
 
 def _default_disturbance():
-    from auvcas.disturbance import DisturbanceModel
 
     return DisturbanceModel()

@@ -18,7 +18,9 @@ from typing import Any
 
 import numpy as np
 
+from auvcas import design as policy
 from auvcas._validate import finite_float, positive_float
+from auvcas.disturbance import DisturbanceModel
 from auvcas.errors import SynthesisError
 from auvcas.model import DivingPlaneModel, LinearizationMethod, LinearPlant
 from auvcas.vehicle import Vehicle, paper_vehicle
@@ -293,7 +295,6 @@ class SurgeSweep:
 
 
 def _design_data(scenario: str, plant: LinearPlant) -> tuple[np.ndarray, np.ndarray]:
-    from auvcas.disturbance import DisturbanceModel
 
     if scenario == "nominal":
         return np.array(plant.B), np.zeros((1, 1))
@@ -347,7 +348,6 @@ def surge_sweep(
     >>> [r.status for r in sweep.rows]
     ['infeasible', 'optimal']
     """
-    from auvcas import design as policy
 
     if isinstance(surges, str | bytes) or len(surges) == 0:
         raise ValueError(f"surges must be a non-empty sequence of speeds, got {surges!r}")

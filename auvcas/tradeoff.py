@@ -24,6 +24,12 @@ import numpy as np
 from auvcas import _io
 from auvcas.design import DEFAULT_EFFORT_WEIGHT, SCENARIO_DEFAULTS, SCENARIOS, design
 from auvcas.errors import SynthesisError
+from auvcas.metrics import mission_metrics
+from auvcas.model import DivingPlaneModel
+from auvcas.plotting import save_figure
+from auvcas.scenarios import scenario
+from auvcas.simulate import simulate
+from auvcas.vehicle import paper_vehicle
 
 __all__ = ["EffortRow", "EffortSweep", "effort_sweep", "input_margins", "parse_sweep"]
 
@@ -196,7 +202,6 @@ class EffortSweep:
 
     def write(self, out_dir: str | Path) -> list[Path]:
         """Write ``tradeoff.json`` and ``tradeoff.png`` atomically into ``out_dir``."""
-        from auvcas.plotting import save_figure
 
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -222,9 +227,6 @@ def input_margins(A: Any, B: Any, K: Any, T: Any = None) -> tuple[float, float]:
 
 
 def _mission(name: str, K: np.ndarray) -> tuple[float, float | None, float]:
-    from auvcas.metrics import mission_metrics
-    from auvcas.scenarios import scenario
-    from auvcas.simulate import simulate
 
     sc = scenario(name, gain=np.asarray(K, dtype=float).reshape(3))
     res = simulate(sc, backend="rk4")
@@ -272,8 +274,6 @@ def effort_sweep(
     ValueError
         No weights, a negative / non-finite weight, unknown scenario.
     """
-    from auvcas.model import DivingPlaneModel
-    from auvcas.vehicle import paper_vehicle
 
     ws = [float(w) for w in weights]
     if not ws:
