@@ -12,8 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from auvcas import _io, plotting
-from auvcas.cli import ArgumentParser
-from auvcas.cli._common import positive
+from auvcas.cli import ArgumentParser, positive
 from auvcas.names import BackendName, ScenarioName
 from auvcas.schedule_study import compare_on_ramp
 

@@ -14,9 +14,9 @@ import os
 import sys
 from collections.abc import Sequence
 
-from auvcas.cli._common import ArgumentParser
+from auvcas.cli._common import ArgumentParser, positive
 
-__all__ = ["COMMANDS", "ArgumentParser", "build_parser", "main"]
+__all__ = ["COMMANDS", "ArgumentParser", "build_parser", "main", "positive"]
 
 #: Sub-command modules, in the order ``--help`` lists them.
 COMMANDS: tuple[str, ...] = (
