@@ -9,6 +9,7 @@ simulation through CasADi integrators and generated C.
 from __future__ import annotations
 
 from auvcas import design, lmi, tradeoff
+from auvcas._io import write_json
 from auvcas._memo import clear_caches
 from auvcas.actuator import Actuator, Fault
 from auvcas.certificate import Certificate, hinf_norm
@@ -50,6 +51,7 @@ __all__ = [
     "hinf_norm",
     "lmi",
     "clear_caches",
+    "write_json",
     "SpeedProfile",
     "design",
     "tradeoff",

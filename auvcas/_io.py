@@ -249,3 +249,8 @@ def verify_manifest(out: str | os.PathLike) -> bool:
         )
     except (OSError, ValueError, KeyError, TypeError):
         return False
+
+
+def write_json(path: str | os.PathLike, obj: Any) -> Path:
+    """Write ``obj`` as strict JSON (:func:`dumps`) to ``path``, atomically."""
+    return atomic_write_text(path, dumps(obj) + "\n")

@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import auvcas
-from auvcas import _io, bench, plotting
+from auvcas import bench, plotting
 from auvcas.cli import ArgumentParser
 from auvcas.names import ScenarioName
 
@@ -39,9 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         parser.error(str(exc))
     args.out.mkdir(parents=True, exist_ok=True)
-    _io.atomic_write_text(
-        args.out / "compare_backends.json", _io.dumps(comparison.to_dict()) + "\n"
-    )
+    auvcas.write_json(args.out / "compare_backends.json", comparison.to_dict())
     fig = plotting.plot_depth_stern_pitch(comparison.results, stern_limit=sc.vehicle.stern_limit)
     plotting.save_figure(fig, args.out / "compare_backends.png")
     print(

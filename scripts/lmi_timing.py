@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from auvcas import _io
+import auvcas
 from auvcas.lmi_bench import time_solves
 
 
@@ -37,9 +37,7 @@ def main(argv: list[str] | None = None) -> int:
         )
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
-        _io.atomic_write_text(
-            args.out / "lmi_timing.json", _io.dumps([t.to_dict() for t in timings]) + "\n"
-        )
+        auvcas.write_json(args.out / "lmi_timing.json", [t.to_dict() for t in timings])
     return 0
 
 

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from auvcas import _io, plotting
+import auvcas
+from auvcas import plotting
 from auvcas.cli import ArgumentParser, positive
 from auvcas.names import BackendName, ScenarioName
 from auvcas.schedule_study import compare_on_ramp
@@ -33,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     cmp = compare_on_ramp(args.scenario, backend=args.backend, duration=args.duration)
     args.out.mkdir(parents=True, exist_ok=True)
-    _io.atomic_write_text(args.out / "schedule_ramp.json", _io.dumps(cmp.to_dict()) + "\n")
+    auvcas.write_json(args.out / "schedule_ramp.json", cmp.to_dict())
     fig = plotting.plot_depth_stern_pitch(
         {
             "scheduled K(U)": cmp.scheduled.result,

@@ -13,7 +13,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from auvcas import _io, plotting, surge_sweep
+import auvcas
+from auvcas import plotting, surge_sweep
 from auvcas.cli import ArgumentParser
 from auvcas.names import ScenarioName
 
@@ -56,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         parser.error(str(exc))
     args.out.mkdir(parents=True, exist_ok=True)
-    _io.atomic_write_text(args.out / "surge_sweep.json", _io.dumps(sweep.to_dict()) + "\n")
+    auvcas.write_json(args.out / "surge_sweep.json", sweep.to_dict())
     plotting.save_figure(plotting.plot_plant_vs_surge(sweep), args.out / "surge_sweep_plant.png")
     plotting.save_figure(plotting.plot_design_vs_surge(sweep), args.out / "surge_sweep_design.png")
     print(
