@@ -42,6 +42,7 @@ def build_parser() -> ArgumentParser:
             "auvcas: robust H-infinity depth control of an AUV in the diving plane "
             "(backstepping guidance + LMI state feedback), reproduced from the paper."
         ),
+        epilog="How auvcas reads the paper: docs/paper-reading.md in the repository.",
     )
     parser.add_argument("--version", action="version", version=f"auvcas {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="<command>", parser_class=ArgumentParser)

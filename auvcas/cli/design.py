@@ -27,8 +27,11 @@ Defaults (auvcas.design.SCENARIO_DEFAULTS): --max-gain 20 (an LMI constraint gua
 1 (from the trade-off study, see --sweep; 0 gives the paper's z = C x), alpha taken 5 %
 above its minimum and the gain from a central feasible point there (the minimiser itself
 rides the gain bound), and the design is made in the guidance-error coordinates
-e = (w, q, theta - w/U), because theta_D contains atan(w/U): gains designed on (A, B)
-alone do not stabilise the loop the controller actually closes (A + B K T).
+e = (w, q, theta - w/U), because theta_D contains atan(w/U), so that the certificate is
+about the loop the controller closes (A + B K T). On (A, B) alone it is the minimiser at
+the gain bound that fails in that loop (it chatters and does not settle); a feasibility
+solve of the printed LMI (--feasibility-alpha) and the paper's own case-2 and case-3
+gains are stable in A + B K T and settle.
 
 Paper mode: --feasibility-alpha A solves the LMI at the given alpha with no objective, as
 the paper did with YALMIP, in the paper's form (on (A, B) as printed, z = C x, no gain
@@ -40,7 +43,8 @@ settling time, time at the stern limit; ~0.5 s per run) and prints a table; with
 it writes DIR/tradeoff.json and DIR/tradeoff.png.
 
 An infeasible request (e.g. --max-gain 1e-9) exits 1 with 'error: ...' naming the solver
-status.
+status. How auvcas reads the paper (every choice, value and inconsistency):
+docs/paper-reading.md.
 """
 
 
