@@ -14,7 +14,9 @@ import os
 import sys
 from collections.abc import Sequence
 
+from auvcas import __version__
 from auvcas.cli._common import ArgumentParser, positive
+from auvcas.errors import AuvcasError
 
 __all__ = ["COMMANDS", "ArgumentParser", "build_parser", "main", "positive"]
 
@@ -34,7 +36,6 @@ COMMANDS: tuple[str, ...] = (
 
 def build_parser() -> ArgumentParser:
     """Build the top-level parser with every available sub-command."""
-    from auvcas import __version__
 
     parser = ArgumentParser(
         prog="auvcas",
@@ -53,7 +54,6 @@ def build_parser() -> ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``auvcas`` console script; returns the exit status."""
-    from auvcas.errors import AuvcasError
 
     parser = build_parser()
     args = parser.parse_args(argv)

@@ -8,6 +8,7 @@ from typing import Any
 
 from auvcas import _io
 from auvcas._validate import finite_float, finite_vector, positive_float
+from auvcas.speed import parse_speed_profile
 
 
 class ArgumentParser(argparse.ArgumentParser):
@@ -48,7 +49,6 @@ def vector3(text: str) -> tuple[float, float, float]:
 
 def speed_profile(text: str):
     """argparse type: a surge-speed profile ``t:U,t:U,...`` [s:m/s] (or one speed ``U``)."""
-    from auvcas.speed import parse_speed_profile
 
     try:
         return parse_speed_profile(text)

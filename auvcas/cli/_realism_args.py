@@ -4,7 +4,17 @@ from __future__ import annotations
 
 import argparse
 
+from auvcas.actuator import parse_fault
 from auvcas.cli._common import finite_pair_list, positive
+from auvcas.embedded import CController
+from auvcas.sampled import (
+    Realism,
+    override_realism,
+    realism_from_mapping,
+    realism_scenario,
+    simulate_realistic,
+)
+from auvcas.simulate import build_closed_loop
 
 #: Controller name of software-in-the-loop: the compiled C99 H-inf controller.
 C_SIL = "c-sil"
@@ -13,7 +23,6 @@ _SCENARIOS = ("sampled", "noisy", "fault-loe", "fault-stuck", "fault-hardover")
 
 
 def _fault(text: str):
-    from auvcas.actuator import parse_fault
 
     return parse_fault(text)
 
@@ -65,7 +74,6 @@ def realism_from_args(args: argparse.Namespace):
     Precedence: the mission file's ``[realism]`` table, replaced by ``--realism NAME``,
     then each flag overrides its part.
     """
-    from auvcas.sampled import Realism, override_realism, realism_from_mapping, realism_scenario
 
     mission = getattr(args, "mission", None)
     base = Realism()
@@ -84,7 +92,6 @@ def realism_from_args(args: argparse.Namespace):
 
 def run_realistic(sc, controller, realism, args: argparse.Namespace, dt: float):
     """Simulate with ``realism`` (the C controller for ``--controller c-sil``)."""
-    from auvcas.sampled import Realism, simulate_realistic
 
     realism = realism or Realism()
     backend = args.backend
@@ -92,9 +99,6 @@ def run_realistic(sc, controller, realism, args: argparse.Namespace, dt: float):
         backend = "rk4"  # the sampled loop's plant runs as CasADi RK4 steps
     sampler = None
     if args.controller == C_SIL:
-        from auvcas.embedded import CController
-        from auvcas.simulate import build_closed_loop
-
         cl = build_closed_loop(sc, controller)
         sampler = CController(cl.controller, cl.ctx, realism.control_rate)
     return simulate_realistic(sc, controller, realism, backend=backend, dt=dt, sampler=sampler)

@@ -5,7 +5,10 @@ from __future__ import annotations
 import argparse
 import sys
 
+from auvcas.campaign_report import replay
 from auvcas.cli._common import print_json
+from auvcas.names import RunStatus
+from auvcas.plotting import plot_depth_stern_pitch, save_figure
 
 
 def run_replay(args: argparse.Namespace) -> int:
@@ -13,9 +16,6 @@ def run_replay(args: argparse.Namespace) -> int:
 
     Exit status 0, or 3 when the run is unbounded or diverged (as ``auvcas simulate``).
     """
-    from auvcas.campaign_report import replay
-    from auvcas.names import RunStatus
-    from auvcas.plotting import plot_depth_stern_pitch, save_figure
 
     rep = replay(args.replay)
     fig_path = None

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 
 from auvcas.vehicle import Vehicle
+from auvcas.vehicle_file import get_vehicle
+from auvcas.vehicles import PRESETS
 
 __all__ = ["add_vehicle_argument", "vehicle_from_args", "vehicle_type"]
 
@@ -15,7 +17,6 @@ def vehicle_type(text: str) -> Vehicle:
     A bad value becomes an ``argparse.ArgumentTypeError``, so the command exits with
     status 2 and one line naming the file, the field and what is wrong.
     """
-    from auvcas.vehicle_file import get_vehicle
 
     try:
         return get_vehicle(text)
@@ -25,7 +26,6 @@ def vehicle_type(text: str) -> Vehicle:
 
 def add_vehicle_argument(parser: argparse.ArgumentParser, default: str = "paper") -> None:
     """Add ``--vehicle NAME|FILE.toml`` to ``parser`` (default: the ``default`` preset)."""
-    from auvcas.vehicles import PRESETS
 
     parser.add_argument(
         "--vehicle",
@@ -44,6 +44,5 @@ def vehicle_from_args(args: argparse.Namespace) -> Vehicle:
     """The vehicle chosen with ``--vehicle`` (the parser's default preset if none)."""
     if getattr(args, "vehicle", None) is not None:
         return args.vehicle
-    from auvcas.vehicles import PRESETS
 
     return PRESETS[getattr(args, "_vehicle_default", "paper")]()

@@ -6,7 +6,11 @@ import argparse
 import sys
 import time
 
+from auvcas.bench import run_benchmark
 from auvcas.cli._common import print_json
+from auvcas.lmi_bench import time_solves
+from auvcas.mc_bench import run_montecarlo_benchmark
+from auvcas.schedule_bench import time_schedule
 
 HELP = "benchmark the simulation backends against a plain scipy solve_ivp implementation"
 
@@ -62,7 +66,6 @@ def run(args: argparse.Namespace) -> int:
     """Run ``auvcas bench``."""
     if args.montecarlo is not None:
         return _montecarlo(args)
-    from auvcas.bench import run_benchmark
 
     t0 = time.perf_counter()
 
@@ -76,8 +79,6 @@ def run(args: argparse.Namespace) -> int:
     lmi = [] if args.no_lmi else _lmi_timings()
     sched = None
     if not args.no_schedule:
-        from auvcas.schedule_bench import time_schedule
-
         say("timing the 26-point gain schedule and the polytopic design")
         sched = time_schedule()
     if args.json:
@@ -112,13 +113,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _lmi_timings() -> list:
-    from auvcas.lmi_bench import time_solves
 
     return time_solves()
 
 
 def _montecarlo(args: argparse.Namespace) -> int:
-    from auvcas.mc_bench import run_montecarlo_benchmark
 
     r = run_montecarlo_benchmark(runs=args.montecarlo, repeats=min(args.repeats, 3))
     if args.json:

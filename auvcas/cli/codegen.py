@@ -7,7 +7,13 @@ from pathlib import Path
 
 from auvcas.cli._common import finite_pair_list, positive, print_json, speed_profile, vector3
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
+from auvcas.embedded import write_controller_project
+from auvcas.mission_project import write_mission_project
+from auvcas.sampled import reference_vectors
+from auvcas.scenarios import scenario
 from auvcas.schedule import load_schedule
+from auvcas.scheduled import ScheduledHinf
+from auvcas.simulate import build_closed_loop
 
 HELP = "write C sources of the dynamics and the closed-loop step, a Makefile and mission.c"
 
@@ -71,8 +77,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas codegen``."""
-    from auvcas.mission_project import write_mission_project
-    from auvcas.scenarios import scenario
 
     if args.controller_only or args.rate is not None:
         return _controller_only(args)
@@ -85,8 +89,6 @@ def run(args: argparse.Namespace) -> int:
     sc = scenario("nominal", **overrides)
     controller = None
     if args.schedule is not None:
-        from auvcas.scheduled import ScheduledHinf
-
         if args.gain is not None:
             raise ValueError("--gain and --schedule exclude each other")
         (lo, hi), (ulo, uhi) = args.schedule.range, sc.profile.range
@@ -104,10 +106,6 @@ def run(args: argparse.Namespace) -> int:
 
 def _controller_only(args: argparse.Namespace) -> int:
     """``--controller-only``: the C99 controller library, Makefile and vectors.csv."""
-    from auvcas.embedded import write_controller_project
-    from auvcas.sampled import reference_vectors
-    from auvcas.scenarios import scenario
-    from auvcas.simulate import build_closed_loop
 
     if not args.controller_only or args.rate is None:
         raise ValueError("--rate HZ and --controller-only go together")

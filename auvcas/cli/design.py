@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import argparse
 
+from auvcas import design
 from auvcas.cli._common import finite, format_matrix, positive, print_json
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
+from auvcas.model import DivingPlaneModel
+from auvcas.tradeoff import effort_sweep, parse_sweep
 
 HELP = "synthesise a certified H-infinity gain K (LMI of Theorem 3 or 4) for a scenario"
 
@@ -153,7 +156,6 @@ def _lmi_options(args: argparse.Namespace) -> dict:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from auvcas.tradeoff import effort_sweep, parse_sweep
 
     try:
         weights = parse_sweep(args.sweep)
@@ -192,9 +194,6 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--out and --simulate go with --sweep")
     if args.effort_weight is not None and args.effort_weight < 0:
         raise ValueError(f"--effort-weight must be >= 0, got {args.effort_weight:g}")
-
-    from auvcas import design
-    from auvcas.model import DivingPlaneModel
 
     plant = DivingPlaneModel(vehicle).linearize(surge=args.surge)
     paper_mode = args.feasibility_alpha is not None

@@ -6,6 +6,7 @@ import argparse
 
 from auvcas.cli._common import format_matrix, positive, print_json, vector3
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
+from auvcas.model import DivingPlaneModel
 
 HELP = "linearise the diving-plane model (A, B, C of Eq. 12) at a surge speed"
 
@@ -49,7 +50,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas linearize``."""
-    from auvcas.model import DivingPlaneModel
 
     vehicle = vehicle_from_args(args)
     plant = DivingPlaneModel(vehicle).linearize(

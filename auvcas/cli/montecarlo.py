@@ -8,8 +8,10 @@ import sys
 import tempfile
 from pathlib import Path
 
+from auvcas.campaign_report import write_campaign
 from auvcas.cli._common import print_json, vector3
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
+from auvcas.montecarlo import CONTROLLERS
 from auvcas.names import DEFAULT_DT, ScenarioName
 
 HELP = "Monte Carlo robustness campaign: sampled coefficients, signals and initial states"
@@ -60,7 +62,6 @@ def _dt(text: str) -> float:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``montecarlo`` sub-command to ``sub``."""
-    from auvcas.montecarlo import CONTROLLERS
 
     p = sub.add_parser(
         "montecarlo",
@@ -136,7 +137,6 @@ class _Progress:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas montecarlo``."""
-    from auvcas.campaign_report import write_campaign
     from auvcas.montecarlo import (
         CampaignInterrupted,
         CampaignSpec,

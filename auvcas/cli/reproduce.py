@@ -8,6 +8,10 @@ import time
 
 from auvcas.cli._common import positive, print_json
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
+from auvcas.extended_study import run_extended, write_extended
+from auvcas.names import MISSION_DURATION
+from auvcas.simulate import check_steps
+from auvcas.vehicle_study import run_vehicle_study, table_rows, write_study
 
 HELP = "reproduce the paper's study: all scenarios x {H-inf, FOFTSMC}, Table 2, figures, report"
 
@@ -70,7 +74,6 @@ def run(args: argparse.Namespace) -> int:
     """Run ``auvcas reproduce``."""
     from pathlib import Path
 
-    from auvcas.names import MISSION_DURATION
     from auvcas.reproduce import (
         ReproduceOptions,
         prepare_output_dir,
@@ -78,7 +81,6 @@ def run(args: argparse.Namespace) -> int:
         table_rows,
         write_outputs,
     )
-    from auvcas.simulate import check_steps
 
     check_steps(args.dt, MISSION_DURATION)  # before any design or run: a clear exit 2
     out = prepare_output_dir(Path(args.out))
@@ -97,8 +99,6 @@ def run(args: argparse.Namespace) -> int:
     )
     files = write_outputs(rep, out)
     if args.extended:
-        from auvcas.extended_study import run_extended, write_extended
-
         rows, results = run_extended(progress=say)
         files = [*files, *write_extended(rows, results, out)]
     say(f"wrote {len(files)} files into {out}/")
@@ -119,7 +119,6 @@ def run(args: argparse.Namespace) -> int:
 
 def _vehicle_study(args: argparse.Namespace, vehicle, out, say) -> int:
     """The study on another vehicle (:mod:`auvcas.vehicle_study`)."""
-    from auvcas.vehicle_study import run_vehicle_study, table_rows, write_study
 
     study = run_vehicle_study(vehicle, backend=args.backend, dt=args.dt, progress=say)
     files = write_study(study, out)

@@ -5,9 +5,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from auvcas import plotting
 from auvcas.cli._common import finite, positive, print_json
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
 from auvcas.names import ScenarioName
+from auvcas.schedule import design_schedule
 
 HELP = "design a certified surge-speed gain schedule K(U) (grid or polytopic LMI)"
 
@@ -64,8 +66,6 @@ def run(args: argparse.Namespace) -> int:
     """Run ``auvcas schedule``."""
     import numpy as np
 
-    from auvcas.schedule import design_schedule
-
     if not args.surge_min < args.surge_max:
         raise ValueError(
             f"--surge-min ({args.surge_min:g}) must be below --surge-max ({args.surge_max:g})"
@@ -80,8 +80,6 @@ def run(args: argparse.Namespace) -> int:
         args.scenario, grid, vehicle=vehicle_from_args(args), method=args.method, **options
     )
     if args.out is not None:
-        from auvcas import plotting
-
         args.out.mkdir(parents=True, exist_ok=True)
         sched.save(args.out / "schedule.json")
         plotting.save_figure(plotting.plot_schedule(sched), args.out / "schedule.png", close=True)

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from auvcas.cli._common import finite_pair_list, positive, print_json, speed_profile, vector3
 from auvcas.cli._realism_args import C_SIL, add_realism_arguments, realism_from_args, run_realistic
+from auvcas.cli._replay import run_replay
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
 from auvcas.controllers import make_controller
 from auvcas.metrics import run_status
@@ -159,8 +160,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas simulate``."""
     if args.replay is not None:
-        from auvcas.cli._replay import run_replay
-
         return run_replay(args)
     if args.gain is not None and args.controller not in (ControllerName.HINF, C_SIL):
         raise ValueError(f"--gain applies to --controller hinf only, not {args.controller!r}")

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 
 from auvcas.cli._common import print_json
+from auvcas.vehicle_file import template
+from auvcas.vehicles import PRESETS, preset_summary
 
 HELP = "list the vehicle presets (mass, speeds, stern limit, open-loop eigenvalues, trim)"
 
@@ -32,11 +34,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas vehicles``."""
-    from auvcas.vehicles import PRESETS, preset_summary
 
     if args.template:
-        from auvcas.vehicle_file import template
-
         print(template(), end="")
         return 0
     summaries = {name: preset_summary(factory()) for name, factory in PRESETS.items()}
