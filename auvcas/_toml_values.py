@@ -3,9 +3,41 @@
 from __future__ import annotations
 
 import math
+import tomllib
+from pathlib import Path
 from typing import Any
 
-__all__ = ["kind", "number", "short"]
+__all__ = ["kind", "number", "one_line", "parse", "read_text", "short"]
+
+
+def one_line(exc: BaseException) -> str:
+    """The message of ``exc`` on one line."""
+    return " ".join(str(exc).split())
+
+
+def parse(text: Any, filename: str) -> dict[str, Any]:
+    """The TOML document of ``text``; a one-line ``ValueError`` naming ``filename``."""
+    if not isinstance(text, str):
+        raise ValueError(f"{filename}: expected TOML text, got {kind(text)}")
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{filename}: TOML syntax error: {one_line(exc)}") from None
+    except RecursionError:
+        raise ValueError(f"{filename}: TOML syntax error: nested too deeply") from None
+
+
+def read_text(path: str | Path, what: str) -> str:
+    """The UTF-8 text of file ``path`` (a ``what`` file); one-line ``ValueError`` naming it."""
+    path = Path(path)
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ValueError(f"{path}: {what} file not found") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not a UTF-8 text file") from None
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read ({exc.strerror or exc})") from None
 
 
 def kind(value: Any) -> str:

@@ -22,13 +22,12 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from auvcas._toml_values import kind, number
+from auvcas._toml_values import kind, number, one_line, parse, read_text
 from auvcas.scenarios import DepthSchedule, Scenario
 from auvcas.speed import SpeedProfile
 
@@ -154,10 +153,6 @@ def _numbers(where: str, value: Any, n: int | None = None) -> tuple[float, ...]:
     return tuple(number(f"{where}[{i}]", v) for i, v in enumerate(value))
 
 
-def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split())
-
-
 def mission_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>") -> Mission:
     """The :class:`Mission` of a parsed file ``{"mission": {...}}`` (paper defaults elsewhere).
 
@@ -212,31 +207,15 @@ def mission_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>"
     try:
         return Mission(**kw)
     except ValueError as exc:
-        raise ValueError(f"{filename}: {_one_line(exc)}") from None
+        raise ValueError(f"{filename}: {one_line(exc)}") from None
 
 
 def loads_mission(text: str, *, filename: str = "<string>") -> Mission:
     """The :class:`Mission` of TOML ``text``; one-line ``ValueError`` on any problem."""
-    if not isinstance(text, str):
-        raise ValueError(f"{filename}: expected TOML text, got {kind(text)}")
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{filename}: TOML syntax error: {_one_line(exc)}") from None
-    except RecursionError:
-        raise ValueError(f"{filename}: TOML syntax error: nested too deeply") from None
+    data = parse(text, filename)
     return mission_from_mapping(data, filename=filename)
 
 
 def load_mission(path: str | Path) -> Mission:
     """The :class:`Mission` of the TOML file ``path``; one-line ``ValueError`` naming it."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ValueError(f"{path}: mission file not found") from None
-    except UnicodeDecodeError:
-        raise ValueError(f"{path}: not a UTF-8 text file") from None
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot read ({exc.strerror or exc})") from None
-    return loads_mission(text, filename=str(path))
+    return loads_mission(read_text(path, "mission"), filename=str(Path(path)))

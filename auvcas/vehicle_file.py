@@ -18,14 +18,13 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import json
-import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from auvcas._toml_values import kind, number, short
+from auvcas._toml_values import kind, number, one_line, parse, read_text, short
 from auvcas.vehicle import Vehicle, vehicle_coefficients
 from auvcas.vehicles import GRAVITY, PRESETS, remus100
 
@@ -153,7 +152,7 @@ def vehicle_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>"
         with np.errstate(all="ignore"):
             v = Vehicle(**values) if base is None else dataclasses.replace(base, **values)
     except (ValueError, np.linalg.LinAlgError) as exc:
-        raise ValueError(f"{filename}: {_one_line(exc)}") from None
+        raise ValueError(f"{filename}: {one_line(exc)}") from None
     try:
         with np.errstate(all="ignore"):
             finite = bool(np.all(np.isfinite(v.mass_matrix))) and bool(
@@ -169,10 +168,6 @@ def vehicle_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>"
     return v
 
 
-def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split())
-
-
 def loads_vehicle(text: str, *, filename: str = "<string>") -> Vehicle:
     """The vehicle of TOML ``text`` (see :func:`vehicle_from_mapping`).
 
@@ -181,14 +176,7 @@ def loads_vehicle(text: str, *, filename: str = "<string>") -> Vehicle:
     ValueError
         One line; a TOML syntax error gives its line and column.
     """
-    if not isinstance(text, str):
-        raise ValueError(f"{filename}: expected TOML text, got {kind(text)}")
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{filename}: TOML syntax error: {_one_line(exc)}") from None
-    except RecursionError:
-        raise ValueError(f"{filename}: TOML syntax error: nested too deeply") from None
+    data = parse(text, filename)
     return vehicle_from_mapping(data, filename=filename)
 
 
@@ -201,16 +189,7 @@ def load_vehicle(path: str | Path) -> Vehicle:
         One line naming the file: not found, not UTF-8, or any error of
         :func:`loads_vehicle`.
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ValueError(f"{path}: vehicle file not found") from None
-    except UnicodeDecodeError:
-        raise ValueError(f"{path}: not a UTF-8 text file") from None
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot read ({exc.strerror or exc})") from None
-    return loads_vehicle(text, filename=str(path))
+    return loads_vehicle(read_text(path, "vehicle"), filename=str(Path(path)))
 
 
 def _toml_value(value: Any) -> str:
