@@ -29,6 +29,7 @@ __all__ = [
     "CompiledMission",
     "closed_loop_sources",
     "compiled_mission",
+    "library_sizes",
     "loop_sources",
 ]
 
@@ -164,15 +165,17 @@ def _load(path: Path) -> CompiledMission:
         + [_DOUBLE_P] * 5
         + [ctypes.POINTER(ctypes.c_longlong)]
     )
-    for name in ("auvcas_nx", "auvcas_npc", "auvcas_npp"):
-        getattr(lib, name).restype = ctypes.c_longlong
-    return CompiledMission(
-        path=Path(path).resolve(),
-        n_x=int(lib.auvcas_nx()),
-        n_pc=int(lib.auvcas_npc()),
-        n_pp=int(lib.auvcas_npp()),
-        _lib=lib,
-    )
+    return CompiledMission(path=Path(path).resolve(), _lib=lib, **library_sizes(lib))
+
+
+def library_sizes(lib: ctypes.CDLL) -> dict[str, int]:
+    """``n_x, n_pc, n_pp`` of a closed-loop library (``auvcas_nx/npc/npp`` of the loop)."""
+    out = {}
+    for field, name in (("n_x", "auvcas_nx"), ("n_pc", "auvcas_npc"), ("n_pp", "auvcas_npp")):
+        fn = getattr(lib, name)
+        fn.restype = ctypes.c_longlong
+        out[field] = int(fn())
+    return out
 
 
 _MISSIONS: Memo[CompiledMission] = Memo("compiled closed-loop libraries", maxsize=16)

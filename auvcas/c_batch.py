@@ -19,6 +19,7 @@ import numpy as np
 
 from auvcas import codegen
 from auvcas._memo import Memo
+from auvcas.c_backend import library_sizes
 from auvcas.errors import CodegenError
 
 __all__ = ["BATCH_METRICS", "BatchOutput", "CompiledBatch", "Segments", "batch_library"]
@@ -193,17 +194,10 @@ def _load(path: Path) -> CompiledBatch:
     ll = ctypes.c_longlong
     f.argtypes = [ll, _D, _D, _D, _D, ll, _D, _D, _D, _D, ll, _L, _L, _D, _D, _D, ll]
     f.argtypes += [_D, _D, _L, _D, _L]
-    for name in ("auvcas_nx", "auvcas_npc", "auvcas_npp", "auvcas_batch_nmetrics"):
-        getattr(lib, name).restype = ctypes.c_longlong
+    lib.auvcas_batch_nmetrics.restype = ctypes.c_longlong
     if lib.auvcas_batch_nmetrics() != len(BATCH_METRICS):
         raise CodegenError(f"{path}: batch library has an unexpected metric count")
-    return CompiledBatch(
-        path=Path(path).resolve(),
-        n_x=int(lib.auvcas_nx()),
-        n_pc=int(lib.auvcas_npc()),
-        n_pp=int(lib.auvcas_npp()),
-        _lib=lib,
-    )
+    return CompiledBatch(path=Path(path).resolve(), _lib=lib, **library_sizes(lib))
 
 
 _BATCHES: Memo[CompiledBatch] = Memo("compiled batch libraries", maxsize=16)

@@ -33,7 +33,10 @@ __all__ = [
     "Controller",
     "context_symbols",
     "controller_layout",
+    "LawSymbols",
     "hinf_command",
+    "law_function",
+    "law_symbols",
     "saturate",
 ]
 
@@ -201,6 +204,37 @@ def saturate(u: Any, limit: Any) -> Any:
     """
     sat = ca.fmin(ca.fmax(u, -limit), limit)
     return ca.if_else(ca.fabs(u) < ca.inf, sat, float("nan"))
+
+
+@dataclass(frozen=True)
+class LawSymbols:
+    """The inputs of a law Function (:meth:`Controller.law`), symbolic."""
+
+    t: Any
+    x: Any
+    xc: Any
+    z_ref: Any
+    U: Any
+    p: Any
+
+
+def law_symbols(n_p: int, n_c: int = 0) -> LawSymbols:
+    """Fresh SX inputs ``t, x[4], xc[n_c], z_ref, U, p[n_p]`` of a law."""
+    return LawSymbols(
+        t=ca.SX.sym("t"), x=ca.SX.sym("x", 4), xc=ca.SX.sym("xc", n_c, 1),
+        z_ref=ca.SX.sym("z_ref"), U=ca.SX.sym("U"), p=ca.SX.sym("p", n_p),
+    )  # fmt: skip
+
+
+def law_function(name: str, s: LawSymbols, delta: Any, xc_dot: Any, theta_d: Any) -> ca.Function:
+    """The law Function with the protocol's input and output names."""
+    return ca.Function(
+        name,
+        [s.t, s.x, s.xc, s.z_ref, s.U, s.p],
+        [delta, xc_dot, theta_d],
+        ["t", "x", "xc", "z_ref", "U", "p"],
+        ["delta", "xc_dot", "theta_d"],
+    )
 
 
 def hinf_command(x: Any, z_ref: Any, U: Any, cs: Unpacked, K: Any) -> tuple[Any, Any]:

@@ -26,6 +26,8 @@ from auvcas.control_base import (
     context_symbols,
     controller_layout,
     hinf_command,
+    law_function,
+    law_symbols,
 )
 from auvcas.foftsmc import FOFTSMC
 from auvcas.layout import Layout
@@ -105,21 +107,10 @@ class HinfController:
 @functools.cache
 def hinf_law() -> ca.Function:
     """The H-inf law Function of :meth:`HinfController.law` (built once)."""
-    t = ca.SX.sym("t")
-    x = ca.SX.sym("x", 4)
-    xc = ca.SX.sym("xc", 0, 1)
-    z_ref = ca.SX.sym("z_ref")
-    U = ca.SX.sym("U")
-    p = ca.SX.sym("p", HINF_LAYOUT.size)
-    pu = HINF_LAYOUT.unpack(p)
-    delta, theta_d = hinf_command(x, z_ref, U, context_symbols(pu.ctx, U), pu.K.T)
-    return ca.Function(
-        "hinf_law",
-        [t, x, xc, z_ref, U, p],
-        [delta, ca.SX(0, 1), theta_d],
-        ["t", "x", "xc", "z_ref", "U", "p"],
-        ["delta", "xc_dot", "theta_d"],
-    )
+    s = law_symbols(HINF_LAYOUT.size)
+    pu = HINF_LAYOUT.unpack(s.p)
+    delta, theta_d = hinf_command(s.x, s.z_ref, s.U, context_symbols(pu.ctx, s.U), pu.K.T)
+    return law_function("hinf_law", s, delta, ca.SX(0, 1), theta_d)
 
 
 def make_controller(name: str, scenario: Scenario, gain: Any = None, **options: Any) -> Controller:

@@ -17,7 +17,13 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from auvcas.control_base import ControlContext, controller_layout, saturate
+from auvcas.control_base import (
+    ControlContext,
+    controller_layout,
+    law_function,
+    law_symbols,
+    saturate,
+)
 from auvcas.layout import Layout
 
 __all__ = ["MAX_KNOTS", "OpenLoop", "open_loop_law", "parse_stern_profile"]
@@ -95,23 +101,13 @@ class OpenLoop:
 def open_loop_law(capacity: int = MAX_KNOTS) -> ca.Function:
     """The piecewise-constant playback law with room for ``capacity`` knots (built once)."""
     lay = _layout(capacity)
-    t = ca.SX.sym("t")
-    x = ca.SX.sym("x", 4)
-    xc = ca.SX.sym("xc", 0, 1)
-    z_ref = ca.SX.sym("z_ref")
-    U = ca.SX.sym("U")
-    p = ca.SX.sym("p", lay.size)
-    pu = lay.unpack(p)
+    s = law_symbols(lay.size)
+    pu = lay.unpack(s.p)
     delta = pu.deltas[0]
     for i in range(1, capacity):
-        delta = ca.if_else(t >= pu.times[i], pu.deltas[i], delta)
-    return ca.Function(
-        f"open_loop_law_{capacity}",
-        [t, x, xc, z_ref, U, p],
-        [saturate(delta, pu.ctx.stern_limit), ca.SX(0, 1), ca.SX(0)],
-        ["t", "x", "xc", "z_ref", "U", "p"],
-        ["delta", "xc_dot", "theta_d"],
-    )
+        delta = ca.if_else(s.t >= pu.times[i], pu.deltas[i], delta)
+    stern = saturate(delta, pu.ctx.stern_limit)
+    return law_function(f"open_loop_law_{capacity}", s, stern, ca.SX(0, 1), ca.SX(0))
 
 
 def _check_knots(knots: object) -> tuple[tuple[float, float], ...]:

@@ -21,7 +21,14 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from auvcas.control_base import ControlContext, context_symbols, controller_layout, hinf_command
+from auvcas.control_base import (
+    ControlContext,
+    context_symbols,
+    controller_layout,
+    hinf_command,
+    law_function,
+    law_symbols,
+)
 from auvcas.layout import Layout
 
 __all__ = ["CAPACITIES", "ScheduledHinf", "scheduled_law", "table_layout"]
@@ -120,23 +127,12 @@ def _hat_weights(grid: Any, U: Any, capacity: int) -> list[Any]:
 def scheduled_law(capacity: int) -> ca.Function:
     """The law of :class:`ScheduledHinf` for a table capacity (built once per capacity)."""
     lay = table_layout(capacity)
-    t = ca.SX.sym("t")
-    x = ca.SX.sym("x", 4)
-    xc = ca.SX.sym("xc", 0, 1)
-    z_ref = ca.SX.sym("z_ref")
-    U = ca.SX.sym("U")
-    p = ca.SX.sym("p", lay.size)
-    pu = lay.unpack(p)
-    Uc = ca.fmin(ca.fmax(U, pu.grid[0]), pu.surge_max)  # clamped at the ends of the table
+    s = law_symbols(lay.size)
+    pu = lay.unpack(s.p)
+    Uc = ca.fmin(ca.fmax(s.U, pu.grid[0]), pu.surge_max)  # clamped at the ends of the table
     h = _hat_weights(pu.grid, Uc, capacity)
     K = h[0] * pu.K[0, :]
     for i in range(1, capacity):
         K = K + h[i] * pu.K[i, :]
-    delta, theta_d = hinf_command(x, z_ref, U, context_symbols(pu.ctx, U), K)  # as hinf_law
-    return ca.Function(
-        f"hinf_sched_{capacity}",
-        [t, x, xc, z_ref, U, p],
-        [delta, ca.SX(0, 1), theta_d],
-        ["t", "x", "xc", "z_ref", "U", "p"],
-        ["delta", "xc_dot", "theta_d"],
-    )
+    delta, theta_d = hinf_command(s.x, s.z_ref, s.U, context_symbols(pu.ctx, s.U), K)
+    return law_function(f"hinf_sched_{capacity}", s, delta, ca.SX(0, 1), theta_d)
