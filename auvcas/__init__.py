@@ -8,32 +8,35 @@ simulation through CasADi integrators and generated C.
 
 from __future__ import annotations
 
-from auvcas import design, lmi, tradeoff
-from auvcas._io import write_json
-from auvcas._memo import clear_caches
-from auvcas.actuator import Actuator, Fault
-from auvcas.certificate import Certificate, hinf_norm
-from auvcas.controllers import HinfController, make_controller
-from auvcas.errors import AuvcasError, CodegenError, SimulationError, SynthesisError
-from auvcas.foftsmc import FOFTSMC
-from auvcas.fractional import OustaloupFilter
-from auvcas.lmi import AnalysisResult, SynthesisResult, Theorem
-from auvcas.metrics import (
+from auvcas import design
+from auvcas.campaign.montecarlo import CampaignResult, CampaignSpec, run_campaign
+from auvcas.control.foftsmc import FOFTSMC
+from auvcas.control.fractional import OustaloupFilter
+from auvcas.control.hinf import HinfController
+from auvcas.control.scheduled_hinf import ScheduledHinf
+from auvcas.core._io import write_json
+from auvcas.core._memo import clear_caches
+from auvcas.core.errors import AuvcasError, CodegenError, SimulationError, SynthesisError
+from auvcas.design import lmi
+from auvcas.design.certificate import Certificate, hinf_norm
+from auvcas.design.lmi import AnalysisResult, SynthesisResult, Theorem
+from auvcas.design.schedule import GainSchedule, design_schedule, load_schedule
+from auvcas.model.actuator import Actuator, Fault
+from auvcas.model.dynamics import STATE_LABELS, DivingPlaneModel, LinearPlant
+from auvcas.model.speed import SpeedProfile
+from auvcas.model.vehicle import Vehicle, paper_vehicle
+from auvcas.sim.controllers import make_controller
+from auvcas.sim.metrics import (
     MissionMetrics,
     StepMetrics,
     mission_metrics,
     step_metrics,
 )
-from auvcas.model import STATE_LABELS, DivingPlaneModel, LinearPlant
-from auvcas.montecarlo import CampaignResult, CampaignSpec, run_campaign
-from auvcas.paper_audit import PaperAudit, audit_paper_results
-from auvcas.sampled import Realism, Sensors, simulate_realistic
-from auvcas.scenarios import DepthSchedule, Scenario, resolve_gain, scenario
-from auvcas.schedule import GainSchedule, design_schedule, load_schedule
-from auvcas.scheduled import ScheduledHinf
-from auvcas.simulate import SimulationResult, simulate
-from auvcas.speed import SpeedProfile
-from auvcas.vehicle import Vehicle, paper_vehicle
+from auvcas.sim.sampled import Realism, Sensors, simulate_realistic
+from auvcas.sim.scenarios import DepthSchedule, Scenario, resolve_gain, scenario
+from auvcas.sim.simulation import SimulationResult, simulate
+from auvcas.studies import tradeoff
+from auvcas.studies.paper_audit import PaperAudit, audit_paper_results
 
 __version__ = "0.1.0"
 

@@ -2,7 +2,7 @@
 
 Usage: ``python scripts/compare_backends.py [--out DIR] [--scenario perturbed]
 [--surge U] [--duration S] [--dt S] [--repeats N]``.  Calls
-:func:`auvcas.bench.compare_backends` (no logic here), prints its table and writes
+:func:`auvcas.bench.backends.compare_backends` (no logic here), prints its table and writes
 ``compare_backends.json`` (timings, differences, final states) and ``compare_backends.png``
 (depth, stern angle and pitch of each backend) into DIR (default ``auvcas-explore``).
 """
@@ -12,9 +12,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import auvcas
-from auvcas import bench, plotting
+from auvcas.bench import backends as bench
 from auvcas.cli import ArgumentParser
-from auvcas.names import ScenarioName
+from auvcas.core.names import ScenarioName
+from auvcas.sim import plotting
 
 
 def main(argv: list[str] | None = None) -> int:

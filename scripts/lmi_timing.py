@@ -11,7 +11,7 @@ import argparse
 from pathlib import Path
 
 import auvcas
-from auvcas.lmi_bench import time_solves
+from auvcas.bench.lmi import time_solves
 
 
 def main(argv: list[str] | None = None) -> int:

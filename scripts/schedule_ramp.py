@@ -1,7 +1,7 @@
 """Scheduled controller vs the fixed gain designed at 2 m/s on a surge ramp 0.8 -> 2.5 m/s.
 
 Usage: ``python scripts/schedule_ramp.py [--out DIR] [--scenario perturbed] [--backend c]
-[--duration S]``.  Calls :func:`auvcas.schedule_study.compare_on_ramp` (no logic here),
+[--duration S]``.  Calls :func:`auvcas.studies.ramp.compare_on_ramp` (no logic here),
 prints its per-step table (settling, overshoot, time at the stern limit) and the frozen-U
 summary, and writes ``schedule_ramp.json`` and ``schedule_ramp.png`` (depth, stern angle,
 pitch of both runs) into DIR (default ``auvcas-explore``).
@@ -12,10 +12,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import auvcas
-from auvcas import plotting
 from auvcas.cli import ArgumentParser, positive
-from auvcas.names import BackendName, ScenarioName
-from auvcas.schedule_study import compare_on_ramp
+from auvcas.core.names import BackendName, ScenarioName
+from auvcas.sim import plotting
+from auvcas.studies.ramp import compare_on_ramp
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -2,7 +2,8 @@
 
 Usage: ``python scripts/surge_sweep.py [--out DIR] [--surges 0.5,1,1.5,2,2.5,3]
 [--scenario perturbed] [--max-gain G] [--decay-rate R]``.  Calls
-:func:`auvcas.surge_sweep.surge_sweep` (no logic here), prints its table (failed designs as rows
+:func:`auvcas.design.surge_sweep.surge_sweep` (no logic here), prints its table (failed designs as
+rows
 with their solver status) and writes ``surge_sweep.json``, ``surge_sweep_plant.png`` (A, B
 and open-loop eigenvalues vs U) and ``surge_sweep_design.png`` (gains, ||K|| and certified
 alpha vs the independent closed-loop norm) into DIR (default ``auvcas-explore``).
@@ -14,9 +15,10 @@ import argparse
 from pathlib import Path
 
 import auvcas
-from auvcas import plotting, surge_sweep
 from auvcas.cli import ArgumentParser
-from auvcas.names import ScenarioName
+from auvcas.core.names import ScenarioName
+from auvcas.design import surge_sweep
+from auvcas.sim import plotting
 
 
 def _speeds(text: str) -> list[float]:

@@ -1,6 +1,6 @@
 """The Prestero (2001) longitudinal equations in plain numpy: the tests' independent truth.
 
-Written out from the thesis (ch. 3) and Fossen (2021, section 8) without any auvcas.model
+Written out from the thesis (ch. 3) and Fossen (2021, section 8) without any auvcas.model.dynamics
 code, so that a mistake in the CasADi graph cannot hide in both.
 """
 
@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from auvcas.vehicle import Vehicle  # the parameter record only; no model code
+from auvcas.model.vehicle import Vehicle  # the parameter record only; no model code
 
 
 def prestero_rhs(v: Vehicle, U: float, x: np.ndarray, delta: float) -> np.ndarray:

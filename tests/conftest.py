@@ -14,8 +14,8 @@ REPO = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="session")
 def paper_values() -> dict:
-    """The paper's printed numbers (shared/reference/paper_values.json, bundled in the package)."""
-    from auvcas.paper import load_paper_values
+    """The paper's printed numbers (package data: auvcas/core/data/paper_values.json)."""
+    from auvcas.core.paper import load_paper_values
 
     return load_paper_values()
 

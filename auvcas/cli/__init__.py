@@ -3,7 +3,7 @@
 Each sub-command lives in its own small module with ``register(subparsers)`` and
 ``run(args) -> int``; this module only wires them and maps errors to exit codes:
 bad arguments or values -> exit 2 with a one-line message; domain failures
-(:class:`auvcas.errors.AuvcasError`, e.g. an infeasible LMI) -> exit 1 with
+(:class:`auvcas.core.errors.AuvcasError`, e.g. an infeasible LMI) -> exit 1 with
 ``error: ...``; never a traceback.
 """
 
@@ -16,7 +16,7 @@ from collections.abc import Sequence
 
 from auvcas import __version__
 from auvcas.cli._common import ArgumentParser, positive
-from auvcas.errors import AuvcasError
+from auvcas.core.errors import AuvcasError
 
 __all__ = ["COMMANDS", "ArgumentParser", "build_parser", "main", "positive"]
 

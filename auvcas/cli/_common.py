@@ -7,9 +7,9 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
-from auvcas import _io
-from auvcas._validate import finite_float, finite_vector, positive_float
-from auvcas.speed import parse_speed_profile
+from auvcas.core import _io
+from auvcas.core._validate import finite_float, finite_vector, positive_float
+from auvcas.model.speed import parse_speed_profile
 
 
 class ArgumentParser(argparse.ArgumentParser):

@@ -4,17 +4,17 @@ from __future__ import annotations
 
 import argparse
 
-from auvcas.actuator import parse_fault
 from auvcas.cli._common import finite_pair_list, positive
-from auvcas.embedded import CController
-from auvcas.sampled import (
+from auvcas.export.embedded import CController
+from auvcas.model.actuator import parse_fault
+from auvcas.sim.sampled import (
     Realism,
     override_realism,
     realism_from_mapping,
     realism_scenario,
     simulate_realistic,
 )
-from auvcas.simulate import build_closed_loop
+from auvcas.sim.simulation import build_closed_loop
 
 #: Controller name of software-in-the-loop: the compiled C99 H-inf controller.
 C_SIL = "c-sil"
@@ -70,7 +70,7 @@ def add_realism_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def realism_from_args(args: argparse.Namespace):
-    """The :class:`~auvcas.sampled.Realism` the flags ask for, or None for the ideal loop.
+    """The :class:`~auvcas.sim.sampled.Realism` the flags ask for, or None for the ideal loop.
 
     Precedence: the mission file's ``[realism]`` table, replaced by ``--realism NAME``,
     then each flag overrides its part.

@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from auvcas.campaign_report import replay
+from auvcas.campaign.report import replay
 from auvcas.cli._common import print_json
-from auvcas.names import RunStatus
-from auvcas.plotting import plot_depth_stern_pitch, save_figure
+from auvcas.core.names import RunStatus
+from auvcas.sim.plotting import plot_depth_stern_pitch, save_figure
 
 
 def run_replay(args: argparse.Namespace) -> int:

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-from auvcas.vehicle import Vehicle
-from auvcas.vehicle_file import get_vehicle
-from auvcas.vehicles import PRESETS
+from auvcas.model.presets import PRESETS
+from auvcas.model.vehicle import Vehicle
+from auvcas.model.vehicle_file import get_vehicle
 
 __all__ = [
     "add_design_point_argument",

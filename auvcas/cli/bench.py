@@ -6,12 +6,12 @@ import argparse
 import sys
 import time
 
-from auvcas.ab_bench import ab_c_backend
-from auvcas.bench import run_benchmark
+from auvcas.bench.ab import ab_c_backend
+from auvcas.bench.backends import run_benchmark
+from auvcas.bench.lmi import time_solves
+from auvcas.bench.montecarlo import run_montecarlo_benchmark
+from auvcas.bench.schedule import time_schedule
 from auvcas.cli._common import print_json, whole_number
-from auvcas.lmi_bench import time_solves
-from auvcas.mc_bench import run_montecarlo_benchmark
-from auvcas.schedule_bench import time_schedule
 
 HELP = "benchmark the simulation backends against a plain scipy solve_ivp implementation"
 

@@ -7,13 +7,13 @@ from pathlib import Path
 
 from auvcas.cli._common import finite_pair_list, positive, print_json, speed_profile, vector3
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
-from auvcas.embedded import vector_plan, write_controller_project
-from auvcas.mission_project import write_mission_project
-from auvcas.sampled import reference_vectors
-from auvcas.scenarios import scenario
-from auvcas.schedule import load_schedule
-from auvcas.scheduled import ScheduledHinf
-from auvcas.simulate import build_closed_loop
+from auvcas.control.scheduled_hinf import ScheduledHinf
+from auvcas.design.schedule import load_schedule
+from auvcas.export.embedded import vector_plan, write_controller_project
+from auvcas.export.mission import write_mission_project
+from auvcas.sim.sampled import reference_vectors
+from auvcas.sim.scenarios import scenario
+from auvcas.sim.simulation import build_closed_loop
 
 HELP = "write C sources of the dynamics and the closed-loop step, a Makefile and mission.c"
 

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import argparse
 
-from auvcas import design
 from auvcas.cli._common import finite, format_matrix, positive, print_json
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
-from auvcas.model import DivingPlaneModel
-from auvcas.tradeoff import effort_sweep, parse_sweep
+from auvcas.design import policy as design
+from auvcas.model.dynamics import DivingPlaneModel
+from auvcas.studies.tradeoff import effort_sweep, parse_sweep
 
 HELP = "synthesise a certified H-infinity gain K (LMI of Theorem 3 or 4) for a scenario"
 
@@ -24,7 +24,7 @@ sampled Delta).
   perturbed  Theorem 3, Eq. 21, with our D_i, D_o (g1 = g2 = 0.01, eps = 0.001, W_u = 0.01)
   uncertain  Theorem 4, Eq. 24 (last block -beta I), M = I and N as printed
 
-Defaults (auvcas.design.SCENARIO_DEFAULTS): --max-gain 20 (an LMI constraint guaranteeing
+Defaults (auvcas.design.policy.SCENARIO_DEFAULTS): --max-gain 20 (an LMI constraint guaranteeing
 ||K||_2 <= 20; the paper's gains have ||K||_2 of about 17 to 28), decay rate 0.1 1/s
 (closed-loop poles left of -0.1), performance output z = [C x; rho u] with --effort-weight
 1 (from the trade-off study, see --sweep; 0 gives the paper's z = C x), alpha taken 5 %

@@ -6,7 +6,7 @@ import argparse
 
 from auvcas.cli._common import format_matrix, positive, print_json, vector3
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
-from auvcas.model import DivingPlaneModel
+from auvcas.model.dynamics import DivingPlaneModel
 
 HELP = "linearise the diving-plane model (A, B, C of Eq. 12) at a surge speed"
 

@@ -8,7 +8,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from auvcas.campaign_report import write_campaign
+from auvcas.campaign.montecarlo import CONTROLLERS
+from auvcas.campaign.report import write_campaign
 from auvcas.cli._common import print_json, vector3, whole_number
 from auvcas.cli._vehicle_arg import (
     add_design_point_argument,
@@ -16,8 +17,7 @@ from auvcas.cli._vehicle_arg import (
     design_point_from_args,
     vehicle_from_args,
 )
-from auvcas.montecarlo import CONTROLLERS
-from auvcas.names import DEFAULT_DT, ScenarioName
+from auvcas.core.names import DEFAULT_DT, ScenarioName
 
 HELP = "Monte Carlo robustness campaign: sampled coefficients, signals and initial states"
 
@@ -61,7 +61,7 @@ def register(sub: argparse._SubParsersAction) -> None:
             "Run N missions of a scenario with vehicle coefficients (mass and inertia "
             "included) each uniform within +/-SPREAD of the preset, a random amplitude and "
             "phase of omega(t), random Delta(t) = diag(sin(f_i t + phi_i)) and a random "
-            "initial state (law: auvcas.sampling), on batched generated C across threads "
+            "initial state (law: auvcas.campaign.draws), on batched generated C across threads "
             "or on a Dask cluster. The same --seed gives the same numbers whatever the "
             "workers and the engine."
         ),
@@ -129,7 +129,7 @@ class _Progress:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas montecarlo``."""
-    from auvcas.montecarlo import (
+    from auvcas.campaign.montecarlo import (
         CampaignInterrupted,
         CampaignSpec,
         connect,

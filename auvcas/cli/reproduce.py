@@ -8,10 +8,10 @@ import time
 
 from auvcas.cli._common import positive, print_json
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
-from auvcas.extended_study import run_extended, write_extended
-from auvcas.names import MISSION_DURATION
-from auvcas.simulate import check_steps
-from auvcas.vehicle_study import run_vehicle_study, table_rows, write_study
+from auvcas.core.names import MISSION_DURATION
+from auvcas.sim.simulation import check_steps
+from auvcas.studies.extended import run_extended, write_extended
+from auvcas.studies.vehicle import run_vehicle_study, table_rows, write_study
 
 HELP = "reproduce the paper's study: all scenarios x {H-inf, FOFTSMC}, Table 2, figures, report"
 
@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``auvcas reproduce``."""
     from pathlib import Path
 
-    from auvcas.reproduce import (
+    from auvcas.studies.reproduce import (
         ReproduceOptions,
         prepare_output_dir,
         run_reproduction,
@@ -118,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _vehicle_study(args: argparse.Namespace, vehicle, out, say) -> int:
-    """The study on another vehicle (:mod:`auvcas.vehicle_study`)."""
+    """The study on another vehicle (:mod:`auvcas.studies.vehicle`)."""
 
     study = run_vehicle_study(vehicle, backend=args.backend, dt=args.dt, progress=say)
     files = write_study(study, out)

@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from auvcas import plotting
 from auvcas.cli._common import finite, positive, print_json, whole_number
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
-from auvcas.names import ScenarioName
-from auvcas.schedule import design_schedule
+from auvcas.core.names import ScenarioName
+from auvcas.design.schedule import design_schedule
+from auvcas.sim import plotting
 
 HELP = "design a certified surge-speed gain schedule K(U) (grid or polytopic LMI)"
 

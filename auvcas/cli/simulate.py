@@ -16,14 +16,14 @@ from auvcas.cli._vehicle_arg import (
     design_point_from_args,
     vehicle_from_args,
 )
-from auvcas.controllers import make_controller
-from auvcas.metrics import run_status
-from auvcas.mission_file import apply_mission, load_mission
-from auvcas.names import DEFAULT_DT, BackendName, ControllerName, RunStatus, ScenarioName
-from auvcas.open_loop import parse_stern_profile
-from auvcas.scenarios import scenario
-from auvcas.schedule import load_schedule
-from auvcas.simulate import DivergenceError, simulate
+from auvcas.control.open_loop import parse_stern_profile
+from auvcas.core.names import DEFAULT_DT, BackendName, ControllerName, RunStatus, ScenarioName
+from auvcas.design.schedule import load_schedule
+from auvcas.sim.controllers import make_controller
+from auvcas.sim.metrics import run_status
+from auvcas.sim.mission_file import apply_mission, load_mission
+from auvcas.sim.scenarios import scenario
+from auvcas.sim.simulation import DivergenceError, simulate
 
 HELP = "simulate a mission's closed loop and print settling, overshoot and error per step"
 
@@ -126,7 +126,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         metavar="FILE.toml",
         help="mission file: depth steps, speed profile, duration, dt, initial state (see "
-        "auvcas.mission_file); flags given here override it",
+        "auvcas.sim.mission_file); flags given here override it",
     )
     p.add_argument(
         "--backend",

@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 
 from auvcas.cli._common import print_json
-from auvcas.vehicle_file import template
-from auvcas.vehicles import PRESETS, preset_summary
+from auvcas.model.presets import PRESETS, preset_summary
+from auvcas.model.vehicle_file import template
 
 HELP = "list the vehicle presets (mass, speeds, stern limit, open-loop eigenvalues, trim)"
 

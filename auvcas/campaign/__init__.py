@@ -1,0 +1,97 @@
+"""Monte Carlo campaigns: the spec, the draws, chunks, engines, per-run metrics and the report."""
+
+from __future__ import annotations
+
+from auvcas.campaign.chunks import (
+    ChunkInput,
+    SharedInput,
+)
+from auvcas.campaign.draws import (
+    AMPLITUDE_RANGE,
+    DELTA_FREQ_RANGE,
+    SAMPLE_NAMES,
+    SAMPLED_FIELDS,
+    X0_BOX,
+    CampaignSamples,
+    SamplingLaw,
+    run_seeds,
+    sample_campaign,
+    sampled_scenario,
+)
+from auvcas.campaign.engines import (
+    CONNECT_TIMEOUT_S,
+    ChunkStore,
+    run_dask,
+    run_threads,
+)
+from auvcas.campaign.metrics import (
+    RUN_METRICS,
+    finish,
+    result_metrics,
+    segments,
+)
+from auvcas.campaign.montecarlo import (
+    CHUNK_SIZE,
+    CONTROLLERS,
+    CampaignInterrupted,
+    CampaignPlan,
+    CampaignResult,
+    CampaignSpec,
+    ChunkOutput,
+    base_scenario,
+    campaign_digest,
+    connect,
+    plan_campaign,
+    run_campaign,
+    run_chunk,
+    stop_on_signals,
+)
+from auvcas.campaign.report import (
+    HISTOGRAM_METRICS,
+    Replay,
+    load_replay,
+    replay,
+    write_campaign,
+)
+
+__all__ = [
+    "CHUNK_SIZE",
+    "CONTROLLERS",
+    "CampaignInterrupted",
+    "CampaignPlan",
+    "CampaignResult",
+    "CampaignSpec",
+    "ChunkOutput",
+    "base_scenario",
+    "campaign_digest",
+    "connect",
+    "plan_campaign",
+    "run_campaign",
+    "run_chunk",
+    "stop_on_signals",
+    "AMPLITUDE_RANGE",
+    "DELTA_FREQ_RANGE",
+    "SAMPLED_FIELDS",
+    "SAMPLE_NAMES",
+    "X0_BOX",
+    "CampaignSamples",
+    "SamplingLaw",
+    "run_seeds",
+    "sample_campaign",
+    "sampled_scenario",
+    "ChunkInput",
+    "SharedInput",
+    "CONNECT_TIMEOUT_S",
+    "ChunkStore",
+    "run_dask",
+    "run_threads",
+    "RUN_METRICS",
+    "finish",
+    "result_metrics",
+    "segments",
+    "HISTOGRAM_METRICS",
+    "Replay",
+    "load_replay",
+    "replay",
+    "write_campaign",
+]

@@ -1,0 +1,222 @@
+"""The batched C entry point ``auvcas_batch`` (``auvcas/c/auvcas_batch.c``) through ctypes.
+
+One call runs many fixed-step missions of one closed-loop library (each run with its own
+initial state and parameter vectors), four at a time through ``cl_step4``
+(:mod:`auvcas.codegen.vector_step`), and returns online metrics instead of trajectories;
+ctypes releases the GIL for the call, so threads run calls in parallel.  The library is
+the closed loop's (:func:`auvcas.codegen.mission_lib.closed_loop_sources` includes the batch files):
+:func:`batch_library` builds it from its C sources with
+:func:`auvcas.codegen.compiler.build_library`
+into the local cache, which is what a Dask worker does with the sources it is sent.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from auvcas.codegen import compiler as codegen
+from auvcas.codegen.mission_lib import library_sizes
+from auvcas.core._memo import Memo
+from auvcas.core.errors import CodegenError
+
+__all__ = ["BATCH_METRICS", "BatchOutput", "CompiledBatch", "Segments", "batch_library"]
+
+#: Columns of :attr:`BatchOutput.metrics` (``auvcas_batch.h``): IAE [m s], energy
+#: [rad^2 s], total variation [rad], max |z - z_ref| [m], saturated time [s], max |theta|
+#: [rad].
+BATCH_METRICS: tuple[str, ...] = (
+    "iae", "energy", "total_variation", "max_depth_error_m", "saturated_time_s",
+    "max_abs_theta_rad",
+)  # fmt: skip
+
+_D = ctypes.POINTER(ctypes.c_double)
+_L = ctypes.POINTER(ctypes.c_longlong)
+
+
+@dataclass(frozen=True)
+class Segments:
+    """Sample ranges of the depth steps on a grid (as :mod:`auvcas.sim.metrics` selects them).
+
+    Attributes
+    ----------
+    first, last : numpy.ndarray of int64
+        First and last sample (inclusive) of each step.
+    target : numpy.ndarray
+        Commanded depth of the step [m].
+    band : numpy.ndarray
+        Settling band ``SETTLING_BAND * size`` [m].
+    direction : numpy.ndarray
+        ``sign(to_depth - from_depth)`` (0 for a step of size 0).
+    """
+
+    first: np.ndarray
+    last: np.ndarray
+    target: np.ndarray
+    band: np.ndarray
+    direction: np.ndarray
+
+    @property
+    def n(self) -> int:
+        """Number of depth steps."""
+        return int(self.first.size)
+
+
+@dataclass(frozen=True)
+class BatchOutput:
+    """What ``auvcas_batch`` returns for ``R`` runs of ``S`` depth steps.
+
+    Attributes
+    ----------
+    metrics : numpy.ndarray, shape (R, 6)
+        Columns :data:`BATCH_METRICS`; NaN for a diverged run.
+    seg_out : numpy.ndarray of int64, shape (R, S)
+        Last sample of each step outside its settling band, -1 if none.
+    seg_max : numpy.ndarray, shape (R, S)
+        Largest ``direction (z - target)`` over the step [m].
+    seg_final : numpy.ndarray, shape (R, S)
+        ``z - target`` at the step's last sample [m].
+    bad : numpy.ndarray of int64, shape (R,)
+        -1, or the first sample at which the run diverged.
+    z : numpy.ndarray or None, shape (R, n // decim + 1)
+        Depth at every ``decim``-th sample [m] (NaN after a divergence), if asked for.
+    """
+
+    metrics: np.ndarray
+    seg_out: np.ndarray
+    seg_max: np.ndarray
+    seg_final: np.ndarray
+    bad: np.ndarray
+    z: np.ndarray | None
+
+
+@dataclass(frozen=True)
+class CompiledBatch:
+    """A loaded closed-loop library's batch entry point.
+
+    Attributes
+    ----------
+    path : pathlib.Path
+    n_x, n_pc, n_pp : int
+        Closed-loop state, controller- and plant-parameter lengths.
+    """
+
+    path: Path
+    n_x: int
+    n_pc: int
+    n_pp: int
+    _lib: ctypes.CDLL
+
+    def run(
+        self,
+        X0: np.ndarray,
+        pc: np.ndarray,
+        pp: np.ndarray,
+        limit: np.ndarray,
+        t: np.ndarray,
+        dt: np.ndarray,
+        z_ref: np.ndarray,
+        U: np.ndarray,
+        segments: Segments,
+        decim: int = 0,
+    ) -> BatchOutput:
+        """Run ``R = X0.shape[0]`` missions of ``n = dt.size`` steps (GIL released).
+
+        Parameters
+        ----------
+        X0, pc, pp : numpy.ndarray, shapes (R, n_x), (R, n_pc), (R, n_pp)
+            Initial states and parameter vectors, one row per run.
+        limit : numpy.ndarray, shape (R,)
+            Stern limit of each run [rad] (for the saturated time).
+        t, dt, z_ref, U : numpy.ndarray
+            Sample times (n+1) [s], step lengths (n) [s], depth command (n+1) [m] and
+            surge speeds at the RK4 stage times (2n+1) [m/s].
+        segments : Segments
+            The depth steps on this grid.
+        decim : int
+            Keep the depth of every ``decim``-th sample (0: none).
+
+        Raises
+        ------
+        auvcas.CodegenError
+            A generated function failed or memory ran out.
+        """
+        c = np.ascontiguousarray
+        X0, pc, pp = (c(np.atleast_2d(a), float) for a in (X0, pc, pp))
+        R = X0.shape[0]
+        n = int(dt.size)
+        limit, t, dt, z_ref, U = (c(a, float) for a in (limit, t, dt, z_ref, U))
+        for name, arr, shape in (
+            ("X0", X0, (R, self.n_x)), ("pc", pc, (R, self.n_pc)), ("pp", pp, (R, self.n_pp)),
+            ("limit", limit, (R,)), ("t", t, (n + 1,)), ("z_ref", z_ref, (n + 1,)),
+            ("U", U, (2 * n + 1,)),
+        ):  # fmt: skip
+            if arr.shape != shape:
+                raise ValueError(f"{name} has shape {arr.shape}, the library expects {shape}")
+        S = segments.n
+        first, last = (c(a, np.int64) for a in (segments.first, segments.last))
+        target, band, direction = (
+            c(a, float) for a in (segments.target, segments.band, segments.direction)
+        )
+        decim = int(decim)
+        z = np.empty((R, n // decim + 1)) if decim > 0 else None
+        metrics = np.empty((R, len(BATCH_METRICS)))
+        seg_out = np.empty((R, max(S, 1)), dtype=np.int64)
+        seg_vals = np.empty((R, max(S, 1), 2))
+        bad = np.empty(R, dtype=np.int64)
+
+        def p(a: np.ndarray) -> ctypes._Pointer:
+            return a.ctypes.data_as(_L if a.dtype == np.int64 else _D)
+
+        rc = self._lib.auvcas_batch(
+            R, p(X0), p(pc), p(pp), p(limit), n, p(t), p(dt), p(z_ref), p(U), S,
+            p(first), p(last), p(target), p(band), p(direction), decim,
+            None if z is None else p(z), p(metrics), p(seg_out), p(seg_vals), p(bad),
+        )  # fmt: skip
+        if rc != 0:
+            raise CodegenError(f"batched missions failed with status {rc}")
+        return BatchOutput(
+            metrics=metrics,
+            seg_out=seg_out[:, :S],
+            seg_max=seg_vals[:, :S, 0],
+            seg_final=seg_vals[:, :S, 1],
+            bad=bad,
+            z=z,
+        )
+
+
+def _load(path: Path) -> CompiledBatch:
+    lib = codegen.load_library(path)
+    f = lib.auvcas_batch
+    f.restype = ctypes.c_int
+    ll = ctypes.c_longlong
+    f.argtypes = [ll, _D, _D, _D, _D, ll, _D, _D, _D, _D, ll, _L, _L, _D, _D, _D, ll]
+    f.argtypes += [_D, _D, _L, _D, _L]
+    lib.auvcas_batch_nmetrics.restype = ctypes.c_longlong
+    if lib.auvcas_batch_nmetrics() != len(BATCH_METRICS):
+        raise CodegenError(f"{path}: batch library has an unexpected metric count")
+    return CompiledBatch(path=Path(path).resolve(), _lib=lib, **library_sizes(lib))
+
+
+_BATCHES: Memo[CompiledBatch] = Memo("compiled batch libraries", maxsize=16)
+
+
+def batch_library(files: dict[str, str]) -> CompiledBatch:
+    """The batch entry point of the library of C ``files`` (compiled into the local cache).
+
+    Memoised per (sha256 of the sources, cache folder), so a worker compiles once.
+
+    Raises
+    ------
+    auvcas.CodegenError
+        If compilation or loading fails.
+    """
+    h = hashlib.sha256()
+    for name in sorted(files):
+        h.update(name.encode() + b"\0" + files[name].encode() + b"\0")
+    key = (h.hexdigest(), str(codegen.cache_dir()))
+    return _BATCHES.get(key, lambda: codegen.build_and_load(files, _load))

@@ -1,0 +1,229 @@
+"""Scenario design policy: which LMI, which disturbance, which defaults, which coordinates.
+
+:mod:`auvcas.design.lmi` holds Theorems 2-4 and knows nothing of scenarios or guidance; this module
+chooses for each paper scenario (docs/paper-reading.md) the theorem and its data, and applies the
+documented defaults (:data:`SCENARIO_DEFAULTS`):
+
+- ``"nominal"``: Theorem 3 (Eq. 21) with ``D_i = B``, ``D_o = 0``;
+  ``"perturbed"``: Theorem 3 with :class:`~auvcas.model.disturbance.DisturbanceModel` ``D_i, D_o``;
+  ``"uncertain"``: Theorem 4 (Eq. 24) with those and
+  :class:`~auvcas.model.disturbance.UncertaintyModel` ``M, N``.
+- ``max_gain = 20`` (a guaranteed bound on ``||K||_2``; the paper's printed gains have
+  ``||K||_2`` of 11.2 (case 1, whose loop is unstable), 28.2 (case 2) and 17.0 (case 3)) and
+  ``decay_rate = 0.1`` 1/s (a guard at low speeds; at U = 2 the poles lie left of -1.5).
+- ``effort_weight = 1`` (:data:`DEFAULT_EFFORT_WEIGHT`): the performance output is
+  ``z = [C x; rho u]``.  With the paper's ``z = C x`` and ``D_o = (0, W_u, 0)`` alpha is
+  >= 99 % feedthrough (``||D_o|| = W_u = 0.01``) and minimising it just drives ``||K||_2``
+  onto ``max_gain``; weighting the stern-plane angle gives the gain something to trade.
+- ``alpha_slack = 0.05`` (:data:`DEFAULT_ALPHA_SLACK`): alpha is taken 5 % above its
+  minimum and the gain is the central point a feasibility solve finds there
+  (:mod:`auvcas.design.lmi`, "Centring").  The minimiser itself rides the gain bound whatever rho
+  (Theorem 4: ``||K||_2`` 13.3 at ``max_gain = 20``, 28 at 40, 418 unbounded, for a 0.5 %
+  change of alpha, measured at U = 2 m/s, rho = 2).
+- How rho was chosen: the trade-off study :func:`auvcas.studies.tradeoff.effort_sweep`
+  (``python -m auvcas design --sweep effort-weight=0:2:21 --simulate``, paper vehicle,
+  U = 2 m/s) tabulates alpha, ``||K||_2 / max_gain``, the gain-bound LMI margin, the
+  running loop's slowest pole, the input phase margin and the mission.  The bound is
+  inactive (``||K||_2 <= 0.8 max_gain`` and margin >= 100 eps) in all three scenarios from
+  rho = 0.7 on (there the uncertain design is at 0.76, within 5 % of the threshold);
+  rho = 1 leaves room (0.34 / 0.35 / 0.74 of the bound, margins 1.3e-2 / 5.7e-4 / 4.7e-5)
+  at little cost: 2 % settling 61.1 / 60.6 / 59.8 s against 60.1 / 60.1 / 60.4 s at
+  rho = 0 (the guidance's approach angle sets that time), 0.5-1.3 s at the stern limit
+  instead of 2.2-2.4 s, phase margin ~89 deg, slowest poles -0.39 / -0.48 / -0.74 1/s.
+  Larger rho only slows the nominal and perturbed loops further.  ``effort_weight=0,
+  alpha_slack=None`` restores the paper's Eq. 21 / 24 minimiser.
+- Guidance-error coordinates (``guidance=True``): the controller (Eqs. 9-10) feeds back
+  ``e = (w, q, theta - theta_D)`` and ``theta_D`` contains ``atan(w / U)`` (Theorem 1), so
+  the loop it actually closes is ``A + B K T`` with :func:`guidance_transform`
+  ``T = [[1, 0, 0], [0, 1, 0], [-1/U, 0, 1]]``.  Gains designed on (A, B) alone (min-alpha
+  at the gain bound) leave ``A + B K T`` unstable at every realistic size, so the LMIs are
+  solved for the plant in e-coordinates and the certificate is about that loop.
+  ``coordinates="x"`` solves the LMI as printed, on (A, B), but still rejects a gain whose
+  ``A + B K T`` is not Hurwitz; ``guidance=False`` is a gain for ``u = K x`` (certified on
+  ``A + B K``, no guidance at all).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import numpy as np
+
+from auvcas.core._validate import positive_float
+from auvcas.design import lmi
+from auvcas.design.lmi import SynthesisResult
+from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
+
+__all__ = [
+    "DEFAULT_ALPHA_SLACK",
+    "DEFAULT_EFFORT_WEIGHT",
+    "SCENARIOS",
+    "SCENARIO_DEFAULTS",
+    "clear_caches",
+    "design",
+    "guidance_transform",
+    "scenario_data",
+]
+
+#: Scenario names accepted by :func:`design`.
+SCENARIOS: tuple[str, ...] = ("nominal", "perturbed", "uncertain")
+
+#: Default effort weight rho of ``z = [C x; rho u]`` (module docstring, trade-off study).
+DEFAULT_EFFORT_WEIGHT = 1.0
+
+#: Default centring slack (:mod:`auvcas.design.lmi`, "Centring"): alpha within 5 % of its minimum.
+DEFAULT_ALPHA_SLACK = 0.05
+
+#: Defaults :func:`design` applies per scenario (module docstring gives the reasons).
+SCENARIO_DEFAULTS: dict[str, dict[str, float]] = {
+    name: {
+        "max_gain": 20.0,
+        "decay_rate": 0.1,
+        "effort_weight": DEFAULT_EFFORT_WEIGHT,
+        "alpha_slack": DEFAULT_ALPHA_SLACK,
+    }
+    for name in SCENARIOS
+}
+
+
+def guidance_transform(n: int, surge: float) -> np.ndarray:
+    """``T`` with ``e = T x = (w, q, theta - w/U)``: the linearised guidance error (Theorem 1).
+
+    ``theta_D = theta_I tanh(K_z z_E) + atan(w/U)``; its w-dependent part linearises to
+    ``w / U``, so the feedback ``u = K e`` closes ``A + B K T``.
+
+    Parameters
+    ----------
+    n : int
+        State dimension (must be 3: w, q, theta).
+    surge : float
+        Surge speed U [m/s], > 0.
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3)
+
+    Examples
+    --------
+    >>> guidance_transform(3, 2.0)[2].tolist()
+    [-0.5, 0.0, 1.0]
+    """
+    if n != 3:
+        raise ValueError(f"guidance coordinates need the 3-state (w, q, theta) plant, got n = {n}")
+    U = positive_float("surge", surge)
+    return np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0 / U, 0.0, 1.0]])
+
+
+def scenario_data(
+    scenario: str, plant: Any, *, disturbance: Any = None, uncertainty: Any = None
+) -> dict[str, np.ndarray]:
+    """The LMI data of a scenario: ``Di, Do`` (and ``M, N`` for "uncertain").
+
+    ``"nominal"``: ``D_i = B``, ``D_o = 0``; otherwise ``DisturbanceModel()`` (or
+    ``disturbance``) ``.Di, .Do``; ``"uncertain"`` adds ``UncertaintyModel()`` (or
+    ``uncertainty``) ``.M, .N``.
+    """
+
+    _check_scenario(scenario)
+    if scenario == "nominal":
+        B = np.asarray(plant.B, dtype=float)
+        return {"Di": B, "Do": np.zeros((np.asarray(plant.C).shape[0], B.shape[1]))}
+    dist = DisturbanceModel() if disturbance is None else disturbance
+    out = {"Di": np.asarray(dist.Di, dtype=float), "Do": np.asarray(dist.Do, dtype=float)}
+    if scenario == "uncertain":
+        unc = UncertaintyModel() if uncertainty is None else uncertainty
+        out.update(M=np.asarray(unc.M, dtype=float), N=np.asarray(unc.N, dtype=float))
+    return out
+
+
+def _check_scenario(scenario: str) -> None:
+    if scenario not in SCENARIOS:
+        raise ValueError(f"scenario must be one of {list(SCENARIOS)}, got {scenario!r}")
+
+
+def design(
+    scenario_name: str,
+    plant: Any,
+    *,
+    disturbance: Any = None,
+    uncertainty: Any = None,
+    guidance: bool = True,
+    coordinates: Literal["e", "x"] = "e",
+    **lmi_options: Any,
+) -> SynthesisResult:
+    """Certified gain of a paper scenario with the documented defaults (module docstring).
+
+    Parameters
+    ----------
+    scenario_name : {"nominal", "perturbed", "uncertain"}
+        Paper scenario (docs/paper-reading.md).
+    plant : LinearPlant
+        Design plant (e.g. ``model.linearize(surge=2.0)``); ``plant.surge`` is needed when
+        ``guidance=True``.
+    disturbance : DisturbanceModel, optional
+        Disturbance data (default ``DisturbanceModel()``).
+    uncertainty : UncertaintyModel, optional
+        Uncertainty data (default ``UncertaintyModel()``).
+    guidance : bool
+        True (default): the gain acts on the guidance error ``e = T x`` and its running loop
+        is ``A + B K T`` (``T = guidance_transform(3, plant.surge)``).  False: a gain for
+        ``u = K x`` (loop ``A + B K``), the paper's reading.
+    coordinates : {"e", "x"}
+        With ``guidance=True``: solve the LMI in e-coordinates (default; the certified
+        system is ``A + B K T``) or on (A, B) as printed (certified system ``A + B K``,
+        and ``A + B K T`` must be Hurwitz or the design is rejected with status
+        ``"running_loop_unstable"``).
+    **lmi_options
+        ``max_gain``, ``decay_rate``, ``effort_weight`` (default :data:`SCENARIO_DEFAULTS`;
+        pass ``None`` for ``max_gain`` / ``decay_rate`` to drop the constraint), ``eps``,
+        ``solver``, ``objective``, ``alpha`` (paper mode: ``objective="feasibility",
+        alpha=...``), ``n_delta``.
+
+    Returns
+    -------
+    SynthesisResult
+        Its ``certificate.system`` is the certified loop; ``certificate.loops`` has both
+        ``"A + B K"`` and (with guidance) ``"A + B K T"``.  ``extras`` carries
+        ``scenario``, ``coordinates`` and ``guidance_surge``.
+
+    Raises
+    ------
+    ValueError
+        Unknown scenario or bad options.
+    SynthesisError
+        Infeasible / not optimal / uncontrollable / failed certificate (``.status``).
+    """
+    _check_scenario(scenario_name)
+    if coordinates not in ("e", "x"):
+        raise ValueError(f"coordinates must be 'e' or 'x', got {coordinates!r}")
+    opts = dict(SCENARIO_DEFAULTS[scenario_name])
+    if lmi_options.get("objective", "min_alpha") != "min_alpha":
+        opts.pop("alpha_slack")  # centring belongs to the minimisation
+    opts.update(lmi_options)
+    data = scenario_data(scenario_name, plant, disturbance=disturbance, uncertainty=uncertainty)
+    surge = None
+    if guidance:
+        surge = getattr(plant, "surge", None)
+        if surge is None:
+            raise ValueError("design(guidance=True) needs plant.surge (a LinearPlant)")
+        opts["T"] = guidance_transform(np.asarray(plant.A).shape[0], surge)
+        opts["transform_plant"] = coordinates == "e"
+    if scenario_name == "nominal":
+        res = lmi.synthesize_nominal(plant, **opts)
+    elif scenario_name == "perturbed":
+        res = lmi.synthesize_perturbed(plant, data["Di"], data["Do"], **opts)
+    else:
+        res = lmi.synthesize_uncertain(plant, data["Di"], data["Do"], data["M"], data["N"], **opts)
+    if not guidance:
+        label = "x = (w, q, theta), u = K x"
+    elif coordinates == "e":
+        label = f"e = (w, q, theta - w/U), U = {surge:g} m/s (LMI solved in e)"
+    else:
+        label = f"u = K e, e = (w, q, theta - w/U), U = {surge:g} m/s (LMI solved in x, as printed)"
+    res.extras.update(scenario=scenario_name, coordinates=label, guidance_surge=surge)
+    return res
+
+
+def clear_caches() -> None:
+    """Forget the built LMI problems (:func:`auvcas.design.lmi.clear_caches`)."""
+    lmi.clear_caches()

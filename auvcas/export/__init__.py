@@ -1,0 +1,37 @@
+"""What leaves the package as C: the embeddable C99 controller and the standalone mission."""
+
+from __future__ import annotations
+
+from auvcas.export.embedded import (
+    ALLOWED_LIBM,
+    CTRL_FILES,
+    STRICT_CFLAGS,
+    CController,
+    compiled_controller,
+    controller_sources,
+    vector_plan,
+    write_controller_project,
+    write_vectors,
+)
+from auvcas.export.mission import (
+    MissionProject,
+    StandaloneMission,
+    build_standalone_mission,
+    write_mission_project,
+)
+
+__all__ = [
+    "ALLOWED_LIBM",
+    "CController",
+    "CTRL_FILES",
+    "STRICT_CFLAGS",
+    "compiled_controller",
+    "controller_sources",
+    "vector_plan",
+    "write_controller_project",
+    "write_vectors",
+    "MissionProject",
+    "StandaloneMission",
+    "build_standalone_mission",
+    "write_mission_project",
+]

@@ -1,0 +1,637 @@
+"""Sampled-data control with a zero-order hold, sensor noise, and the realism scenarios.
+
+The paper's controller is evaluated at every integrator instant on the true state.  Here
+(issue 14) the controller runs at ``f_s`` Hz: at each sample instant ``t_k = k h``
+(``h = 1 / f_s``) it reads the measurement ``y_k = x(t_k) + b + sigma n_k`` (bias ``b``,
+white noise ``n_k`` from a seeded generator, :class:`Sensors`), the depth command and the
+surge speed at ``t_k``, and returns a command held (ZOH) until ``t_(k+1)``; the plant,
+optionally with the stern servo (:mod:`auvcas.model.actuator`), integrates between samples on
+the ``dt`` grid on any backend (:mod:`auvcas.sim.sampled_plant`: RK4 steps of ``dt`` in CasADi
+or in generated C, or CVODES).  ``h`` must be a whole multiple of ``dt``.
+
+Controller states (FOFTSMC's Oustaloup filters and command filter, PID's integrator) are
+advanced over each period with the sampled inputs held, by ``ceil(h / CONTROLLER_SUBSTEP)``
+classical RK4 sub-steps: for the linear filters this is their ZOH-equivalent (exact)
+discretisation up to RK4 truncation (relative ~ (lambda h_s)^5 / 120 per sub-step), and the
+sub-step keeps ``|lambda| h_s`` inside RK4's stability region for FOFTSMC's fastest pole
+(~53 rad/s) at any control rate.  The sub-step does not depend on the plant's ``dt``.
+
+:func:`simulate_realistic` runs a :class:`Realism` (control rate, actuator, sensors) on a
+scenario; :data:`REALISM_SCENARIOS` names the documented variants used by the CLI and the
+extended study.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from auvcas.control.base import Controller
+from auvcas.core._memo import Memo
+from auvcas.core._validate import positive_float
+from auvcas.model.actuator import Actuator, Fault, parse_fault
+from auvcas.sim.sampled_plant import plant_periods
+from auvcas.sim.scenarios import Scenario
+from auvcas.sim.simulation import (
+    BACKENDS,
+    Backend,
+    ClosedLoop,
+    SimulationResult,
+    build_closed_loop,
+    check_steps,
+    divergence_error,
+    simulate,
+    speed_samples,
+    time_grid,
+)
+
+__all__ = [
+    "CONTROLLER_SUBSTEP",
+    "DEFAULT_SIGMA",
+    "REALISM_SCENARIOS",
+    "Realism",
+    "SampledResult",
+    "SIGMA_SOURCES",
+    "Sensors",
+    "SigmaSource",
+    "control_steps",
+    "override_realism",
+    "realism_from_mapping",
+    "realism_scenario",
+    "reference_vectors",
+    "simulate_realistic",
+]
+
+#: Largest RK4 sub-step of the controller states within one control period [s].
+CONTROLLER_SUBSTEP = 0.01
+
+
+@dataclass(frozen=True)
+class SigmaSource:
+    """Where one default measurement sigma comes from.
+
+    Attributes
+    ----------
+    channel : str
+        Measured quantity with its unit (``"q [rad/s]"``).
+    sigma : float
+        The white-noise standard deviation used, in the channel's unit.
+    source : str
+        Instrument, document and figure the value is taken from (or a plain statement that
+        no datasheet figure was found).
+    derivation : str
+        How the figure becomes ``sigma`` (unit conversion, bandwidth).
+    """
+
+    channel: str
+    sigma: float
+    source: str
+    derivation: str
+
+
+#: MTi-300 gyroscope noise density [deg/s/sqrt(Hz)] and the band it is integrated over [Hz]
+#: (the Nyquist band of a 10-Hz controller; an AHRS output filtered to that band).
+_GYRO_DENSITY, _GYRO_BAND = 0.01, 5.0
+#: Bar30 (MS5837-30BA) pressure resolution [mbar] and seawater density [kg/m^3].
+_BAR30_RES_MBAR, _RHO_SEA, _G = 0.2, 1025.0, 9.81
+
+#: The default sigmas of ``(w, q, theta, z)`` with their sources (issue 14).  Pages as stored
+#: by the project's search corpus (see docs/sensor-noise.md for the addresses).
+SIGMA_SOURCES: tuple[SigmaSource, ...] = (
+    SigmaSource(
+        "w [m/s]",
+        0.01,
+        "no DVL manufacturer figure found: the Teledyne RDI Pathfinder DVL Guide (P/N "
+        "95B-6116-00, April 2018, p. 88) describes the single-ping statistical uncertainty "
+        "without a number in the stored pages; the value is that of a public DVL simulator "
+        "(RWTH Aachen IRT dvl_simulator, beam_velocity_noise_std = 0.01 m/s)",
+        "used as is (beam noise taken as heave-velocity noise; a simulator value, not a datasheet)",
+    ),
+    SigmaSource(
+        "q [rad/s]",
+        math.radians(_GYRO_DENSITY * math.sqrt(_GYRO_BAND)),
+        "Xsens/Movella MTi-300 AHRS datasheet (May 2023), gyroscope noise density "
+        f"{_GYRO_DENSITY:g} deg/s/sqrt(Hz)",
+        f"{_GYRO_DENSITY:g} deg/s/sqrt(Hz) x sqrt({_GYRO_BAND:g} Hz) = "
+        f"{_GYRO_DENSITY * math.sqrt(_GYRO_BAND):.4g} deg/s, in rad/s",
+    ),
+    SigmaSource(
+        "theta [rad]",
+        math.radians(0.2),
+        "Xsens/Movella MTi-300 AHRS datasheet (May 2023), sensor-fusion roll/pitch 0.2 deg RMS",
+        "0.2 deg in rad; an RMS accuracy used as white noise (conservative: part of it is "
+        "slowly varying)",
+    ),
+    SigmaSource(
+        "z [m]",
+        _BAR30_RES_MBAR * 100.0 / (_RHO_SEA * _G),
+        "Blue Robotics Bar30 depth sensor (Measurement Specialties MS5837-30BA), README of "
+        f"bluerobotics/bar30-pressure-sensor: resolution {_BAR30_RES_MBAR:g} mbar (printed "
+        "'0.2 bar', a slip: it adds '2mm in the water column'), 2 mm of water column",
+        f"{_BAR30_RES_MBAR:g} mbar / (rho g), rho = {_RHO_SEA:g} kg/m^3, g = {_G:g} m/s^2 "
+        "(its absolute accuracy, +-50 mbar on 0-6 bar, is a bias, not noise)",
+    ),
+)
+
+#: Default white-noise standard deviations of the measurement ``(w, q, theta, z)``
+#: ``(m/s, rad/s, rad, m)``: heave velocity 0.01 m/s, pitch rate 3.9e-4 rad/s, pitch
+#: 3.5e-3 rad, depth 2.0e-3 m.  Each value and its source is in :data:`SIGMA_SOURCES`
+#: (printed by :meth:`Sensors.describe`); the heave-velocity value is a simulator's, no
+#: DVL datasheet figure was found.
+DEFAULT_SIGMA: tuple[float, float, float, float] = tuple(s.sigma for s in SIGMA_SOURCES)  # type: ignore[assignment]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Sensors:
+    """Measurement noise and bias of ``(w, q, theta, z)``, seeded.
+
+    Parameters
+    ----------
+    sigma : 4 floats
+        White-noise standard deviations ``(m/s, rad/s, rad, m)``, >= 0 (default
+        :data:`DEFAULT_SIGMA`).
+    bias : 4 floats
+        Constant biases, same units (default 0).
+    seed : int
+        Seed of :class:`numpy.random.SeedSequence` (one per run; a campaign spawns them).
+    """
+
+    sigma: tuple[float, float, float, float] = DEFAULT_SIGMA
+    bias: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("sigma", "bias"):
+            v = np.asarray(getattr(self, name), dtype=float).ravel()
+            if v.size != 4 or not np.all(np.isfinite(v)):
+                raise ValueError(
+                    f"sensor {name} must be 4 finite numbers, got {getattr(self, name)!r}"
+                )
+            object.__setattr__(self, name, tuple(float(a) for a in v))
+        if min(self.sigma) < 0:
+            raise ValueError(f"sensor sigma must be >= 0, got {self.sigma!r}")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"sensor seed must be an integer >= 0, got {self.seed!r}")
+
+    def describe(self) -> list[str]:
+        """One line per channel: the sigma used and, for a default value, its source."""
+        lines = []
+        for s, src in zip(self.sigma, SIGMA_SOURCES, strict=True):
+            line = f"{src.channel}: sigma = {s:.3g}"
+            if s == src.sigma:
+                line += f" (source: {src.source}; {src.derivation})"
+            else:
+                line += " (set by the caller, not the default)"
+            lines.append(line)
+        return lines
+
+    def table(self, n: int) -> np.ndarray:
+        """Measurement errors at ``n`` sample instants, ``(n, 4)``: ``bias + sigma N(0, 1)``."""
+        rng = np.random.default_rng(np.random.SeedSequence(self.seed))
+        return np.asarray(self.bias) + rng.standard_normal((n, 4)) * np.asarray(self.sigma)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Realism:
+    """What of the vehicle's reality a run includes (all optional: default = the ideal loop).
+
+    Parameters
+    ----------
+    control_rate : float, optional
+        Controller rate f_s [Hz]; None: the continuous loop (law at every integrator
+        evaluation).
+    actuator : Actuator, optional
+        Stern servo and fault.
+    sensors : Sensors, optional
+        Measurement noise (needs ``control_rate``).
+    """
+
+    control_rate: float | None = None
+    actuator: Actuator | None = None
+    sensors: Sensors | None = None
+
+    def __post_init__(self) -> None:
+        if self.control_rate is not None:
+            object.__setattr__(
+                self, "control_rate", positive_float("control rate", self.control_rate)
+            )
+        if self.sensors is not None and self.control_rate is None:
+            raise ValueError(
+                "sensor noise needs a control rate (it is sampled at control instants)"
+            )
+
+    def describe(self) -> str:
+        """One line naming the parts and their numbers."""
+        parts = []
+        if self.control_rate is not None:
+            parts.append(f"control at {self.control_rate:g} Hz (ZOH)")
+        a = self.actuator
+        if a is not None:
+            parts.append(f"servo tau = {a.tau:g} s, rate limit {a.rate_limit:g} rad/s")
+            if a.fault is not None:
+                parts.append(
+                    f"fault {a.fault.kind} at {a.fault.time:g} s (value {a.fault.value:g})"
+                )
+        if self.sensors is not None:
+            parts.append(
+                "noise sigma (w, q, theta, z) = " + ", ".join(f"{s:g}" for s in self.sensors.sigma)
+            )
+        return "; ".join(parts) or "ideal loop"
+
+
+#: Default control rate of the named scenarios [Hz] (a typical AUV autopilot, 10-50 Hz).
+SCENARIO_RATE = 10.0
+#: Fault time of the named fault scenarios [s]: during the 2 -> 8 m step (starts at 200 s).
+SCENARIO_FAULT_TIME = 210.0
+
+
+def _servo(fault: Fault | None = None) -> Actuator:
+    return Actuator(fault=fault)
+
+
+#: Named realism variants (issue 14).  All run at :data:`SCENARIO_RATE` Hz with the default
+#: servo; ``noisy`` adds :data:`DEFAULT_SIGMA` noise (seed 0); the fault scenarios start
+#: their fault at :data:`SCENARIO_FAULT_TIME` s: ``fault-loe`` keeps 50 % of the fin lift,
+#: ``fault-stuck`` holds the fin, ``fault-hardover`` drives it to the + limit.
+REALISM_SCENARIOS: dict[str, Realism] = {
+    "sampled": Realism(control_rate=SCENARIO_RATE, actuator=_servo()),
+    "noisy": Realism(control_rate=SCENARIO_RATE, actuator=_servo(), sensors=Sensors()),
+    "fault-loe": Realism(
+        control_rate=SCENARIO_RATE,
+        actuator=_servo(Fault(kind="loe", time=SCENARIO_FAULT_TIME, value=0.5)),
+    ),
+    "fault-stuck": Realism(
+        control_rate=SCENARIO_RATE, actuator=_servo(Fault(kind="stuck", time=SCENARIO_FAULT_TIME))
+    ),
+    "fault-hardover": Realism(
+        control_rate=SCENARIO_RATE,
+        actuator=_servo(Fault(kind="hardover", time=SCENARIO_FAULT_TIME, value=1.0)),
+    ),
+}
+
+
+def realism_scenario(name: str) -> Realism:
+    """The named :class:`Realism` (:data:`REALISM_SCENARIOS`); ValueError naming the valid ones."""
+    if name not in REALISM_SCENARIOS:
+        raise ValueError(
+            f"unknown realism scenario {name!r}; valid: {', '.join(REALISM_SCENARIOS)}"
+        )
+    return REALISM_SCENARIOS[name]
+
+
+@dataclass(frozen=True)
+class SampledResult(SimulationResult):
+    """A sampled-data run: a :class:`~auvcas.sim.simulation.SimulationResult` plus its samples.
+
+    Attributes
+    ----------
+    control_rate : float
+        f_s [Hz].
+    t_sample : numpy.ndarray, shape (K,)
+        Sample instants [s].
+    y_sample : numpy.ndarray, shape (K, 4)
+        Measurements ``(w, q, theta, z)`` the controller read.
+    u_sample : numpy.ndarray, shape (K,)
+        Commands it returned [rad].
+    """
+
+    control_rate: float = 0.0
+    t_sample: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    y_sample: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    u_sample: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+def control_steps(control_rate: float, dt: float) -> int:
+    """Plant steps per control period, ``m = (1 / f_s) / dt``; ValueError if not whole.
+
+    Examples
+    --------
+    >>> control_steps(10.0, 0.01)
+    10
+    """
+    h = 1.0 / positive_float("control rate", control_rate)
+    m = round(h / dt)
+    if m < 1 or abs(m * dt - h) > 1e-9 * h:
+        raise ValueError(
+            f"control period 1/{control_rate:g} Hz = {h:g} s is not a whole multiple of "
+            f"dt = {dt:g} s; choose dt = h / m"
+        )
+    return m
+
+
+@dataclass(frozen=True)
+class _SampledGraph:
+    ctrl_substep: ca.Function
+    law: ca.Function
+
+
+_SAMPLED: Memo[_SampledGraph] = Memo("sampled-data graphs", maxsize=16)
+_MAPS: Memo[ca.Function] = Memo("sampled-data maps", maxsize=64)
+
+
+def _build_sampled(law: ca.Function, n_c: int) -> _SampledGraph:
+    # controller states: RK4 sub-step with the sample (y, z_ref, U) held
+    t = ca.SX.sym("t")
+    xc = ca.SX.sym("xc", n_c)
+    y, z_ref, Uk = ca.SX.sym("y", 4), ca.SX.sym("z_ref"), ca.SX.sym("Uk")
+    pc = ca.SX.sym("pc", law.size1_in(5))
+    hs = ca.SX.sym("hs")
+
+    def g(tt, xx):
+        return law(tt, y, xx, z_ref, Uk, pc)[1]
+
+    j1 = g(t, xc)
+    j2 = g(t + hs / 2, xc + hs / 2 * j1)
+    j3 = g(t + hs / 2, xc + hs / 2 * j2)
+    j4 = g(t + hs, xc + hs * j3)
+    ctrl_substep = ca.Function(
+        "ctrl_substep", [xc, t, hs, y, z_ref, Uk, pc], [xc + hs / 6 * (j1 + 2 * j2 + 2 * j3 + j4)],
+        ["xc", "t", "hs", "y", "z_ref", "U", "pc"], ["xc_next"],
+    )  # fmt: skip
+    return _SampledGraph(ctrl_substep=ctrl_substep, law=law)
+
+
+class PythonSampler:
+    """The sampled-data controller of a closed loop, in Python (CasADi): the reference.
+
+    ``sample(t, y, z_ref, U) -> (u, theta_d)`` returns the command at a sample instant and
+    advances the controller states over the period ``h`` (see the module docstring).
+    """
+
+    def __init__(self, cl: ClosedLoop, graph: _SampledGraph, h: float) -> None:
+        self._law, self._pc, self._h = graph.law, cl.pc, h
+        self._n_c = int(cl.controller.n_states())
+        self.xc = np.asarray(cl.X0[4 : 4 + self._n_c], dtype=float).copy()
+        n_sub = max(1, math.ceil(h / CONTROLLER_SUBSTEP - 1e-9))
+        self._hs = h / n_sub
+        self._n_sub = n_sub
+        key = ("ctrl", graph.law.name(), self._n_c, n_sub)
+        self._fold = _MAPS.get(key, lambda: graph.ctrl_substep.mapaccum("ctrl_period", n_sub))
+
+    def sample(self, t: float, y: np.ndarray, z_ref: float, U: float) -> tuple[float, float]:
+        """Command [rad] and theta_D [rad] at sample time ``t`` [s]; advances the states."""
+        u, _, th = self._law(t, y, self.xc, z_ref, U, self._pc)
+        if self._n_c:
+            ts = (t + self._hs * np.arange(self._n_sub)).reshape(1, -1)
+            xs = self._fold(self.xc, ts, self._hs, y, z_ref, U, self._pc)
+            self.xc = np.asarray(xs)[:, -1].copy()
+        return float(u), float(th)
+
+
+def simulate_realistic(
+    scenario: Scenario,
+    controller: Controller | None = None,
+    realism: Realism | None = None,
+    backend: Backend = "rk4",
+    dt: float = 0.01,
+    duration: float | None = None,
+    sampler: Any = None,
+) -> SimulationResult:
+    """Simulate a scenario with the parts of reality in ``realism``.
+
+    Parameters
+    ----------
+    scenario, controller, dt, duration
+        As :func:`auvcas.sim.simulation.simulate`.
+    realism : Realism, optional
+        Default: the ideal loop (exactly :func:`~auvcas.sim.simulation.simulate`).
+    backend : {"rk4", "c", "cvodes"}
+        Integrator of the plant.  The continuous loop (no control rate) is
+        :func:`~auvcas.sim.simulation.simulate`'s.  The sampled loop integrates the plant between
+        samples (:mod:`auvcas.sim.sampled_plant`): ``"rk4"`` (default) RK4 steps of ``dt`` as
+        a CasADi ``mapaccum``; ``"c"`` the same steps as generated C, one call per control
+        period (falls back to ``"rk4"`` with a ``RuntimeWarning`` when no C compiler is
+        found or the library cannot be built); ``"cvodes"`` CVODES (rtol 1e-10) restarted
+        at each sample, speed knot and fault time, sampled every ``dt``.  The controller
+        (``sampler``) runs in Python between periods on every backend.  The result's
+        ``backend`` is the one actually used.
+    sampler : object, optional
+        The sampled-data controller, an object with ``sample(t, y, z_ref, U) -> (u,
+        theta_d)``; default :class:`PythonSampler` of ``controller``.  The compiled C
+        controller (:mod:`auvcas.export.embedded`) is passed here for software-in-the-loop.
+
+    Returns
+    -------
+    SimulationResult, or SampledResult for the sampled loop.
+
+    Raises
+    ------
+    ValueError
+        Bad arguments, or a control period that is not a whole multiple of ``dt``.
+    auvcas.SimulationError
+        The run diverged (:class:`~auvcas.sim.simulation.DivergenceError`, with the first time
+        a state reached the divergence limit) or CVODES failed.
+    """
+    realism = Realism() if realism is None else realism
+    if realism.control_rate is None:
+        if sampler is not None:
+            raise ValueError("a sampled controller needs a control rate")
+        return simulate(scenario, controller, backend=backend, dt=dt, duration=duration,
+                        actuator=realism.actuator)  # fmt: skip
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; valid backends: {', '.join(BACKENDS)}")
+    duration = scenario.duration if duration is None else positive_float("duration", duration)
+    dt = positive_float("dt", dt)
+    if dt > duration:
+        raise ValueError(f"dt must be <= duration ({duration:g} s), got {dt!r}")
+    check_steps(dt, duration)
+    m = control_steps(realism.control_rate, dt)
+    return _run_sampled(scenario, controller, realism, dt, duration, m, sampler, backend)
+
+
+def _run_sampled(sc, controller, realism, dt, duration, m, sampler, backend) -> SampledResult:
+    act = realism.actuator
+    cl = build_closed_loop(sc, controller, act)
+    n_c = int(cl.controller.n_states())
+    law = cl.controller.law()
+    graph = _SAMPLED.get((law.name(), n_c), lambda: _build_sampled(law, n_c))
+    h = m * dt
+    grid = time_grid(sc, dt, duration)
+    Us = speed_samples(sc.profile, dt, duration)
+    n = grid.n_steps
+    plant = plant_periods(backend, cl, grid, Us)
+    n_samples = math.ceil(n / m) + (1 if n % m == 0 else 0)  # a sample at t_N if on the grid
+    noise = (
+        np.zeros((n_samples, 4)) if realism.sensors is None else realism.sensors.table(n_samples)
+    )
+    if sampler is None:
+        sampler = PythonSampler(cl, graph, h)
+    Xp = np.empty((n + 1, 4 + int(act is not None)))
+    Xp[0] = np.concatenate([cl.X0[:4], cl.X0[4 + n_c :]])
+    u_rec = np.empty(n + 1)
+    th_rec = np.empty(n + 1)
+    t_s, y_s, u_s = np.empty(n_samples), np.empty((n_samples, 4)), np.empty(n_samples)
+    for k in range(n_samples):
+        j0 = k * m
+        y = Xp[j0, :4] + noise[k]
+        u, th = sampler.sample(float(grid.t[j0]), y, float(grid.z_ref[j0]), float(Us[2 * j0]))
+        t_s[k], y_s[k], u_s[k] = grid.t[j0], y, u
+        j1 = min(j0 + m, n)
+        u_rec[j0 : j1 + 1] = u
+        th_rec[j0 : j1 + 1] = th
+        if j1 == j0:
+            break
+        if not math.isfinite(u):
+            raise divergence_error(float(grid.t[j0]))
+        plant.advance(Xp, j0, j1, u)
+    x = Xp[:, :4].copy()
+    delta, delta_cmd = (u_rec, None) if act is None else (Xp[:, 4].copy(), u_rec)
+    gain = getattr(cl.controller, "K", None)
+    return SampledResult(
+        t=grid.t, x=x, delta=delta, z_ref=grid.z_ref, theta_d=th_rec, U=Us[0::2],
+        xc=np.zeros((n + 1, 0)), backend=plant.backend, scenario=sc, controller=cl.controller.name,
+        gain=None if gain is None else np.asarray(gain, dtype=float), dt=dt,
+        delta_cmd=delta_cmd, control_rate=float(realism.control_rate), t_sample=t_s[: k + 1],
+        y_sample=y_s[: k + 1], u_sample=u_s[: k + 1],
+    )  # fmt: skip
+
+
+def override_realism(
+    base: Realism,
+    *,
+    control_rate: float | None = None,
+    tau: float | None = None,
+    rate_limit: float | None = None,
+    fault: Fault | None = None,
+    noise: bool = False,
+    seed: int | None = None,
+) -> Realism:
+    """``base`` with the given parts replaced (None/False: keep ``base``'s).
+
+    A servo parameter or a fault adds the default servo when ``base`` has none; ``noise``
+    or ``seed`` adds the default sensors.
+    """
+    act = base.actuator
+    if tau is not None or rate_limit is not None or fault is not None:
+        changes: dict[str, Any] = {}
+        if tau is not None:
+            changes["tau"] = tau
+        if rate_limit is not None:
+            changes["rate_limit"] = rate_limit
+        if fault is not None:
+            changes["fault"] = fault
+        act = dataclasses.replace(act or Actuator(), **changes)
+    sensors = base.sensors
+    if noise or seed is not None:
+        sensors = dataclasses.replace(sensors or Sensors(), seed=seed or 0)
+    rate = base.control_rate if control_rate is None else control_rate
+    return Realism(control_rate=rate, actuator=act, sensors=sensors)
+
+
+#: Keys of a mission file's ``[realism]`` table, with units.
+REALISM_FIELDS: dict[str, str] = {
+    "scenario": "named variant (sampled, noisy, fault-loe, fault-stuck, fault-hardover)",
+    "control_rate": "Hz, sampled-data control with ZOH",
+    "actuator_tau": "s, servo time constant",
+    "rate_limit": "rad/s, servo rate limit",
+    "fault": "'KIND:T[:VALUE]' stern fault",
+    "noise": "true: sensor noise with the default sigmas",
+    "seed": "noise seed (integer >= 0)",
+}
+
+
+def realism_from_mapping(items: Any, *, filename: str = "<mapping>") -> Realism:
+    """The :class:`Realism` of a mission file's ``[realism]`` table (key/value pairs).
+
+    Raises
+    ------
+    ValueError
+        One line ``"<file>: realism.<key>: <what is wrong>"``.
+    """
+
+    table = dict(items)
+    kw: dict[str, Any] = {}
+    for key, value in table.items():
+        where = f"{filename}: realism.{key}"
+        if key not in REALISM_FIELDS:
+            raise ValueError(
+                f"{filename}: unknown field realism.{key!r}; fields: {list(REALISM_FIELDS)}"
+            )
+        try:
+            if key in ("scenario", "fault"):
+                if not isinstance(value, str):
+                    raise ValueError(f"must be a string, got {value!r}")
+                kw[key] = value if key == "scenario" else parse_fault(value)
+            elif key == "noise":
+                if not isinstance(value, bool):
+                    raise ValueError(f"must be true or false, got {value!r}")
+                kw[key] = value
+            elif key == "seed":
+                if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                    raise ValueError(f"must be an integer >= 0, got {value!r}")
+                kw[key] = value
+            else:
+                if isinstance(value, bool) or not isinstance(value, int | float):
+                    raise ValueError(f"must be a number, got {value!r}")
+                kw[key] = positive_float(key, value)
+        except ValueError as exc:
+            raise ValueError(f"{where}: {exc}") from None
+    try:
+        base = realism_scenario(kw.pop("scenario")) if "scenario" in kw else Realism()
+        return override_realism(
+            base, control_rate=kw.get("control_rate"), tau=kw.get("actuator_tau"),
+            rate_limit=kw.get("rate_limit"), fault=kw.get("fault"),
+            noise=kw.get("noise", False), seed=kw.get("seed"),
+        )  # fmt: skip
+    except ValueError as exc:
+        raise ValueError(f"{filename}: realism: {exc}") from None
+
+
+def reference_vectors(
+    sc: Scenario,
+    controller: Controller,
+    rate_hz: float,
+    n_random: int = 200,
+    seed: int = 0,
+    speeds: Any = None,
+) -> np.ndarray:
+    """Test vectors of a sampled-data controller: rows ``w, q, theta, z, z_ref, U, delta_cmd``.
+
+    The samples of a 600-s noisy mission at ``rate_hz`` (no servo, sensors seed ``seed``;
+    plant step ``dt = h / ceil(h / 0.01 s)``; the speed is ``sc``'s profile),
+    then ``n_random`` random measurements (w in +-1 m/s, q in +-0.5 rad/s, theta in +-0.5
+    rad, z and z_ref in [0, 10] m, U in [0.5, 3] m/s; many saturate).  Each command is the
+    Python sampled-data controller's; for a static law the rows are independent.
+
+    Parameters
+    ----------
+    speeds : sequence of float, optional
+        Surge speeds [m/s] that must appear (e.g. a gain schedule's grid and ends): the
+        random U is then drawn in ``[min(speeds), max(speeds)]``, and each speed gets 4
+        rows of its own (random w, q, theta, z, z_ref).
+    """
+    realism = Realism(control_rate=rate_hz, sensors=Sensors(seed=seed))
+    h = 1.0 / positive_float("control rate", rate_hz)
+    res = simulate_realistic(sc, controller, realism, dt=h / max(1, math.ceil(h / 0.01 - 1e-9)))
+    k = np.round(res.t_sample / res.dt).astype(int)
+    rows = [np.column_stack([res.y_sample, res.z_ref[k], res.U[k], res.u_sample])]
+    rng = np.random.default_rng(np.random.SeedSequence(seed))
+    lo = np.array([-1.0, -0.5, -0.5, 0.0, 0.0, 0.5])
+    hi = np.array([1.0, 0.5, 0.5, 10.0, 10.0, 3.0])
+    if speeds is not None:
+        speeds = np.asarray(speeds, dtype=float).ravel()
+        lo[5], hi[5] = speeds.min(), speeds.max()
+    X = lo + (hi - lo) * rng.random((n_random, 6))
+    if speeds is not None:
+        Xs = lo + (hi - lo) * rng.random((4 * speeds.size, 6))
+        Xs[:, 5] = np.repeat(speeds, 4)
+        X = np.vstack([X, Xs])
+    cl = build_closed_loop(sc, controller)
+    graph = _SAMPLED.get(
+        (cl.controller.law().name(), int(cl.controller.n_states())),
+        lambda: _build_sampled(cl.controller.law(), int(cl.controller.n_states())),
+    )
+    sampler = PythonSampler(cl, graph, 1.0 / rate_hz)
+    u = [sampler.sample(0.0, r[:4], r[4], r[5])[0] for r in X]
+    rows.append(np.column_stack([X, u]))
+    return np.vstack(rows)
+
+
+def with_realism(realism: Realism, **changes: Any) -> Realism:
+    """``dataclasses.replace`` of a :class:`Realism` (for CLI overrides)."""
+    return dataclasses.replace(realism, **changes)

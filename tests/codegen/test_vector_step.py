@@ -1,0 +1,180 @@
+"""cl_step4 (auvcas.codegen.vector_step): the step of four runs on GCC vector types.
+
+Truth source: CasADi's own evaluation of the same Function (its virtual machine), lane by
+lane.  The lanes run the very instructions of the Function, so they agree to round-off
+(FMA contraction of the compiled code, 1e-12 here); the special values of the masked
+operations (NaN, infinities, signed zeros) are compared exactly."""
+
+from __future__ import annotations
+
+import ctypes
+from importlib import resources
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from auvcas.codegen import compiler as codegen
+from auvcas.codegen.vector_step import LANES, VECTOR_FILE, VMATH_FILE, vector_step_source
+from auvcas.core.paper import paper_gain
+from auvcas.sim.controllers import make_controller
+from auvcas.sim.scenarios import scenario
+from auvcas.sim.simulation import build_closed_loop, step_trig
+
+pytestmark = pytest.mark.skipif(codegen.find_compiler() is None, reason="needs a C compiler")
+
+_P = ctypes.POINTER(ctypes.c_double)
+
+
+def _library(f: ca.Function, tmp_path):
+    """``f`` renamed ``cl_step`` with its cl_step4, compiled; returns the loaded library."""
+    step = ca.Function("cl_step", [f.sx_in(i) for i in range(f.n_in())], f.call(f.sx_in()))
+    files = codegen.generate([step], "auvcas_cl")
+    pkg = resources.files("auvcas.codegen") / "c"
+    for name in ("auvcas_fastmath.h", VMATH_FILE):
+        files[name] = (pkg / name).read_text()
+    src = files["auvcas_cl.c"]
+    files["auvcas_cl.c"] = src.replace(
+        "#include <math.h>\n", '#include <math.h>\n#include "auvcas_fastmath.h"\n', 1
+    )
+    files[VECTOR_FILE] = vector_step_source(step, "auvcas_cl.h")
+    lib = codegen.load_library(codegen.build_library(files, cache=tmp_path))
+    lib.cl_step4.argtypes = [ctypes.POINTER(_P), ctypes.POINTER(_P)]
+    return lib, step, files[VECTOR_FILE]
+
+
+def _lanes(lib, step: ca.Function, inputs: list[list[np.ndarray]]) -> list[list[np.ndarray]]:
+    """cl_step4 on ``inputs[lane][i]``; returns ``out[lane][j]``."""
+    keep = []
+    ins = (_P * (step.n_in() * LANES))()
+    for i in range(step.n_in()):
+        for lane in range(LANES):
+            a = np.ascontiguousarray(inputs[lane][i], dtype=float).ravel()
+            keep.append(a)
+            ins[i * LANES + lane] = a.ctypes.data_as(_P)
+    outs = [[np.full(step.nnz_out(j), -7.0) for j in range(step.n_out())] for _ in range(LANES)]
+    ptrs = (_P * (step.n_out() * LANES))()
+    for j in range(step.n_out()):
+        for lane in range(LANES):
+            ptrs[j * LANES + lane] = outs[lane][j].ctypes.data_as(_P)
+    assert lib.cl_step4(ins, ptrs) == 0
+    return outs
+
+
+@pytest.mark.parametrize("controller", ["hinf", "foftsmc", "pid"])
+def test_lanes_equal_the_closed_loop_step(controller, tmp_path):
+    sc = scenario("uncertain", gain=paper_gain("uncertain"))
+    cl = build_closed_loop(sc, make_controller(controller, sc) if controller != "hinf" else None)
+    lib, step, src = _library(cl.step, tmp_path)
+    assert "&& 1" in src  # the vector path, not the fallback
+    rng = np.random.default_rng(2)
+    inputs = []
+    for _ in range(LANES):
+        t, dt = rng.uniform(0, 500), 0.01
+        pp = cl.pp * (1 + 0.1 * rng.uniform(-1, 1, cl.pp.size))
+        inputs.append([cl.X0 + rng.normal(0, 0.2, cl.X0.size), [t], [dt], [rng.uniform(0, 9)],
+                       rng.uniform(1.0, 2.5, 3), cl.pc, pp,
+                       step_trig(np.array([t]), np.array([dt]), pp)[:, 0]])  # fmt: skip
+    got = _lanes(lib, step, inputs)
+    for lane in range(LANES):
+        ref = step(*inputs[lane])
+        for j in range(step.n_out()):
+            np.testing.assert_allclose(got[lane][j], np.asarray(ref[j]).ravel(), rtol=1e-12,
+                                       atol=1e-12)  # fmt: skip
+
+
+def test_masked_operations_follow_casadi_on_special_values(tmp_path):
+    """fabs, comparisons, not, if_else_zero, fmin/fmax (C99 NaN rule) and sin/cos/atan/tanh
+    on NaN, +/-inf, +/-0 and ordinary numbers: equal to CasADi's evaluation, NaN included."""
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    outs = [
+        ca.fabs(x),
+        x < y,
+        x <= y,
+        ca.logic_not(x),
+        ca.if_else(x, y, 0),
+        ca.fmax(x, y),
+        ca.fmin(x, y),
+        ca.sin(x) + ca.cos(x),
+        ca.atan(x),
+        ca.tanh(x),
+        x * y - x / (y + 3),
+    ]
+    f = ca.Function("f", [x, y], [ca.vertcat(*outs)])
+    lib, step, src = _library(f, tmp_path)
+    assert "&& 1" in src
+    pool = np.array([np.nan, np.inf, -np.inf, 0.0, -0.0, 1.5, -2.0, 0.3])
+    rng = np.random.default_rng(4)
+    for _ in range(40):
+        inputs = [[[rng.choice(pool)], [rng.choice(pool)]] for _ in range(LANES)]
+        got = _lanes(lib, step, inputs)
+        for lane in range(LANES):
+            ref = np.asarray(f(*inputs[lane])).ravel()
+            exact = ref[:7]  # selections and masks: exact, NaN where CasADi has NaN
+            np.testing.assert_array_equal(got[lane][0][:7], exact)
+            np.testing.assert_allclose(got[lane][0][7:], ref[7:], rtol=1e-15, atol=4e-16)
+
+
+def test_an_unsupported_instruction_falls_back_to_four_scalar_steps(tmp_path):
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [ca.erf(x) + x])
+    lib, step, src = _library(f, tmp_path)
+    assert "&& 0" in src  # no vector body: cl_step4 calls cl_step per lane
+    inputs = [[[v]] for v in (0.1, -1.0, 2.0, 0.0)]
+    got = _lanes(lib, step, inputs)
+    for lane in range(LANES):
+        assert got[lane][0][0] == float(f(inputs[lane][0][0]))
+
+
+def test_vector_sincos_is_within_an_ulp_or_two(tmp_path):
+    """auvcas_v4_sincos against mpmath (50 digits): <= 1 ulp for |x| <= 30 and <= 2 ulp up to
+    1e5 (its stated bounds: Cody-Waite reduction, Taylor to r^17); sin(-0) = -0, and lanes
+    beyond 1e5 or not finite go to libm (compared with numpy exactly)."""
+    import mpmath
+
+    mpmath.mp.dps = 50
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [ca.vertcat(ca.sin(x), ca.cos(x))])
+    lib, step, src = _library(f, tmp_path)
+    assert "auvcas_v4_sincos(&w" in src
+    rng = np.random.default_rng(9)
+    pts = np.concatenate([rng.uniform(-30, 30, 1200), rng.uniform(-1e5, 1e5, 400),
+                          np.pi / 2 * np.arange(-6, 7), [0.0, -0.0, 1e-300, -1e-300]])  # fmt: skip
+    pts = np.concatenate([pts, np.zeros((-pts.size) % LANES)])
+    for start in range(0, pts.size, LANES):
+        xs = pts[start : start + LANES]
+        got = _lanes(lib, step, [[[v]] for v in xs])
+        for lane, v in enumerate(xs):
+            s, c = got[lane][0]
+            ref_s, ref_c = float(mpmath.sin(v)), float(mpmath.cos(v))
+            bound = 1.0 if abs(v) <= 30 else 2.0
+            assert abs(s - ref_s) <= bound * np.spacing(abs(ref_s)), (v, s, ref_s)
+            assert abs(c - ref_c) <= bound * np.spacing(abs(ref_c)), (v, c, ref_c)
+            if v == 0.0:
+                assert np.signbit(s) == np.signbit(v) and c == 1.0
+    special = np.array([np.nan, np.inf, -np.inf, 3e5])
+    got = _lanes(lib, step, [[[v]] for v in special])
+    with np.errstate(invalid="ignore"):
+        ref = np.stack([np.sin(special), np.cos(special)], axis=1)
+    np.testing.assert_array_equal(np.array([g[0] for g in got]), ref)
+
+
+def test_vector_tanh_matches_the_scalar_bound(tmp_path):
+    """auvcas_v4_tanh against numpy's tanh (glibc): absolute error <= 3e-16, the bound of
+    the scalar auvcas_tanh (one exp rounding through (1 - t)/(1 + t)); exact at 0 with its
+    sign, +/-1 at +/-inf and beyond +/-354 (the clamp of -2|x| at -708), NaN for NaN."""
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [ca.tanh(x)])
+    lib, step, src = _library(f, tmp_path)
+    assert "auvcas_v4_tanh(&w" in src
+    rng = np.random.default_rng(10)
+    tiny = np.sign(rng.uniform(-1, 1, 400)) * 10.0 ** rng.uniform(-12, 1.5, 400)
+    pts = np.concatenate([rng.uniform(-1, 1, 800), rng.uniform(-25, 25, 800), tiny,
+                          [0.0, -0.0, np.inf, -np.inf, 400.0, -400.0, 1e-300, 354.5]])  # fmt: skip
+    for start in range(0, pts.size, LANES):
+        xs = pts[start : start + LANES]
+        got = np.array([g[0][0] for g in _lanes(lib, step, [[[v]] for v in xs])])
+        assert np.max(np.abs(got - np.tanh(xs))) <= 3e-16, xs
+        assert np.array_equal(np.signbit(got[xs == 0]), np.signbit(xs[xs == 0]))
+    got = np.array([g[0][0] for g in _lanes(lib, step, [[[v]] for v in (np.nan, 1.0, -1.0, 0)])])
+    assert np.isnan(got[0]) and abs(got[1] - np.tanh(1.0)) <= 3e-16
