@@ -33,7 +33,7 @@ from auvcas.sim.metrics import (
     step_metrics,
 )
 from auvcas.sim.sampled import Realism, Sensors, simulate_realistic
-from auvcas.sim.scenarios import DepthSchedule, Scenario, resolve_gain, scenario
+from auvcas.sim.scenarios import DepthCommand, Scenario, resolve_gain, scenario
 from auvcas.sim.simulation import SimulationResult, simulate
 from auvcas.studies import tradeoff
 from auvcas.studies.paper_audit import PaperAudit, audit_paper_results
@@ -68,7 +68,7 @@ __all__ = [
     "SynthesisError",
     "Vehicle",
     "paper_vehicle",
-    "DepthSchedule",
+    "DepthCommand",
     "Scenario",
     "scenario",
     "resolve_gain",
@@ -90,3 +90,27 @@ __all__ = [
     "CampaignResult",
     "run_campaign",
 ]
+
+#: Public names renamed for one word per concept, kept importable for one release:
+#: old name -> (module, new name).  "schedule" names a gain table only.
+_DEPRECATED: dict[str, tuple[str, str]] = {
+    "DepthSchedule": ("auvcas.sim.scenarios", "DepthCommand"),
+}
+
+
+def __getattr__(name: str) -> object:
+    """Deprecated aliases of renamed public names (each warns with DeprecationWarning)."""
+    if name in _DEPRECATED:
+        import importlib
+        import warnings
+
+        module, new = _DEPRECATED[name]
+        warnings.warn(
+            f"auvcas.{name} is deprecated; use auvcas.{new}"
+            if new in __all__
+            else f"auvcas.{name} is deprecated; use {module}.{new}",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return getattr(importlib.import_module(module), new)
+    raise AttributeError(f"module 'auvcas' has no attribute {name!r}")

@@ -137,14 +137,14 @@ def scipy_mission(
     rhs, _ = scipy_rhs(sc, K)
     n = round(duration / dt)
     t = np.arange(n + 1) * dt
-    inner = {b for b in sc.schedule.times if 0.0 < b < duration}
+    inner = {b for b in sc.depth_steps.times if 0.0 < b < duration}
     inner |= {k for k, _ in sc.profile.knots if 0.0 < k < duration}
     edges = [0.0, *sorted(inner), duration]
     x = np.empty((t.size, 4))
     x[0] = sc.x0
     cur = np.asarray(sc.x0, dtype=float)
     for a, b in zip(edges[:-1], edges[1:], strict=True):
-        z_ref = float(sc.schedule.at(a + 1e-6 * dt))
+        z_ref = float(sc.depth_steps.at(a + 1e-6 * dt))
         idx = np.flatnonzero((t > a + 1e-6 * dt) & (t <= b + 1e-6 * dt))
         sol = solve_ivp(
             rhs, (a, b), cur, method=method, t_eval=t[idx], args=(z_ref,), rtol=rtol, atol=atol

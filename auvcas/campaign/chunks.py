@@ -31,7 +31,7 @@ class SharedInput:
     z_ref: np.ndarray
     U: np.ndarray
     segments: Segments
-    schedule: Any
+    depth_steps: Any
     decim: int
 
 
@@ -88,5 +88,5 @@ def run_chunk(common: SharedInput, chunk: ChunkInput) -> ChunkOutput:
         chunk.X0, chunk.pc, chunk.pp, chunk.limit, common.t, common.dt, common.z_ref,
         common.U, common.segments, decim=common.decim,
     )  # fmt: skip
-    metrics, status = finish(out, common.t, common.schedule)
+    metrics, status = finish(out, common.t, common.depth_steps)
     return ChunkOutput(chunk.index, chunk.start, metrics, status, out.z)

@@ -19,7 +19,7 @@ import numpy as np
 from auvcas.codegen.batch_lib import BatchOutput, Segments
 from auvcas.core.names import RunStatus
 from auvcas.sim.metrics import MAX_DEPTH_ERROR_M, MAX_PITCH_RAD, SETTLING_BAND, mission_metrics
-from auvcas.sim.scenarios import DepthSchedule
+from auvcas.sim.scenarios import DepthCommand
 
 if TYPE_CHECKING:
     from auvcas.sim.simulation import SimulationResult
@@ -36,7 +36,7 @@ RUN_METRICS: tuple[str, ...] = (
 )  # fmt: skip
 
 
-def segments(t: np.ndarray, schedule: DepthSchedule) -> Segments:
+def segments(t: np.ndarray, command: DepthCommand) -> Segments:
     """The depth steps on sample times ``t`` [s], selected as :mod:`auvcas.sim.metrics` does.
 
     Raises
@@ -44,7 +44,7 @@ def segments(t: np.ndarray, schedule: DepthSchedule) -> Segments:
     ValueError
         If a step has no sample.
     """
-    steps = schedule.steps(float(t[-1]))
+    steps = command.steps(float(t[-1]))
     first, last, target, band, direction = [], [], [], [], []
     for i, s in enumerate(steps):
         sel = (t >= s.start) & ((t <= s.end) if i == len(steps) - 1 else (t < s.end))
@@ -66,7 +66,7 @@ def segments(t: np.ndarray, schedule: DepthSchedule) -> Segments:
 
 
 def finish(
-    out: BatchOutput, t: np.ndarray, schedule: DepthSchedule
+    out: BatchOutput, t: np.ndarray, command: DepthCommand
 ) -> tuple[np.ndarray, np.ndarray]:
     """Metrics (columns :data:`RUN_METRICS`) and statuses of a batch's runs.
 
@@ -76,8 +76,8 @@ def finish(
     status : numpy.ndarray of str, shape (R,)
         :class:`auvcas.core.names.RunStatus` values.
     """
-    steps = schedule.steps(float(t[-1]))
-    seg = segments(t, schedule)
+    steps = command.steps(float(t[-1]))
+    seg = segments(t, command)
     R = out.bad.size
     settle = np.zeros((R, len(steps)))
     over = np.zeros((R, len(steps)))

@@ -278,8 +278,8 @@ def plan_campaign(spec: CampaignSpec) -> CampaignPlan:
     decim = max(1, round(spec.envelope_step_s / dt))
     common = SharedInput(
         files=files, t=np.asarray(grid.t), dt=np.asarray(grid.dt),
-        z_ref=np.asarray(grid.z_ref), U=Us, segments=segments(np.asarray(grid.t), base.schedule),
-        schedule=base.schedule, decim=decim,
+        z_ref=np.asarray(grid.z_ref), U=Us, segments=segments(np.asarray(grid.t), base.depth_steps),
+        depth_steps=base.depth_steps, decim=decim,
     )  # fmt: skip
     t0 = time.perf_counter()
     samples = sample_campaign(spec.runs, spec.seed, SamplingLaw(spec.spread))

@@ -139,7 +139,7 @@ def _envelope(res: CampaignResult, path: Path) -> None:
         p5, p95 = np.percentile(z, [5, 95], axis=0)
         ax.fill_between(t, p5, p95, color="tab:blue", alpha=0.45, lw=0, label="p5-p95")
     ax.plot(t, res.nominal.z[0], "k", lw=1.2, label="nominal")
-    zr = res.plan.base.schedule.at(t + 1e-6 * res.plan.dt)
+    zr = res.plan.base.depth_steps.at(t + 1e-6 * res.plan.dt)
     ax.plot(t, zr, "k--", lw=0.8, label="command z_D")
     ax.invert_yaxis()
     ax.set_xlabel("time t [s]")

@@ -2,7 +2,7 @@
 
 :func:`write_mission_project` writes the closed-loop C of :mod:`auvcas.codegen.mission_lib`, the
 model family's dynamics, and a ``mission.c`` whose numbers (initial state, controller and
-plant parameter vectors, depth schedule, speed-profile knots) are the run's; ``make``
+plant parameter vectors, depth command, speed-profile knots) are the run's; ``make``
 builds ``mission``, which prints the final state.  It equals ``auvcas.simulate(...,
 backend="rk4")`` of the same scenario; :func:`build_standalone_mission` writes, builds
 (``make``) and runs it and compares its final state with the Python RK4 backend.
@@ -78,7 +78,7 @@ def _mission_main(cl: ClosedLoop, dt: float, n: int) -> str:
 #include "auvcas_loop.h"
 
 #define N_STEPS {n}LL
-#define N_SEG {len(sc.schedule.times)}
+#define N_SEG {len(sc.depth_steps.times)}
 #define N_KNOTS {len(sc.profile.knots)}
 #define SNAP 1e-06
 static const double DT = {dt!r};
@@ -87,8 +87,8 @@ static const double DT = {dt!r};
 {_c_array("PP", cl.pp)}
 {_c_array("U_TIMES", sc.profile.times)}
 {_c_array("U_SPEEDS", sc.profile.speeds)}
-{_c_array("TIMES", np.array(sc.schedule.times))}
-{_c_array("DEPTHS", np.array(sc.schedule.depths))}
+{_c_array("TIMES", np.array(sc.depth_steps.times))}
+{_c_array("DEPTHS", np.array(sc.depth_steps.depths))}
 
 /* surge speed U(t): piecewise-linear through the knots, constant outside (auvcas.SpeedProfile) */
 static double speed_at(double t) {{

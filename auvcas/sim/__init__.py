@@ -59,7 +59,7 @@ from auvcas.sim.sampled_plant import (
 )
 from auvcas.sim.scenarios import (
     SCENARIO_NAMES,
-    DepthSchedule,
+    DepthCommand,
     DepthStep,
     Scenario,
     design_plant,
@@ -101,7 +101,7 @@ from auvcas.sim.simulation import (
 
 __all__ = [
     "SCENARIO_NAMES",
-    "DepthSchedule",
+    "DepthCommand",
     "DepthStep",
     "Scenario",
     "design_plant",

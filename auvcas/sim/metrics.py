@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from auvcas.core.names import RunStatus
-from auvcas.sim.scenarios import DepthSchedule, DepthStep
+from auvcas.sim.scenarios import DepthCommand, DepthStep
 
 if TYPE_CHECKING:
     from auvcas.sim.simulation import SimulationResult
@@ -150,8 +150,8 @@ def _one_step(t: np.ndarray, z: np.ndarray, step: DepthStep, last: bool) -> Step
     )
 
 
-def step_metrics_arrays(t: Any, z: Any, schedule: DepthSchedule) -> list[StepMetrics]:
-    """Step metrics of a depth trace ``z(t)`` [m] under ``schedule`` (docs/paper-reading.md).
+def step_metrics_arrays(t: Any, z: Any, command: DepthCommand) -> list[StepMetrics]:
+    """Step metrics of a depth trace ``z(t)`` [m] under ``command`` (docs/paper-reading.md).
 
     Parameters
     ----------
@@ -159,8 +159,8 @@ def step_metrics_arrays(t: Any, z: Any, schedule: DepthSchedule) -> list[StepMet
         Increasing sample times [s]; the mission ends at ``t[-1]``.
     z : array, shape (n,)
         Depth [m].
-    schedule : DepthSchedule
-        The depth command (steps from ``schedule.z0``).
+    command : DepthCommand
+        The depth command (steps from ``command.z0``).
 
     Raises
     ------
@@ -171,13 +171,13 @@ def step_metrics_arrays(t: Any, z: Any, schedule: DepthSchedule) -> list[StepMet
     z = np.asarray(z, dtype=float).ravel()
     if t.size == 0 or t.size != z.size:
         raise ValueError(f"t and z must be non-empty and equally long, got {t.size} and {z.size}")
-    steps = schedule.steps(float(t[-1]))
+    steps = command.steps(float(t[-1]))
     return [_one_step(t, z, s, i == len(steps) - 1) for i, s in enumerate(steps)]
 
 
 def step_metrics(result: SimulationResult) -> list[StepMetrics]:
     """Step metrics of a :class:`~auvcas.sim.simulation.SimulationResult`."""
-    return step_metrics_arrays(result.t, result.z, result.scenario.schedule)
+    return step_metrics_arrays(result.t, result.z, result.scenario.depth_steps)
 
 
 def mission_metrics_arrays(
@@ -185,7 +185,7 @@ def mission_metrics_arrays(
     z: Any,
     z_ref: Any,
     delta: Any,
-    schedule: DepthSchedule,
+    command: DepthCommand,
     backend: str | None = None,
 ) -> MissionMetrics:
     """Mission metrics from arrays (see :class:`MissionMetrics`; trapezoidal integrals)."""
@@ -195,7 +195,7 @@ def mission_metrics_arrays(
     delta = np.asarray(delta, dtype=float).ravel()
     if not (t.size == z.size == z_ref.size == delta.size):
         raise ValueError("t, z, z_ref and delta must have the same length")
-    steps = tuple(step_metrics_arrays(t, z, schedule))
+    steps = tuple(step_metrics_arrays(t, z, command))
     settle = [s.settling_time_s for s in steps]
     return MissionMetrics(
         steps=steps,
@@ -213,7 +213,7 @@ def mission_metrics(result: SimulationResult) -> MissionMetrics:
     """Mission metrics of a :class:`~auvcas.sim.simulation.SimulationResult`
     (docs/paper-reading.md)."""
     return mission_metrics_arrays(
-        result.t, result.z, result.z_ref, result.delta, result.scenario.schedule, result.backend
+        result.t, result.z, result.z_ref, result.delta, result.scenario.depth_steps, result.backend
     )
 
 

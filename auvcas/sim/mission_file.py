@@ -29,7 +29,7 @@ from typing import Any
 
 from auvcas.core._toml_values import kind, number, one_line, parse, read_text
 from auvcas.model.speed import SpeedProfile
-from auvcas.sim.scenarios import DepthSchedule, Scenario
+from auvcas.sim.scenarios import DepthCommand, Scenario
 
 __all__ = [
     "MISSION_FIELDS",
@@ -88,7 +88,7 @@ class Mission:
     realism: tuple[tuple[str, Any], ...] | None = None
 
     def __post_init__(self) -> None:
-        sched = self.schedule  # validates times, depths, z0
+        sched = self.depth_steps  # validates times, depths, z0
         object.__setattr__(self, "times", sched.times)
         object.__setattr__(self, "depths", sched.depths)
         object.__setattr__(self, "z0", sched.z0)
@@ -113,13 +113,13 @@ class Mission:
         object.__setattr__(self, "x0", tuple(float(v) for v in x0))
 
     @property
-    def schedule(self) -> DepthSchedule:
-        """The depth command as a :class:`~auvcas.sim.scenarios.DepthSchedule`."""
+    def depth_steps(self) -> DepthCommand:
+        """The depth command as a :class:`~auvcas.sim.scenarios.DepthCommand`."""
         if len(self.times) != len(self.depths):
             raise ValueError(
                 f"Mission.depths has {len(self.depths)} entries but times has {len(self.times)}"
             )
-        return DepthSchedule(times=tuple(self.times), depths=tuple(self.depths), z0=self.z0)
+        return DepthCommand(times=tuple(self.times), depths=tuple(self.depths), z0=self.z0)
 
     @property
     def profile(self) -> SpeedProfile | None:
@@ -128,7 +128,7 @@ class Mission:
 
 
 def apply_mission(scenario: Scenario, mission: Mission) -> Scenario:
-    """``scenario`` with the mission's depth schedule, speed profile, x0 and duration.
+    """``scenario`` with the mission's depth command, speed profile, x0 and duration.
 
     ``dt`` is not part of a :class:`Scenario`: pass ``mission.dt`` to
     :func:`auvcas.sim.simulation`.
@@ -136,7 +136,7 @@ def apply_mission(scenario: Scenario, mission: Mission) -> Scenario:
     if not isinstance(mission, Mission):
         raise ValueError(f"mission must be an auvcas Mission, got {type(mission).__name__}")
     changes: dict[str, Any] = {
-        "schedule": mission.schedule,
+        "depth_steps": mission.depth_steps,
         "x0": mission.x0,
         "duration": mission.duration,
     }

@@ -1,7 +1,7 @@
 """The paper's three simulation scenarios and the piecewise-constant depth command.
 
 A :class:`Scenario` is a frozen description of one run: vehicle, surge speed, initial
-state, depth schedule, guidance, the plant's disturbance ``D_i omega(t)`` and uncertainty
+state, depth command, guidance, the plant's disturbance ``D_i omega(t)`` and uncertainty
 ``M Delta(t) N x`` (paper Cases 2 and 3), and the state-feedback gain.  Presets come from
 :func:`scenario`; variants are made with :func:`dataclasses.replace`.  When no gain is
 given, :func:`resolve_gain` asks :func:`auvcas.design.policy.design` once per
@@ -11,6 +11,7 @@ given, :func:`resolve_gain` asks :func:`auvcas.design.policy.design` once per
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -28,7 +29,7 @@ from auvcas.model.vehicle import Vehicle, paper_vehicle
 
 __all__ = [
     "SCENARIO_NAMES",
-    "DepthSchedule",
+    "DepthCommand",
     "DepthStep",
     "Scenario",
     "design_plant",
@@ -65,7 +66,7 @@ class DepthStep:
 
 
 @dataclass(frozen=True, kw_only=True)
-class DepthSchedule:
+class DepthCommand:
     """Piecewise-constant depth command ``z_D(t)`` (paper Section 5, docs/paper-reading.md).
 
     ``z_D(t) = depths[i]`` for ``times[i] <= t < times[i+1]`` (the last value holds to the
@@ -87,17 +88,17 @@ class DepthSchedule:
 
     def __post_init__(self) -> None:
         if isinstance(self.times, str) or isinstance(self.depths, str):
-            raise ValueError("DepthSchedule.times and depths must be sequences of numbers")
+            raise ValueError("DepthCommand.times and depths must be sequences of numbers")
         n = len(self.times)
         if n == 0:
-            raise ValueError("DepthSchedule.times must not be empty")
-        times = finite_vector("DepthSchedule.times", list(self.times), n)
-        depths = finite_vector("DepthSchedule.depths", list(self.depths), n)
+            raise ValueError("DepthCommand.times must not be empty")
+        times = finite_vector("DepthCommand.times", list(self.times), n)
+        depths = finite_vector("DepthCommand.depths", list(self.depths), n)
         if np.any(np.diff(times) <= 0):
-            raise ValueError(f"DepthSchedule.times must be strictly increasing, got {self.times}")
+            raise ValueError(f"DepthCommand.times must be strictly increasing, got {self.times}")
         object.__setattr__(self, "times", tuple(float(v) for v in times))
         object.__setattr__(self, "depths", tuple(float(v) for v in depths))
-        object.__setattr__(self, "z0", finite_float("DepthSchedule.z0", self.z0))
+        object.__setattr__(self, "z0", finite_float("DepthCommand.z0", self.z0))
 
     def at(self, t: Any) -> Any:
         """Commanded depth z_D(t) [m] at time(s) ``t`` [s] (numpy-vectorised).
@@ -160,7 +161,7 @@ class Scenario:
         Surge speed ``U(t)`` of the run (None: constant ``surge``).
     x0 : tuple of 4 floats
         Initial state ``(w [m/s], q [rad/s], theta [rad], z [m])`` (paper: 0.1, 0.1, 0.1, 0).
-    schedule : DepthSchedule
+    depth_steps : DepthCommand
         Depth command (steps at 0, 200 and 400 s to 2, 8 and 6 m).
     duration : float
         Mission length [s], > 0 (paper: 600).
@@ -187,7 +188,7 @@ class Scenario:
     surge: float = 2.0
     speed: SpeedProfile | None = None
     x0: tuple[float, float, float, float] = (0.1, 0.1, 0.1, 0.0)
-    schedule: DepthSchedule = field(default_factory=DepthSchedule)
+    depth_steps: DepthCommand = field(default_factory=DepthCommand)
     duration: float = 600.0
     guidance: Guidance = field(default_factory=Guidance)
     disturbance: DisturbanceModel | None = None
@@ -208,8 +209,8 @@ class Scenario:
         object.__setattr__(self, "surge", positive_float("surge", self.surge))
         x0 = finite_vector("x0", self.x0, 4)
         object.__setattr__(self, "x0", tuple(float(v) for v in x0))
-        if not isinstance(self.schedule, DepthSchedule):
-            raise ValueError(f"schedule must be a DepthSchedule, got {self.schedule!r}")
+        if not isinstance(self.depth_steps, DepthCommand):
+            raise ValueError(f"depth_steps must be a DepthCommand, got {self.depth_steps!r}")
         object.__setattr__(self, "duration", positive_float("duration", self.duration))
         if not isinstance(self.guidance, Guidance):
             raise ValueError(f"guidance must be an auvcas Guidance, got {self.guidance!r}")
@@ -236,6 +237,16 @@ class Scenario:
                 object.__setattr__(self, "speed", SpeedProfile.constant(self.speed))
             else:
                 raise ValueError(f"speed must be a SpeedProfile or None, got {self.speed!r}")
+
+    @property
+    def schedule(self) -> DepthCommand:
+        """Deprecated alias of :attr:`depth_steps` ("schedule" names a gain table)."""
+        warnings.warn(
+            "Scenario.schedule is deprecated; use Scenario.depth_steps",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.depth_steps
 
     @property
     def profile(self) -> SpeedProfile:
@@ -323,7 +334,7 @@ def scenario(name: str, **overrides: Any) -> Scenario:
     --------
     >>> import auvcas
     >>> sc = auvcas.scenario("perturbed", gain=auvcas.core.paper.paper_gain("perturbed"))
-    >>> sc.surge, sc.schedule.depths
+    >>> sc.surge, sc.depth_steps.depths
     (2.0, (2.0, 8.0, 6.0))
     """
     if name not in SCENARIO_NAMES:
@@ -333,6 +344,13 @@ def scenario(name: str, **overrides: Any) -> Scenario:
         base["disturbance"] = DisturbanceModel()
     if name == "uncertain":
         base["uncertainty"] = UncertaintyModel()
+    if "schedule" in overrides:
+        warnings.warn(
+            "scenario(..., schedule=...) is deprecated; use depth_steps=...",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        overrides["depth_steps"] = overrides.pop("schedule")
     valid = {f.name for f in dataclasses.fields(Scenario)}
     bad = sorted(set(overrides) - valid)
     if bad:

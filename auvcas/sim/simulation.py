@@ -48,7 +48,7 @@ from auvcas.model.actuator import ACTUATOR_LAYOUT, Actuator, fin_expressions
 from auvcas.model.dynamics import STATE_LABELS, model_family
 from auvcas.model.speed import SpeedProfile
 from auvcas.model.vehicle import VEHICLE_LAYOUT, vehicle_coefficients
-from auvcas.sim.scenarios import DepthSchedule, Scenario, model_of, resolve_gain
+from auvcas.sim.scenarios import DepthCommand, Scenario, model_of, resolve_gain
 
 __all__ = [
     "BACKENDS",
@@ -536,7 +536,7 @@ class TimeGrid:
     dt : numpy.ndarray, shape (N,)
         Length of each step [s].
     z_step : numpy.ndarray, shape (N,)
-        Depth command held during each step: the schedule's value at the step's start.
+        Depth command held during each step: the command's value at the step's start.
     z_ref : numpy.ndarray, shape (N+1,)
         Depth command at each sample.
     """
@@ -577,7 +577,7 @@ def speed_samples(profile: SpeedProfile, dt: float, duration: float) -> np.ndarr
     Entry ``2k`` is ``U(t_k)``, ``2k + 1`` is ``U(t_k + dt_k / 2)``, ``2N`` is
     ``U(duration)``.  Memoised per (profile, dt, duration) and read-only.
     """
-    g = _grid(DepthSchedule(), dt, duration)  # the times do not depend on the schedule
+    g = _grid(DepthCommand(), dt, duration)  # the times do not depend on the depth command
     n = g.n_steps
     if profile.is_constant:
         out = np.full(2 * n + 1, profile.knots[0][1])
@@ -593,21 +593,21 @@ def speed_samples(profile: SpeedProfile, dt: float, duration: float) -> np.ndarr
 def time_grid(sc: Scenario, dt: float, duration: float) -> TimeGrid:
     """Fixed-step grid and held depth command of a run.
 
-    Within each step the command is held at the value of the schedule segment containing
+    Within each step the command is held at the value of the depth-command segment containing
     the step's start; a time within ``1e-6 dt`` below a breakpoint counts as on it (so
     ``k * 0.01`` round-off never picks the old segment).  With breakpoints on grid points
     (200 s and 400 s for any dt dividing them) the command is exact; otherwise the switch
     is delayed to the first sample after the breakpoint (an error of less than one step).
 
-    Grids are memoised per (schedule, dt, duration) and their arrays are read-only: the
+    Grids are memoised per (depth command, dt, duration) and their arrays are read-only: the
     results of runs on the same grid share them (a 600-s grid costs ~0.7 ms and ~2 MB of
     fresh pages to build).
     """
-    return _grid(sc.schedule, float(dt), float(duration))
+    return _grid(sc.depth_steps, float(dt), float(duration))
 
 
 @functools.lru_cache(maxsize=16)
-def _grid(schedule: DepthSchedule, dt: float, duration: float) -> TimeGrid:
+def _grid(command: DepthCommand, dt: float, duration: float) -> TimeGrid:
     n_float = duration / dt
     n = round(n_float)
     if n >= 1 and abs(n - n_float) <= 1e-9 * n_float:
@@ -617,7 +617,7 @@ def _grid(schedule: DepthSchedule, dt: float, duration: float) -> TimeGrid:
         n = math.ceil(n_float)
         t = np.append(np.arange(n) * dt, duration)
         steps = np.diff(t)
-    z_ref = np.asarray(schedule.at(t + _SNAP * dt), dtype=float)
+    z_ref = np.asarray(command.at(t + _SNAP * dt), dtype=float)
     z_step = z_ref[:-1]
     for a in (t, steps, z_ref, z_step):
         a.setflags(write=False)
@@ -832,7 +832,7 @@ def _run_cvodes(
     U_t = p[1] + p[2] * (tt - p[3])
     ode = cl.rhs(tt, X, p[0], U_t, p[4 : 4 + n_pc], p[4 + n_pc :])[0]
     dae = {"t": tt, "x": X, "p": p, "ode": ode}
-    breaks = {b for b in sc.schedule.times if 0.0 < b < duration - _SNAP * dt}
+    breaks = {b for b in sc.depth_steps.times if 0.0 < b < duration - _SNAP * dt}
     breaks |= {k for k, _ in sc.profile.knots if 0.0 < k < duration - _SNAP * dt}
     # a controller whose command jumps at known times (open loop) restarts CVODES there
     jumps = getattr(cl.controller, "breakpoints", None)
@@ -846,7 +846,7 @@ def _run_cvodes(
     X_out[0] = cl.X0
     x_cur = cl.X0.copy()
     for a, b in zip(edges[:-1], edges[1:], strict=True):
-        z_seg = float(sc.schedule.at(a + _SNAP * dt))
+        z_seg = float(sc.depth_steps.at(a + _SNAP * dt))
         ((_, _, Ua, slope),) = sc.profile.segments(a, b)
         idx = np.flatnonzero((t > a + _SNAP * dt) & (t <= b + _SNAP * dt))
         tout = list(t[idx])
@@ -857,7 +857,7 @@ def _run_cvodes(
         xf = cvodes_solve(integ, x_cur, par, a, b)
         X_out[idx] = xf[: idx.size]
         x_cur = xf[-1]
-    z_ref = np.asarray(sc.schedule.at(t + _SNAP * dt), dtype=float)
+    z_ref = np.asarray(sc.depth_steps.at(t + _SNAP * dt), dtype=float)
     U = np.asarray(sc.profile.at(t), dtype=float)
     outs = cl.output.map(t.size)(
         t.reshape(1, -1), X_out.T, z_ref.reshape(1, -1), U.reshape(1, -1), cl.pc, cl.pp

@@ -177,7 +177,7 @@ def _saturated_time(res: SimulationResult, limit: float) -> tuple[float, ...]:
     at = np.abs(res.delta) >= limit * (1 - 1e-9)
     dt = np.diff(res.t)
     out = []
-    for step in res.scenario.schedule.steps(float(res.t[-1])):
+    for step in res.scenario.depth_steps.steps(float(res.t[-1])):
         sel = (res.t[:-1] >= step.start) & (res.t[:-1] < step.end)
         out.append(float(np.sum(dt[sel & at[:-1]])))
     return tuple(out)

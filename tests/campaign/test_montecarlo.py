@@ -34,11 +34,11 @@ from auvcas.campaign.metrics import RUN_METRICS, result_metrics
 from auvcas.campaign.report import replay, worst_cases, write_campaign
 from auvcas.core.paper import paper_gain
 from auvcas.sim.metrics import run_status
-from auvcas.sim.scenarios import DepthSchedule, scenario
+from auvcas.sim.scenarios import DepthCommand, scenario
 
 K3 = tuple(float(k) for k in paper_gain("uncertain"))
 K2 = paper_gain("perturbed")
-FAST = DepthSchedule(times=(0.0, 3.0, 6.0), depths=(2.0, 8.0, 6.0))
+FAST = DepthCommand(times=(0.0, 3.0, 6.0), depths=(2.0, 8.0, 6.0))
 
 #: batch vs simulate(): the same compiled step (states bit-identical); the integrals are
 #: compensated sums in C and pairwise sums in numpy, ~1e-13 apart at 600 s.
@@ -86,7 +86,7 @@ def test_sampled_signals_match_the_independent_loop():
     (measured), so the bound is 1e-7 at dt = 0.0025 s.  c vs rk4: same step, the trig
     input by rotation vs numpy sin/cos (~1e-13), hence 1e-9.
     """
-    base = scenario("uncertain", gain=K2, schedule=FAST, duration=9.0)
+    base = scenario("uncertain", gain=K2, depth_steps=FAST, duration=9.0)
     unc = dataclasses.replace(base.uncertainty, N=3 * np.asarray(base.uncertainty.N))
     base = dataclasses.replace(base, uncertainty=unc)
     sc = dataclasses.replace(

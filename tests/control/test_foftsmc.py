@@ -193,7 +193,7 @@ def missions():
 
 
 def _step_windows(res):
-    return res.scenario.schedule.steps(float(res.t[-1]))
+    return res.scenario.depth_steps.steps(float(res.t[-1]))
 
 
 def _settling_time(t, z, step) -> float | None:

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from auvcas.sim.metrics import mission_metrics, mission_metrics_arrays, step_metrics_arrays
-from auvcas.sim.scenarios import DepthSchedule
+from auvcas.sim.scenarios import DepthCommand
 
-ONE = DepthSchedule(times=(0.0,), depths=(2.0,), z0=0.0)  # a single 0 -> 2 m step
+ONE = DepthCommand(times=(0.0,), depths=(2.0,), z0=0.0)  # a single 0 -> 2 m step
 DT = 1e-3
 
 
@@ -63,7 +63,7 @@ def test_underdamped_overshoot_closed_form():
     phi = np.arccos(zeta)
     y = 1 - np.exp(-zeta * wn * t) * np.sin(wd * t + phi) / np.sqrt(1 - zeta**2)
     z = 8.0 + (6.0 - 8.0) * y  # a downward step 8 -> 6 m
-    sch = DepthSchedule(times=(0.0,), depths=(6.0,), z0=8.0)
+    sch = DepthCommand(times=(0.0,), depths=(6.0,), z0=8.0)
     (m,) = step_metrics_arrays(t, z, sch)
     # second-order step: peak overshoot exp(-zeta pi / sqrt(1 - zeta^2)); sampled at dt
     expected = 100.0 * np.exp(-zeta * np.pi / np.sqrt(1 - zeta**2))
@@ -80,7 +80,7 @@ def test_unsettled_is_none_and_worst_none():
 
 
 def test_three_steps_split_at_breakpoints():
-    sch = DepthSchedule()
+    sch = DepthCommand()
     t = np.arange(0.0, 600.0 + 0.005, 0.01)
     z = sch.at(t).astype(float)  # perfect tracking: a step is settled at once
     steps = step_metrics_arrays(t, z, sch)
@@ -109,11 +109,11 @@ def test_bad_arrays():
 
 def test_sse_and_overshoot_share_the_step_size_base():
     """8 m -> 6 m step ending 0.1 m short: SSE = 0.1 / 2 = 5 % (not 0.1 / 6 of the target)."""
-    from auvcas.sim.scenarios import DepthSchedule
+    from auvcas.sim.scenarios import DepthCommand
 
     t = np.linspace(0.0, 10.0, 1001)
     z = 8.0 - 1.9 * (1 - np.exp(-t))  # -> 6.1 m, monotone: no overshoot
-    sched = DepthSchedule(times=(0.0,), depths=(6.0,), z0=8.0)
+    sched = DepthCommand(times=(0.0,), depths=(6.0,), z0=8.0)
     (m,) = step_metrics_arrays(t, z, sched)
     assert m.sse_pct == pytest.approx(abs(z[-1] - 6.0) / 2.0 * 100.0, rel=1e-12)
     assert m.overshoot_pct == 0.0

@@ -22,7 +22,7 @@ from auvcas.sim.mission_file import (
     load_mission,
     loads_mission,
 )
-from auvcas.sim.scenarios import DepthSchedule
+from auvcas.sim.scenarios import DepthCommand
 
 
 def _err(text: str) -> str:
@@ -37,7 +37,7 @@ def test_default_is_the_paper_mission():
     m = loads_mission("[mission]\n")
     assert m == Mission()
     sc = auvcas.scenario("nominal")
-    assert m.schedule == sc.schedule  # DepthSchedule() defaults: the paper's
+    assert m.depth_steps == sc.depth_steps  # DepthCommand() defaults: the paper's
     assert m.x0 == sc.x0 and m.duration == sc.duration == 600.0 and m.dt == 0.01
 
 
@@ -49,7 +49,7 @@ def test_overrides_and_apply(tmp_path):
     )
     m = load_mission(f)
     sc = apply_mission(auvcas.scenario("nominal", surge=1.5, gain=(0.0, 0.0, 0.0)), m)
-    assert sc.schedule == DepthSchedule(times=(0.0, 100.0), depths=(5.0, 10.0), z0=1.0)
+    assert sc.depth_steps == DepthCommand(times=(0.0, 100.0), depths=(5.0, 10.0), z0=1.0)
     assert sc.profile == SpeedProfile(((0.0, 1.5), (150.0, 2.0)))
     assert sc.x0 == (0.0, 0.0, 0.0, 1.0) and sc.duration == 300.0
     assert m.dt == 0.01  # not overridden

@@ -25,10 +25,10 @@ from auvcas.codegen.compiler import find_compiler
 from auvcas.core.layout import Layout
 from auvcas.core.paper import paper_gain
 from auvcas.model.speed import SpeedProfile, parse_speed_profile
-from auvcas.sim.scenarios import DepthSchedule, scenario
+from auvcas.sim.scenarios import DepthCommand, scenario
 
 K2 = paper_gain("perturbed")
-FAST = DepthSchedule(times=(0.0, 3.0, 6.0), depths=(2.0, 8.0, 6.0))
+FAST = DepthCommand(times=(0.0, 3.0, 6.0), depths=(2.0, 8.0, 6.0))
 RAMP = SpeedProfile(((0.0, 1.5), (4.0, 2.5), (7.0, 2.0)))
 
 
@@ -109,7 +109,7 @@ def test_one_library_per_law_serves_every_vehicle_speed_and_gain(tmp_path, monke
 
 @pytest.mark.parametrize("name", ["perturbed", "uncertain"])
 def test_backends_agree_on_a_speed_ramp(name):
-    sc = scenario(name, gain=K2, schedule=FAST, duration=9.0, speed=RAMP)
+    sc = scenario(name, gain=K2, depth_steps=FAST, duration=9.0, speed=RAMP)
     r = auvcas.simulate(sc, backend="rk4")
     ref = auvcas.simulate(sc, backend="cvodes")
     assert np.max(np.abs(r.z - ref.z)) <= 1e-4  # rk4 (dt 0.01) vs CVODES rtol 1e-10
@@ -128,11 +128,11 @@ def test_u_of_t_reaches_plant_guidance_and_cancellation():
     bound no constant-U shortcut would meet (holding U at 1.5 m/s moves z by ~0.1 m).
     """
     v = dataclasses.replace(auvcas.paper_vehicle(), Z_ww=-0.3, M_qq=-0.2, z_G=0.01)
-    sc = scenario("perturbed", vehicle=v, gain=K2, schedule=FAST, duration=9.0, speed=RAMP)
+    sc = scenario("perturbed", vehicle=v, gain=K2, depth_steps=FAST, duration=9.0, speed=RAMP)
     r = auvcas.simulate(sc, backend="rk4")
     t, x = scipy_mission(sc, K2, dt=0.01, duration=9.0, method="DOP853", rtol=1e-11, atol=1e-12)
     assert np.max(np.abs(x - r.x)) <= 1e-6
-    frozen = scenario("perturbed", vehicle=v, gain=K2, schedule=FAST, duration=9.0, surge=1.5)
+    frozen = scenario("perturbed", vehicle=v, gain=K2, depth_steps=FAST, duration=9.0, surge=1.5)
     assert np.max(np.abs(auvcas.simulate(frozen, backend="rk4").z - r.z)) > 1e-3
 
 

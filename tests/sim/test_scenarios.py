@@ -10,12 +10,12 @@ import pytest
 from auvcas.core.errors import SynthesisError
 from auvcas.core.paper import paper_gain
 from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
-from auvcas.sim.scenarios import SCENARIO_NAMES, DepthSchedule, Scenario, resolve_gain, scenario
+from auvcas.sim.scenarios import SCENARIO_NAMES, DepthCommand, Scenario, resolve_gain, scenario
 
 
 def test_schedule_matches_paper_profile(paper_values):
     prof = paper_values["depth_profile"]
-    sch = DepthSchedule()
+    sch = DepthCommand()
     for (a, b), d in zip(prof["segments_s"], prof["depth_m"], strict=True):
         # exact: piecewise-constant command, sampled inside and at the left edge of each segment
         assert sch.at(a) == d
@@ -26,7 +26,7 @@ def test_schedule_matches_paper_profile(paper_values):
 
 
 def test_schedule_vectorised_and_steps():
-    sch = DepthSchedule()
+    sch = DepthCommand()
     t = np.array([[0.0, 199.9], [200.0, 450.0]])
     np.testing.assert_array_equal(sch.at(t), [[2.0, 2.0], [8.0, 6.0]])  # exact lookup
     steps = sch.steps(600.0)
@@ -51,7 +51,7 @@ def test_schedule_vectorised_and_steps():
 )
 def test_schedule_rejects_bad_input(kwargs):
     with pytest.raises(ValueError):
-        DepthSchedule(**kwargs)
+        DepthCommand(**kwargs)
 
 
 def test_presets_follow_spec_section_4(paper_values):

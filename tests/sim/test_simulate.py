@@ -11,18 +11,18 @@ from auvcas.bench.scipy_loop import scipy_mission
 from auvcas.core.errors import SimulationError
 from auvcas.core.paper import paper_gain
 from auvcas.model.speed import SpeedProfile
-from auvcas.sim.scenarios import DepthSchedule, scenario
+from auvcas.sim.scenarios import DepthCommand, scenario
 from auvcas.sim.simulation import build_closed_loop, simulate, step_trig, time_grid
 
 K2 = paper_gain(
     "perturbed"
 )  # stabilising with u = K x (paper-reading), usable before auvcas.design.lmi
 #: A short schedule with breakpoints inside a short horizon, so the tests cross them.
-FAST = DepthSchedule(times=(0.0, 3.0, 6.0), depths=(2.0, 8.0, 6.0))
+FAST = DepthCommand(times=(0.0, 3.0, 6.0), depths=(2.0, 8.0, 6.0))
 
 
 def _sc(name, **kw):
-    return scenario(name, gain=K2, schedule=FAST, duration=9.0, **kw)
+    return scenario(name, gain=K2, depth_steps=FAST, duration=9.0, **kw)
 
 
 @pytest.mark.parametrize("name", ["nominal", "perturbed", "uncertain"])
