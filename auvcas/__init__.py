@@ -95,6 +95,18 @@ __all__ = [
 #: old name -> (module, new name).  "schedule" names a gain table only.
 _DEPRECATED: dict[str, tuple[str, str]] = {
     "DepthSchedule": ("auvcas.sim.scenarios", "DepthCommand"),
+    # "sampled" names sampled-data control only; Monte Carlo values are draws.
+    "SAMPLED_FIELDS": ("auvcas.campaign.draws", "DRAWN_FIELDS"),
+    "SAMPLE_NAMES": ("auvcas.campaign.draws", "DRAW_NAMES"),
+    "CampaignSamples": ("auvcas.campaign.draws", "CampaignDraws"),
+    "SamplingLaw": ("auvcas.campaign.draws", "DrawLaw"),
+    "sample_campaign": ("auvcas.campaign.draws", "draw_campaign"),
+    "sampled_scenario": ("auvcas.campaign.draws", "drawn_scenario"),
+    # The realism variants are presets, not scenarios.
+    "REALISM_SCENARIOS": ("auvcas.sim.sampled", "REALISM_PRESETS"),
+    "realism_scenario": ("auvcas.sim.sampled", "realism_preset"),
+    "SCENARIO_RATE": ("auvcas.sim.sampled", "PRESET_RATE"),
+    "SCENARIO_FAULT_TIME": ("auvcas.sim.sampled", "PRESET_FAULT_TIME"),
 }
 
 

@@ -1,8 +1,8 @@
-"""Seeded random missions of a Monte Carlo campaign: the sampling law and its draws.
+"""Seeded random missions of a Monte Carlo campaign: the draw law and its draws.
 
-One run of a campaign is the base scenario with, drawn independently (:class:`SamplingLaw`):
+One run of a campaign is the base scenario with, drawn independently (:class:`DrawLaw`):
 
-* every vehicle coefficient of :data:`SAMPLED_FIELDS` (hydrodynamic derivatives, added
+* every vehicle coefficient of :data:`DRAWN_FIELDS` (hydrodynamic derivatives, added
   masses, mass, inertia, centres of gravity and buoyancy) multiplied by its own factor
   ``U[1 - spread, 1 + spread]``: a coefficient never changes sign, and one that is zero
   in the preset stays zero.  Weight and buoyancy follow the mass factor (``W = m g`` and the
@@ -20,7 +20,7 @@ disturbance or uncertainty ignores them), so that the draws of a run do not depe
 Run ``i`` of a campaign with seed ``s`` uses
 ``numpy.random.default_rng(run_seed)`` with ``run_seed =
 SeedSequence(s).spawn(n)[i].generate_state(1, uint64)[0]``, drawn in the order of
-:data:`SAMPLE_NAMES`: the same seed gives the same values whatever the chunking, the number
+:data:`DRAW_NAMES`: the same seed gives the same values whatever the chunking, the number
 of workers or the engine.  The controller keeps the preset vehicle (``design_vehicle``).
 """
 
@@ -38,18 +38,18 @@ from auvcas.sim.scenarios import Scenario
 __all__ = [
     "AMPLITUDE_RANGE",
     "DELTA_FREQ_RANGE",
-    "SAMPLED_FIELDS",
-    "SAMPLE_NAMES",
+    "DRAWN_FIELDS",
+    "DRAW_NAMES",
     "X0_BOX",
-    "CampaignSamples",
-    "SamplingLaw",
+    "CampaignDraws",
+    "DrawLaw",
     "run_seeds",
-    "sample_campaign",
-    "sampled_scenario",
+    "draw_campaign",
+    "drawn_scenario",
 ]
 
 #: Vehicle fields multiplied by an independent factor ``U[1 - spread, 1 + spread]``.
-SAMPLED_FIELDS: tuple[str, ...] = (
+DRAWN_FIELDS: tuple[str, ...] = (
     "mass", "inertia_y", "Z_wdot", "M_qdot", "Z_qdot", "M_wdot",
     "Z_uw", "Z_uq", "M_uw", "M_uq", "Z_uuds", "M_uuds",
     "Z_ww", "Z_qq", "M_ww", "M_qq", "x_G", "z_G", "x_B", "z_B",
@@ -63,9 +63,9 @@ DELTA_FREQ_RANGE = (0.1, 3.0)
 #: theta [rad], z [m].
 X0_BOX = (0.05, 0.05, 0.05, 0.5)
 
-#: Columns of a campaign's samples, in the order they are drawn.
-SAMPLE_NAMES: tuple[str, ...] = (
-    *(f"k_{f}" for f in SAMPLED_FIELDS),
+#: Columns of a campaign's draws, in the order they are drawn.
+DRAW_NAMES: tuple[str, ...] = (
+    *(f"k_{f}" for f in DRAWN_FIELDS),
     "omega_amplitude", "omega_phase",
     "delta_freq_1", "delta_freq_2", "delta_freq_3",
     "delta_phase_1", "delta_phase_2", "delta_phase_3",
@@ -74,7 +74,7 @@ SAMPLE_NAMES: tuple[str, ...] = (
 
 
 @dataclass(frozen=True)
-class SamplingLaw:
+class DrawLaw:
     """The distribution of a campaign's runs (see the module docstring).
 
     Attributes
@@ -92,9 +92,9 @@ class SamplingLaw:
         object.__setattr__(self, "spread", float(s))
 
     def bounds(self) -> dict[str, tuple[float, float]]:
-        """Lower and upper bound of each column of :data:`SAMPLE_NAMES` (factors, signal
+        """Lower and upper bound of each column of :data:`DRAW_NAMES` (factors, signal
         values and initial-state offsets) [-, -, rad, rad/s, rad, m/s, rad/s, rad, m]."""
-        out = {f"k_{f}": (1 - self.spread, 1 + self.spread) for f in SAMPLED_FIELDS}
+        out = {f"k_{f}": (1 - self.spread, 1 + self.spread) for f in DRAWN_FIELDS}
         out["omega_amplitude"] = AMPLITUDE_RANGE
         out["omega_phase"] = (0.0, 2 * math.pi)
         for i in (1, 2, 3):
@@ -106,7 +106,7 @@ class SamplingLaw:
         return out
 
     def draw(self, rng: np.random.Generator) -> np.ndarray:
-        """One run's values, in the order of :data:`SAMPLE_NAMES` (uniform on the bounds)."""
+        """One run's values, in the order of :data:`DRAW_NAMES` (uniform on the bounds)."""
         lo, hi = np.array(list(self.bounds().values())).T
         return rng.uniform(lo, hi)
 
@@ -120,28 +120,28 @@ def run_seeds(seed: int, n: int) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class CampaignSamples:
-    """The sampled values of a campaign.
+class CampaignDraws:
+    """The drawn values of a campaign.
 
     Attributes
     ----------
     seeds : numpy.ndarray, shape (n,), uint64
         Per-run seeds (:func:`run_seeds`).
-    values : numpy.ndarray, shape (n, len(SAMPLE_NAMES))
-        Row ``i``: run ``i``'s draws, columns :data:`SAMPLE_NAMES`.
-    law : SamplingLaw
+    values : numpy.ndarray, shape (n, len(DRAW_NAMES))
+        Row ``i``: run ``i``'s draws, columns :data:`DRAW_NAMES`.
+    law : DrawLaw
     """
 
     seeds: np.ndarray
     values: np.ndarray
-    law: SamplingLaw
+    law: DrawLaw
 
     def row(self, i: int) -> dict[str, float]:
         """Run ``i``'s values by name."""
-        return dict(zip(SAMPLE_NAMES, (float(v) for v in self.values[i]), strict=True))
+        return dict(zip(DRAW_NAMES, (float(v) for v in self.values[i]), strict=True))
 
 
-def sample_campaign(n: int, seed: int, law: SamplingLaw) -> CampaignSamples:
+def draw_campaign(n: int, seed: int, law: DrawLaw) -> CampaignDraws:
     """Draw ``n`` runs with ``seed`` (identical for the same arguments, bit for bit).
 
     Raises
@@ -153,22 +153,22 @@ def sample_campaign(n: int, seed: int, law: SamplingLaw) -> CampaignSamples:
         raise ValueError(f"runs must be a whole number > 0, got {n!r}")
     seeds = run_seeds(seed, n)
     values = np.array([law.draw(np.random.default_rng(int(s))) for s in seeds])
-    return CampaignSamples(seeds=seeds, values=values, law=law)
+    return CampaignDraws(seeds=seeds, values=values, law=law)
 
 
-def sampled_scenario(base: Scenario, values: Mapping[str, float]) -> Scenario:
-    """The base scenario with one run's values (a row of :class:`CampaignSamples`).
+def drawn_scenario(base: Scenario, values: Mapping[str, float]) -> Scenario:
+    """The base scenario with one run's values (a row of :class:`CampaignDraws`).
 
-    The plant vehicle gets the sampled coefficients; the controller keeps the base
+    The plant vehicle gets the drawn coefficients; the controller keeps the base
     scenario's controller vehicle.
 
     Raises
     ------
     ValueError
-        If the sampled vehicle is not valid (e.g. its mass matrix is not positive definite).
+        If the drawn vehicle is not valid (e.g. its mass matrix is not positive definite).
     """
     v = base.vehicle
-    changes = {f: getattr(v, f) * values[f"k_{f}"] for f in SAMPLED_FIELDS}
+    changes = {f: getattr(v, f) * values[f"k_{f}"] for f in DRAWN_FIELDS}
     factor = values["k_mass"]
     changes["weight"] = v.weight * factor
     changes["buoyancy"] = v.buoyancy * factor

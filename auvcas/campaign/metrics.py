@@ -65,9 +65,7 @@ def segments(t: np.ndarray, command: DepthCommand) -> Segments:
     )
 
 
-def finish(
-    out: BatchOutput, t: np.ndarray, command: DepthCommand
-) -> tuple[np.ndarray, np.ndarray]:
+def finish(out: BatchOutput, t: np.ndarray, command: DepthCommand) -> tuple[np.ndarray, np.ndarray]:
     """Metrics (columns :data:`RUN_METRICS`) and statuses of a batch's runs.
 
     Returns

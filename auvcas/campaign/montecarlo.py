@@ -42,8 +42,8 @@ from typing import Any
 import numpy as np
 
 from auvcas.campaign.chunks import ChunkInput, ChunkOutput, SharedInput, run_chunk
-from auvcas.campaign.draws import CampaignSamples, SamplingLaw, sample_campaign
-from auvcas.campaign.draws import sampled_scenario as _sampled_scenario
+from auvcas.campaign.draws import CampaignDraws, DrawLaw, draw_campaign
+from auvcas.campaign.draws import drawn_scenario as _drawn_scenario
 from auvcas.campaign.engines import (
     ChunkStore,
     connect,
@@ -149,7 +149,7 @@ class CampaignSpec:
             raise ValueError(
                 f"controller must be one of {', '.join(CONTROLLERS)}, got {self.controller!r}"
             )
-        SamplingLaw(self.spread)  # validates
+        DrawLaw(self.spread)  # validates
         if self.gain is not None:
             if self.controller != ControllerName.HINF:
                 raise ValueError("a gain applies to controller 'hinf' only")
@@ -185,33 +185,33 @@ class CampaignPlan:
     ----------
     spec : CampaignSpec
     base : Scenario
-        Unsampled scenario (with the gain fixed); its run is the nominal one.
+        Undrawn base scenario (with the gain fixed); its run is the nominal one.
     controller_name : str
-    samples : CampaignSamples
+    draws : CampaignDraws
     duration, dt : float
     n_chunks : int
     t_env : numpy.ndarray
         Times of the stored depth samples [s].
-    sampling_s : float
+    draw_s : float
         Wall time of the draws [s] (part of a campaign's ``wall_s``).
     """
 
     spec: CampaignSpec
     base: Scenario
     controller: Any
-    samples: CampaignSamples
+    draws: CampaignDraws
     duration: float
     dt: float
     n_chunks: int
     t_env: np.ndarray
-    sampling_s: float
+    draw_s: float
     _common: SharedInput = field(repr=False)
     _ctx: Any = field(repr=False)
     _structure: tuple[bool, ...] = field(repr=False)
 
     def scenario_of(self, i: int) -> Scenario:
-        """The sampled scenario of run ``i`` (what a replay simulates)."""
-        return _sampled_scenario(self.base, self.samples.row(i))
+        """The drawn scenario of run ``i`` (what a replay simulates)."""
+        return _drawn_scenario(self.base, self.draws.row(i))
 
     def chunk(self, c: int) -> ChunkInput:
         """Packed inputs of chunk ``c`` (runs ``c * CHUNK_SIZE ...``)."""
@@ -238,7 +238,7 @@ class CampaignPlan:
 
 
 def base_scenario(spec: CampaignSpec) -> Scenario:
-    """The campaign's unsampled scenario, with the H-inf gain resolved once."""
+    """The campaign's base scenario (no draws), with the H-inf gain resolved once."""
 
     vehicle = spec.vehicle if spec.vehicle is not None else PRESETS["paper"]()
     overrides: dict[str, Any] = {
@@ -282,12 +282,12 @@ def plan_campaign(spec: CampaignSpec) -> CampaignPlan:
         depth_steps=base.depth_steps, decim=decim,
     )  # fmt: skip
     t0 = time.perf_counter()
-    samples = sample_campaign(spec.runs, spec.seed, SamplingLaw(spec.spread))
-    sampling_s = time.perf_counter() - t0
+    draws = draw_campaign(spec.runs, spec.seed, DrawLaw(spec.spread))
+    draw_s = time.perf_counter() - t0
     return CampaignPlan(
-        spec=spec, base=base, controller=controller, samples=samples, duration=duration, dt=dt,
+        spec=spec, base=base, controller=controller, draws=draws, duration=duration, dt=dt,
         n_chunks=-(-spec.runs // CHUNK_SIZE), t_env=np.asarray(grid.t)[::decim].copy(),
-        sampling_s=sampling_s, _common=common, _ctx=cl.ctx, _structure=plant_structure(cl.pp),
+        draw_s=draw_s, _common=common, _ctx=cl.ctx, _structure=plant_structure(cl.pp),
     )  # fmt: skip
 
 
@@ -420,7 +420,7 @@ def run_campaign(
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be a whole number >= 1, got {workers!r}")
     plan = spec if isinstance(spec, CampaignPlan) else plan_campaign(spec)
-    t0 = time.perf_counter() - plan.sampling_s
+    t0 = time.perf_counter() - plan.draw_s
     spec = plan.spec
     store = ChunkStore(Path(out), dumps(spec.to_dict()), resume) if out is not None else None
     results = store.load(plan.n_chunks) if (store is not None and resume) else {}

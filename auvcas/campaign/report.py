@@ -3,8 +3,8 @@
 :func:`write_campaign` fills a folder, each file written atomically and ``summary.json``
 last (it is the manifest: a folder with it is complete):
 
-* ``runs.csv``: one row per run: index, per-run seed, every sampled value
-  (:data:`auvcas.campaign.draws.SAMPLE_NAMES`), status and metrics
+* ``runs.csv``: one row per run: index, per-run seed, every drawn value
+  (:data:`auvcas.campaign.draws.DRAW_NAMES`), status and metrics
   (:data:`auvcas.campaign.metrics.RUN_METRICS`);
 * ``histograms.png``: the distribution of the main metrics over the runs;
 * ``envelope.png``: depth min/max band and p5-p95 band over the runs, nominal run on top;
@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from auvcas.campaign.draws import SAMPLE_NAMES, sampled_scenario
+from auvcas.campaign.draws import DRAW_NAMES, drawn_scenario
 from auvcas.campaign.metrics import RUN_METRICS, result_metrics
 from auvcas.campaign.montecarlo import CampaignResult, CampaignSpec, base_scenario
 from auvcas.core._io import atomic_write_text, dumps
@@ -63,12 +63,12 @@ def _fmt(v: Any) -> str:
 
 def runs_csv(res: CampaignResult) -> str:
     """The text of ``runs.csv`` (floats as shortest round-trip ``repr``)."""
-    cols = ["index", "seed", *SAMPLE_NAMES, "status", *RUN_METRICS]
+    cols = ["index", "seed", *DRAW_NAMES, "status", *RUN_METRICS]
     lines = [",".join(cols)]
-    samples = res.plan.samples
+    draws = res.plan.draws
     for i in range(res.plan.spec.runs):
-        row = [str(i), str(int(samples.seeds[i]))]
-        row += [_fmt(v) for v in samples.values[i]]
+        row = [str(i), str(int(draws.seeds[i]))]
+        row += [_fmt(v) for v in draws.values[i]]
         row.append(str(res.status[i]))
         row += [_fmt(v) for v in res.metrics[i]]
         lines.append(",".join(row))
@@ -99,8 +99,8 @@ def replay_record(res: CampaignResult, i: int, case: str) -> dict[str, Any]:
         "case": case,
         "campaign": spec.to_dict(),
         "index": i,
-        "seed": int(plan.samples.seeds[i]),
-        "sample": plan.samples.row(i),
+        "seed": int(plan.draws.seeds[i]),
+        "sample": plan.draws.row(i),
         "status": str(res.status[i]),
         "metrics": dict(zip(RUN_METRICS, (float(v) for v in res.metrics[i]), strict=True)),
     }
@@ -221,7 +221,7 @@ def load_replay(path: str | Path) -> tuple[dict[str, Any], CampaignSpec]:
         if camp.get("gain") is not None:
             camp["gain"] = tuple(camp["gain"])
         spec = CampaignSpec(**camp)
-        rec["sample"] = {k: float(rec["sample"][k]) for k in SAMPLE_NAMES}
+        rec["sample"] = {k: float(rec["sample"][k]) for k in DRAW_NAMES}
     except OSError as exc:
         raise ValueError(f"cannot read replay file {p}: {exc.strerror}") from None
     except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
@@ -246,7 +246,7 @@ def replay(path: str | Path) -> Replay:
     """
     rec, spec = load_replay(path)
     base = base_scenario(spec)
-    sc = sampled_scenario(base, rec["sample"])
+    sc = drawn_scenario(base, rec["sample"])
     controller = make_controller(spec.controller, sc, gain=spec.gain)
     limit = sc.controller_vehicle.stern_limit
     nan = float("nan")

@@ -11,7 +11,7 @@ from auvcas.sim.sampled import (
     Realism,
     override_realism,
     realism_from_mapping,
-    realism_scenario,
+    realism_preset,
     simulate_realistic,
 )
 from auvcas.sim.simulation import build_closed_loop
@@ -81,7 +81,7 @@ def realism_from_args(args: argparse.Namespace):
     if mission is not None and mission.realism is not None:
         base = realism_from_mapping(mission.realism, filename="mission file")
     if args.realism:
-        base = realism_scenario(args.realism)
+        base = realism_preset(args.realism)
     real = override_realism(
         base, control_rate=args.control_rate, tau=args.actuator_tau,
         rate_limit=args.rate_limit, fault=args.fault, noise=args.noise, seed=args.seed,

@@ -1,4 +1,4 @@
-"""Sampled-data control with a zero-order hold, sensor noise, and the realism scenarios.
+"""Sampled-data control with a zero-order hold, sensor noise, and the realism presets.
 
 The paper's controller is evaluated at every integrator instant on the true state.  Here
 (issue 14) the controller runs at ``f_s`` Hz: at each sample instant ``t_k = k h``
@@ -17,7 +17,7 @@ sub-step keeps ``|lambda| h_s`` inside RK4's stability region for FOFTSMC's fast
 (~53 rad/s) at any control rate.  The sub-step does not depend on the plant's ``dt``.
 
 :func:`simulate_realistic` runs a :class:`Realism` (control rate, actuator, sensors) on a
-scenario; :data:`REALISM_SCENARIOS` names the documented variants used by the CLI and the
+scenario; :data:`REALISM_PRESETS` names the documented variants used by the CLI and the
 extended study.
 """
 
@@ -53,7 +53,7 @@ from auvcas.sim.simulation import (
 __all__ = [
     "CONTROLLER_SUBSTEP",
     "DEFAULT_SIGMA",
-    "REALISM_SCENARIOS",
+    "REALISM_PRESETS",
     "Realism",
     "SampledResult",
     "SIGMA_SOURCES",
@@ -62,7 +62,7 @@ __all__ = [
     "control_steps",
     "override_realism",
     "realism_from_mapping",
-    "realism_scenario",
+    "realism_preset",
     "reference_vectors",
     "simulate_realistic",
 ]
@@ -244,44 +244,42 @@ class Realism:
         return "; ".join(parts) or "ideal loop"
 
 
-#: Default control rate of the named scenarios [Hz] (a typical AUV autopilot, 10-50 Hz).
-SCENARIO_RATE = 10.0
-#: Fault time of the named fault scenarios [s]: during the 2 -> 8 m step (starts at 200 s).
-SCENARIO_FAULT_TIME = 210.0
+#: Default control rate of the realism presets [Hz] (a typical AUV autopilot, 10-50 Hz).
+PRESET_RATE = 10.0
+#: Fault time of the fault presets [s]: during the 2 -> 8 m step (starts at 200 s).
+PRESET_FAULT_TIME = 210.0
 
 
 def _servo(fault: Fault | None = None) -> Actuator:
     return Actuator(fault=fault)
 
 
-#: Named realism variants (issue 14).  All run at :data:`SCENARIO_RATE` Hz with the default
-#: servo; ``noisy`` adds :data:`DEFAULT_SIGMA` noise (seed 0); the fault scenarios start
-#: their fault at :data:`SCENARIO_FAULT_TIME` s: ``fault-loe`` keeps 50 % of the fin lift,
+#: Named realism presets (docs/sensor-noise.md).  All run at :data:`PRESET_RATE` Hz with the default
+#: servo; ``noisy`` adds :data:`DEFAULT_SIGMA` noise (seed 0); the fault presets start
+#: their fault at :data:`PRESET_FAULT_TIME` s: ``fault-loe`` keeps 50 % of the fin lift,
 #: ``fault-stuck`` holds the fin, ``fault-hardover`` drives it to the + limit.
-REALISM_SCENARIOS: dict[str, Realism] = {
-    "sampled": Realism(control_rate=SCENARIO_RATE, actuator=_servo()),
-    "noisy": Realism(control_rate=SCENARIO_RATE, actuator=_servo(), sensors=Sensors()),
+REALISM_PRESETS: dict[str, Realism] = {
+    "sampled": Realism(control_rate=PRESET_RATE, actuator=_servo()),
+    "noisy": Realism(control_rate=PRESET_RATE, actuator=_servo(), sensors=Sensors()),
     "fault-loe": Realism(
-        control_rate=SCENARIO_RATE,
-        actuator=_servo(Fault(kind="loe", time=SCENARIO_FAULT_TIME, value=0.5)),
+        control_rate=PRESET_RATE,
+        actuator=_servo(Fault(kind="loe", time=PRESET_FAULT_TIME, value=0.5)),
     ),
     "fault-stuck": Realism(
-        control_rate=SCENARIO_RATE, actuator=_servo(Fault(kind="stuck", time=SCENARIO_FAULT_TIME))
+        control_rate=PRESET_RATE, actuator=_servo(Fault(kind="stuck", time=PRESET_FAULT_TIME))
     ),
     "fault-hardover": Realism(
-        control_rate=SCENARIO_RATE,
-        actuator=_servo(Fault(kind="hardover", time=SCENARIO_FAULT_TIME, value=1.0)),
+        control_rate=PRESET_RATE,
+        actuator=_servo(Fault(kind="hardover", time=PRESET_FAULT_TIME, value=1.0)),
     ),
 }
 
 
-def realism_scenario(name: str) -> Realism:
-    """The named :class:`Realism` (:data:`REALISM_SCENARIOS`); ValueError naming the valid ones."""
-    if name not in REALISM_SCENARIOS:
-        raise ValueError(
-            f"unknown realism scenario {name!r}; valid: {', '.join(REALISM_SCENARIOS)}"
-        )
-    return REALISM_SCENARIOS[name]
+def realism_preset(name: str) -> Realism:
+    """The named :class:`Realism` (:data:`REALISM_PRESETS`); ValueError naming the valid ones."""
+    if name not in REALISM_PRESETS:
+        raise ValueError(f"unknown realism preset {name!r}; valid: {', '.join(REALISM_PRESETS)}")
+    return REALISM_PRESETS[name]
 
 
 @dataclass(frozen=True)
@@ -572,7 +570,7 @@ def realism_from_mapping(items: Any, *, filename: str = "<mapping>") -> Realism:
         except ValueError as exc:
             raise ValueError(f"{where}: {exc}") from None
     try:
-        base = realism_scenario(kw.pop("scenario")) if "scenario" in kw else Realism()
+        base = realism_preset(kw.pop("scenario")) if "scenario" in kw else Realism()
         return override_realism(
             base, control_rate=kw.get("control_rate"), tau=kw.get("actuator_tau"),
             rate_limit=kw.get("rate_limit"), fault=kw.get("fault"),

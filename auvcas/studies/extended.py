@@ -1,6 +1,6 @@
 """The extended study (issue 14): the paper's controllers with a real servo, ZOH, noise and faults.
 
-For each realism variant of :data:`auvcas.sim.sampled.REALISM_SCENARIOS` (plus the ideal loop
+For each realism variant of :data:`auvcas.sim.sampled.REALISM_PRESETS` (plus the ideal loop
 as the baseline) and each controller (H-inf, FOFTSMC, the PID baseline) it runs the nominal
 600-s mission and measures: run status (a lost loop is reported as such), worst settling
 time (2 % band), the largest steady tracking error ``max |z - z_ref|`` over the last
@@ -24,7 +24,7 @@ from auvcas.core.names import RunStatus
 from auvcas.sim.controllers import make_controller
 from auvcas.sim.metrics import run_status
 from auvcas.sim.plotting import save_figure
-from auvcas.sim.sampled import REALISM_SCENARIOS, Realism, simulate_realistic
+from auvcas.sim.sampled import REALISM_PRESETS, Realism, simulate_realistic
 from auvcas.sim.scenarios import scenario
 
 __all__ = ["CONTROLLERS", "TAIL", "ExtendedRow", "run_extended", "write_extended"]
@@ -33,8 +33,8 @@ __all__ = ["CONTROLLERS", "TAIL", "ExtendedRow", "run_extended", "write_extended
 CONTROLLERS: tuple[str, ...] = ("hinf", "foftsmc", "pid")
 #: Length of the end of each depth step over which the steady tracking error is taken [s].
 TAIL = 50.0
-#: Variants: the ideal loop, then the named realism scenarios.
-VARIANTS: dict[str, Realism] = {"ideal": Realism(), **REALISM_SCENARIOS}
+#: Variants: the ideal loop, then the named realism presets.
+VARIANTS: dict[str, Realism] = {"ideal": Realism(), **REALISM_PRESETS}
 
 
 @dataclass(frozen=True)

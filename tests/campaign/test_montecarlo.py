@@ -23,12 +23,12 @@ import auvcas
 from auvcas.bench.scipy_loop import scipy_mission
 from auvcas.campaign import montecarlo as mc
 from auvcas.campaign.draws import (
-    SAMPLE_NAMES,
-    SAMPLED_FIELDS,
-    SamplingLaw,
+    DRAW_NAMES,
+    DRAWN_FIELDS,
+    DrawLaw,
+    draw_campaign,
+    drawn_scenario,
     run_seeds,
-    sample_campaign,
-    sampled_scenario,
 )
 from auvcas.campaign.metrics import RUN_METRICS, result_metrics
 from auvcas.campaign.report import replay, worst_cases, write_campaign
@@ -106,10 +106,10 @@ def test_sampled_signals_match_the_independent_loop():
 def test_draws_lie_in_their_bounds_and_follow_the_law():
     """Every column within its bounds; KS against the stated uniform law (p > 1e-4 per
     column, 34 columns: a 0.3 % family-wise false-alarm rate for a correct sampler)."""
-    law = SamplingLaw(0.3)
-    s = sample_campaign(2000, 123, law)
+    law = DrawLaw(0.3)
+    s = draw_campaign(2000, 123, law)
     for j, (name, (lo, hi)) in enumerate(law.bounds().items()):
-        assert SAMPLE_NAMES[j] == name
+        assert DRAW_NAMES[j] == name
         col = s.values[:, j]
         assert np.all((col >= lo) & (col <= hi)), name
         p = stats.kstest(col, stats.uniform(loc=lo, scale=hi - lo).cdf).pvalue
@@ -122,9 +122,9 @@ def test_draws_lie_in_their_bounds_and_follow_the_law():
 def test_sampled_vehicle_keeps_signs_and_ties_weight_to_mass():
     v = auvcas.model.presets.remus100()
     sc = scenario("uncertain", vehicle=v, surge=v.nominal_speed, gain=K3)
-    row = sample_campaign(1, 9, SamplingLaw(0.9)).row(0)
-    out = sampled_scenario(sc, row)
-    for f in SAMPLED_FIELDS:
+    row = draw_campaign(1, 9, DrawLaw(0.9)).row(0)
+    out = drawn_scenario(sc, row)
+    for f in DRAWN_FIELDS:
         assert getattr(out.vehicle, f) == getattr(v, f) * row[f"k_{f}"]
         assert np.sign(getattr(out.vehicle, f)) == np.sign(getattr(v, f))
     assert out.vehicle.weight == v.weight * row["k_mass"]
@@ -138,9 +138,9 @@ def test_seeds_do_not_depend_on_the_number_of_runs():
     """Run i's seed and draws are SeedSequence(seed).spawn(n)[i]: a prefix of a larger
     campaign is the smaller campaign, so chunking and workers cannot change them."""
     np.testing.assert_array_equal(run_seeds(5, 7), run_seeds(5, 20)[:7])
-    a = sample_campaign(7, 5, SamplingLaw()).values
-    np.testing.assert_array_equal(a, sample_campaign(20, 5, SamplingLaw()).values[:7])
-    assert not np.array_equal(a, sample_campaign(7, 6, SamplingLaw()).values)
+    a = draw_campaign(7, 5, DrawLaw()).values
+    np.testing.assert_array_equal(a, draw_campaign(20, 5, DrawLaw()).values[:7])
+    assert not np.array_equal(a, draw_campaign(7, 6, DrawLaw()).values)
 
 
 def test_same_seed_same_numbers_for_any_thread_count():

@@ -148,7 +148,7 @@ def test_mission_file_realism_equals_flags(tmp_path, capsys):
      ("control_rate = -1.0", "realism.control_rate: control_rate must be > 0"),
      ("noise = 1", "realism.noise: must be true or false"),
      ("colour = 1", "unknown field realism.'colour'"),
-     ('scenario = "fast"', "unknown realism scenario 'fast'")],
+     ('scenario = "fast"', "unknown realism preset 'fast'")],
 )  # fmt: skip
 def test_mission_file_realism_errors(tmp_path, table, msg):
     from auvcas.sim.mission_file import load_mission

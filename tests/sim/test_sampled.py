@@ -12,12 +12,12 @@ from auvcas.control.foftsmc import FOFTSMC
 from auvcas.control.open_loop import OpenLoop
 from auvcas.model.actuator import Actuator
 from auvcas.sim.sampled import (
-    REALISM_SCENARIOS,
+    REALISM_PRESETS,
     Realism,
     SampledResult,
     Sensors,
     control_steps,
-    realism_scenario,
+    realism_preset,
     simulate_realistic,
 )
 from auvcas.sim.simulation import simulate
@@ -99,16 +99,16 @@ def test_controller_reads_the_noisy_measurement(sc):
 
 
 def test_named_scenarios_and_errors():
-    assert set(REALISM_SCENARIOS) == {
+    assert set(REALISM_PRESETS) == {
         "sampled",
         "noisy",
         "fault-loe",
         "fault-stuck",
         "fault-hardover",
     }
-    assert realism_scenario("fault-stuck").actuator.fault.kind == "stuck"
-    with pytest.raises(ValueError, match="unknown realism scenario 'x'"):
-        realism_scenario("x")
+    assert realism_preset("fault-stuck").actuator.fault.kind == "stuck"
+    with pytest.raises(ValueError, match="unknown realism preset 'x'"):
+        realism_preset("x")
     with pytest.raises(ValueError, match="needs a control rate"):
         Realism(sensors=Sensors())
     with pytest.raises(ValueError, match="sensor sigma must be >= 0"):
