@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from auvcas.core._deprecate import renamed_keyword
+from auvcas.core.names import ScenarioName
 from auvcas.design.schedule import design_schedule
 
 __all__ = ["ScheduleTiming", "time_schedule"]
@@ -69,17 +71,18 @@ def _timed(fn, repeats: int) -> tuple[float, float, Any]:
     return cold, statistics.median(warm), out
 
 
+@renamed_keyword("scenario", "case")
 def time_schedule(
-    scenario: str = "perturbed", points: int = 26, surge_range: tuple[float, float] = (0.5, 3.0),
-    repeats: int = 3,
+    case: ScenarioName | str = "perturbed", points: int = 26,
+    surge_range: tuple[float, float] = (0.5, 3.0), repeats: int = 3,
 ) -> ScheduleTiming:  # fmt: skip
     """Time :func:`auvcas.design.schedule.design_schedule` (grid and polytopic)."""
     grid = np.linspace(surge_range[0], surge_range[1], points)
-    gc, gw, gs = _timed(lambda: design_schedule(scenario, grid), repeats)
-    pc, pw, ps = _timed(lambda: design_schedule(scenario, grid, method="polytopic"), repeats)
+    gc, gw, gs = _timed(lambda: design_schedule(case, grid), repeats)
+    pc, pw, ps = _timed(lambda: design_schedule(case, grid, method="polytopic"), repeats)
     ratio = (ps.polytopic or {}).get("conservatism", {}).get("ratio")
     return ScheduleTiming(
-        scenario=scenario, points=points, dense_points=int(gs.dense_check.surges.size),
+        scenario=case, points=points, dense_points=int(gs.dense_check.surges.size),
         grid_cold_s=gc, grid_warm_s=gw, polytopic_cold_s=pc, polytopic_warm_s=pw,
         polytopic_ratio=ratio,
     )  # fmt: skip

@@ -3,6 +3,35 @@
 Import-light on purpose (standard library only): the CLI reads its choices and defaults
 from here before anything heavy is imported.  Every prose sentence that states a default
 is rendered from these objects, never from a copied literal.
+
+Vocabulary (one word per concept, used in every library signature):
+
+``case``
+    A scenario's *name*, one of :class:`ScenarioName` (the paper's Cases 1-3), e.g.
+    ``design(case, plant)``, ``design_schedule(case, surges)``.
+``scenario``
+    A :class:`auvcas.sim.scenarios.Scenario` *object*: one fully described run.
+``surge``
+    A design speed: the scalar surge speed [m/s] a plant is linearised at or a gain is
+    designed for (``Scenario.surge``, ``linearize(surge=...)``, CLI ``--surge``); a grid
+    of them is ``surges``.  :attr:`auvcas.model.vehicle.Vehicle.nominal_speed` is the
+    vehicle's default ``surge``.
+``speed``
+    The run's surge speed profile ``U(t)``, an :class:`auvcas.model.speed.SpeedProfile`
+    (``Scenario.speed``, ``simulate(speed=...)``, CLI ``--speed``).  ``Scenario.profile``
+    is that profile resolved (a constant ``surge`` when ``speed`` is None).
+``U``
+    The paper's symbol for the instantaneous surge speed value ``U(t)`` [m/s], used only
+    inside the equations: control laws, right-hand sides and the C ABI.
+``schedule``
+    A gain table ``K(U)`` over design speeds (:mod:`auvcas.design.schedule`).  The depth
+    command is a :class:`~auvcas.sim.scenarios.DepthCommand` (``Scenario.depth_steps``).
+``sampled``
+    Sampled-data (zero-order-hold) control only (:mod:`auvcas.sim.sampled`).  Random
+    Monte Carlo values are *draws* (:mod:`auvcas.campaign.draws`).
+``preset``
+    A named, documented configuration: vehicle presets and realism presets
+    (:data:`auvcas.sim.sampled.REALISM_PRESETS`).
 """
 
 from __future__ import annotations

@@ -13,6 +13,9 @@ from typing import Any
 
 import numpy as np
 
+from auvcas.core._deprecate import renamed_keyword
+from auvcas.core.names import ScenarioName
+
 __all__ = ["load_paper_values", "paper_gain", "paper_plant_matrices"]
 
 
@@ -32,9 +35,10 @@ def paper_plant_matrices() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return (np.array(lin["A"], float), np.array(lin["B"], float), np.array(lin["C"], float))
 
 
-def paper_gain(scenario: str) -> np.ndarray:
+@renamed_keyword("scenario", "case")
+def paper_gain(case: ScenarioName | str) -> np.ndarray:
     """Printed gain K, shape (3,), of ``"nominal"``, ``"perturbed"`` or ``"uncertain"``."""
     cases = load_paper_values()["lmi_results"]
-    if scenario not in cases:
-        raise ValueError(f"scenario must be one of {sorted(cases)}, got {scenario!r}")
-    return np.array(cases[scenario]["K"], float).reshape(3)
+    if case not in cases:
+        raise ValueError(f"scenario must be one of {sorted(cases)}, got {case!r}")
+    return np.array(cases[case]["K"], float).reshape(3)

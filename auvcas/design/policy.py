@@ -49,7 +49,9 @@ from typing import Any, Literal
 
 import numpy as np
 
+from auvcas.core._deprecate import renamed_keyword
 from auvcas.core._validate import positive_float
+from auvcas.core.names import ScenarioName
 from auvcas.design import lmi
 from auvcas.design.lmi import SynthesisResult
 from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
@@ -114,8 +116,9 @@ def guidance_transform(n: int, surge: float) -> np.ndarray:
     return np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0 / U, 0.0, 1.0]])
 
 
+@renamed_keyword("scenario", "case")
 def scenario_data(
-    scenario: str, plant: Any, *, disturbance: Any = None, uncertainty: Any = None
+    case: ScenarioName | str, plant: Any, *, disturbance: Any = None, uncertainty: Any = None
 ) -> dict[str, np.ndarray]:
     """The LMI data of a scenario: ``Di, Do`` (and ``M, N`` for "uncertain").
 
@@ -124,25 +127,26 @@ def scenario_data(
     ``uncertainty``) ``.M, .N``.
     """
 
-    _check_scenario(scenario)
-    if scenario == "nominal":
+    _check_scenario(case)
+    if case == "nominal":
         B = np.asarray(plant.B, dtype=float)
         return {"Di": B, "Do": np.zeros((np.asarray(plant.C).shape[0], B.shape[1]))}
     dist = DisturbanceModel() if disturbance is None else disturbance
     out = {"Di": np.asarray(dist.Di, dtype=float), "Do": np.asarray(dist.Do, dtype=float)}
-    if scenario == "uncertain":
+    if case == "uncertain":
         unc = UncertaintyModel() if uncertainty is None else uncertainty
         out.update(M=np.asarray(unc.M, dtype=float), N=np.asarray(unc.N, dtype=float))
     return out
 
 
-def _check_scenario(scenario: str) -> None:
-    if scenario not in SCENARIOS:
-        raise ValueError(f"scenario must be one of {list(SCENARIOS)}, got {scenario!r}")
+def _check_scenario(case: ScenarioName | str) -> None:
+    if case not in SCENARIOS:
+        raise ValueError(f"scenario must be one of {list(SCENARIOS)}, got {case!r}")
 
 
+@renamed_keyword("scenario_name", "case")
 def design(
-    scenario_name: str,
+    case: ScenarioName | str,
     plant: Any,
     *,
     disturbance: Any = None,
@@ -155,7 +159,7 @@ def design(
 
     Parameters
     ----------
-    scenario_name : {"nominal", "perturbed", "uncertain"}
+    case : {"nominal", "perturbed", "uncertain"}
         Paper scenario (docs/paper-reading.md).
     plant : LinearPlant
         Design plant (e.g. ``model.linearize(surge=2.0)``); ``plant.surge`` is needed when
@@ -193,14 +197,14 @@ def design(
     SynthesisError
         Infeasible / not optimal / uncontrollable / failed certificate (``.status``).
     """
-    _check_scenario(scenario_name)
+    _check_scenario(case)
     if coordinates not in ("e", "x"):
         raise ValueError(f"coordinates must be 'e' or 'x', got {coordinates!r}")
-    opts = dict(SCENARIO_DEFAULTS[scenario_name])
+    opts = dict(SCENARIO_DEFAULTS[case])
     if lmi_options.get("objective", "min_alpha") != "min_alpha":
         opts.pop("alpha_slack")  # centring belongs to the minimisation
     opts.update(lmi_options)
-    data = scenario_data(scenario_name, plant, disturbance=disturbance, uncertainty=uncertainty)
+    data = scenario_data(case, plant, disturbance=disturbance, uncertainty=uncertainty)
     surge = None
     if guidance:
         surge = getattr(plant, "surge", None)
@@ -208,9 +212,9 @@ def design(
             raise ValueError("design(guidance=True) needs plant.surge (a LinearPlant)")
         opts["T"] = guidance_transform(np.asarray(plant.A).shape[0], surge)
         opts["transform_plant"] = coordinates == "e"
-    if scenario_name == "nominal":
+    if case == "nominal":
         res = lmi.synthesize_nominal(plant, **opts)
-    elif scenario_name == "perturbed":
+    elif case == "perturbed":
         res = lmi.synthesize_perturbed(plant, data["Di"], data["Do"], **opts)
     else:
         res = lmi.synthesize_uncertain(plant, data["Di"], data["Do"], data["M"], data["N"], **opts)
@@ -220,7 +224,7 @@ def design(
         label = f"e = (w, q, theta - w/U), U = {surge:g} m/s (LMI solved in e)"
     else:
         label = f"u = K e, e = (w, q, theta - w/U), U = {surge:g} m/s (LMI solved in x, as printed)"
-    res.extras.update(scenario=scenario_name, coordinates=label, guidance_surge=surge)
+    res.extras.update(scenario=case, coordinates=label, guidance_surge=surge)
     return res
 
 

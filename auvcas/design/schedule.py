@@ -29,8 +29,10 @@ from typing import Any, Literal
 import numpy as np
 
 from auvcas.core import _io
+from auvcas.core._deprecate import renamed_keyword
 from auvcas.core._validate import positive_float
 from auvcas.core.errors import SynthesisError
+from auvcas.core.names import ScenarioName
 from auvcas.design.certificate import HINF_RTOL, hinf_norm, lmi_margin
 from auvcas.design.policy import SCENARIO_DEFAULTS, SCENARIOS, design, guidance_transform
 from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
@@ -145,35 +147,38 @@ def closed_loop(A: np.ndarray, B: np.ndarray, K: Any, surge: float) -> np.ndarra
     return A + B @ K @ _guidance_T(surge)
 
 
+@renamed_keyword("scenario", "case")
+@renamed_keyword("U", "surge")
 def performance_channel(
-    scenario: str,
+    case: ScenarioName | str,
     plant: Any,
     disturbance: DisturbanceModel,
     K: Any = None,
-    U: float | None = None,
+    surge: float | None = None,
     rho: float = 0.0,
 ) -> PerformanceChannel:
     """The scenario's performance channel (nominal: D_i := B, D_o := 0).
 
-    With an effort weight ``rho > 0`` and the gain ``K`` at ``U``, the output gains the
-    effort row: ``C_z = [C; rho K T(U)]``, ``D_zw = [D_o; 0]`` (the default design's
-    ``z = [C x; rho u]``, see :mod:`auvcas.design.policy`).
+    With an effort weight ``rho > 0`` and the gain ``K`` at design speed ``surge``
+    [m/s], the output gains the effort row: ``C_z = [C; rho K T(U)]`` with ``U = surge``,
+    ``D_zw = [D_o; 0]`` (the default design's ``z = [C x; rho u]``, see
+    :mod:`auvcas.design.policy`).
     """
     C = np.asarray(plant.C, dtype=float)
-    if scenario == "nominal":
+    if case == "nominal":
         B_w = np.asarray(plant.B, dtype=float)
         D = np.zeros((C.shape[0], B_w.shape[1]))
     else:
         B_w, D = disturbance.Di, disturbance.Do
     if rho > 0 and K is not None:
-        row = rho * np.asarray(K, float).reshape(1, 3) @ guidance_transform(3, float(U))
+        row = rho * np.asarray(K, float).reshape(1, 3) @ guidance_transform(3, float(surge))
         C = np.vstack([C, row])
         D = np.vstack([D, np.zeros((1, D.shape[1]))])
     return PerformanceChannel(B_w=B_w, C_z=C, D_zw=D)
 
 
 def _lmi_design(
-    scenario: str,
+    case: ScenarioName | str,
     plant: Any,
     disturbance: DisturbanceModel,
     uncertainty: UncertaintyModel,
@@ -185,11 +190,11 @@ def _lmi_design(
     and takes the channel from the system its certificate states.
     """
     kwargs: dict[str, Any] = dict(options)
-    if scenario != "nominal":
+    if case != "nominal":
         kwargs["disturbance"] = disturbance
-    if scenario == "uncertain":
+    if case == "uncertain":
         kwargs["uncertainty"] = uncertainty
-    res = design(scenario, plant, **kwargs)
+    res = design(case, plant, **kwargs)
     system = getattr(res.certificate, "system", None)
     if system is not None:
         get = system.get if isinstance(system, dict) else lambda k: getattr(system, k)
@@ -199,7 +204,7 @@ def _lmi_design(
             D_zw=np.asarray(get("D_zw"), float),
         )
     else:
-        channel = performance_channel(scenario, plant, disturbance)
+        channel = performance_channel(case, plant, disturbance)
     K = np.asarray(res.K, dtype=float).reshape(3)
     return K, float(res.alpha), res.certificate.to_dict(), channel
 
@@ -695,8 +700,9 @@ def _vertex_blocks(
     return out
 
 
+@renamed_keyword("scenario", "case")
 def polytopic_design(
-    scenario: str,
+    case: ScenarioName | str,
     model: DivingPlaneModel,
     interval: tuple[float, float],
     *,
@@ -722,7 +728,7 @@ def polytopic_design(
     a, b = (positive_float("surge", v) for v in interval)
     if not a < b:
         raise ValueError(f"interval must have a < b, got ({a:g}, {b:g})")
-    defaults = SCENARIO_DEFAULTS[scenario]
+    defaults = SCENARIO_DEFAULTS[case]
     mg = defaults["max_gain"] if max_gain is None else max_gain
     dr = defaults["decay_rate"] if decay_rate is None else decay_rate
     dist = disturbance or DisturbanceModel()
@@ -731,13 +737,13 @@ def polytopic_design(
     Avs = [A0 + u * A1 for u, _ in V]
     Bvs = [s * B2 for _, s in V]
     C = np.array([[0.0, 0.0, 1.0]])
-    if scenario == "nominal":
+    if case == "nominal":
         Bws, D = list(Bvs), np.zeros((1, 1))
     else:
         Bws, D = [dist.Di] * 3, dist.Do
     nq = 0
     MMt = N = None
-    if scenario == "uncertain":
+    if case == "uncertain":
         unc = uncertainty or UncertaintyModel()
         MMt, N = unc.M @ unc.M.T, unc.N
         nq = N.shape[0]
@@ -998,8 +1004,9 @@ def _surges(surges: Any) -> np.ndarray:
     return g
 
 
+@renamed_keyword("scenario", "case")
 def design_schedule(
-    scenario: str,
+    case: ScenarioName | str,
     surges: Sequence[float],
     *,
     vehicle: Vehicle | None = None,
@@ -1016,7 +1023,7 @@ def design_schedule(
 
     Parameters
     ----------
-    scenario : {"nominal", "perturbed", "uncertain"}
+    case : {"nominal", "perturbed", "uncertain"}
         The LMI of the design (Theorem 3 or 4, SPEC section 4).
     surges : sequence of float
         Design grid [m/s], strictly increasing, > 0 (one point gives a fixed gain).
@@ -1055,8 +1062,8 @@ def design_schedule(
         Bad input.
     """
     t0 = time.perf_counter()
-    if scenario not in SCENARIOS:
-        raise ValueError(f"scenario must be one of {list(SCENARIOS)}, got {scenario!r}")
+    if case not in SCENARIOS:
+        raise ValueError(f"scenario must be one of {list(SCENARIOS)}, got {case!r}")
     if method not in ("grid", "polytopic"):
         raise ValueError(f"method must be 'grid' or 'polytopic', got {method!r}")
     grid = _surges(surges)
@@ -1080,10 +1087,10 @@ def design_schedule(
     if method == "polytopic":
         # the vertex LMIs are the paper's Eq. 21 form: compare with grid designs of that form
         lmi_options["effort_weight"] = 0.0
-    rho = float(lmi_options.get("effort_weight", SCENARIO_DEFAULTS[scenario]["effort_weight"]))
+    rho = float(lmi_options.get("effort_weight", SCENARIO_DEFAULTS[case]["effort_weight"]))
 
     def channel_at(plant: Any, k: Any = None, U: float | None = None) -> PerformanceChannel:
-        return performance_channel(scenario, plant, dist, K=k, U=U, rho=rho)
+        return performance_channel(case, plant, dist, K=k, surge=U, rho=rho)
 
     options = {
         "density": density,
@@ -1097,10 +1104,10 @@ def design_schedule(
         if U not in points:
             plant = plant_at(U)
             try:
-                K, alpha, cert, ch = _lmi_design(scenario, plant, dist, unc, lmi_options)
+                K, alpha, cert, ch = _lmi_design(case, plant, dist, unc, lmi_options)
             except SynthesisError as exc:
                 raise ScheduleError(
-                    f"{scenario} design at U = {U:g} m/s failed: {exc}", interval=(U, U)
+                    f"{case} design at U = {U:g} m/s failed: {exc}", interval=(U, U)
                 ) from None
             pc = _certify(U, K, alpha, plant.A, plant.B, ch, cert)
             if not pc.passed:
@@ -1114,14 +1121,14 @@ def design_schedule(
     def assemble(g, certs, bound, dc, poly, meth) -> GainSchedule:
         return GainSchedule(
             grid=g, K=np.array([c.K for c in certs]), alpha=np.array([c.alpha for c in certs]),
-            bound=bound, method=meth, scenario=scenario, vehicle=v.name, certificates=tuple(certs),
+            bound=bound, method=meth, scenario=case, vehicle=v.name, certificates=tuple(certs),
             dense_check=dc, certified=dc.passed and all(c.passed for c in certs),
             options=options, polytopic=poly, design_time_s=time.perf_counter() - t0,
         )  # fmt: skip
 
     if method == "polytopic":
         return _polytopic_schedule(
-            scenario, model, grid, dist, unc, lmi_options, plant_at, channel_at, design_point,
+            case, model, grid, dist, unc, lmi_options, plant_at, channel_at, design_point,
             assemble, density, margin,
         )  # fmt: skip
 
@@ -1150,7 +1157,7 @@ def design_schedule(
 
 
 def _polytopic_schedule(
-    scenario, model, grid, dist, unc, lmi_options, plant_at, channel_at, design_point, assemble,
+    case, model, grid, dist, unc, lmi_options, plant_at, channel_at, design_point, assemble,
     density, margin,
 ) -> GainSchedule:  # fmt: skip
     if grid.size < 2:
@@ -1158,7 +1165,7 @@ def _polytopic_schedule(
     kw = {k: lmi_options[k] for k in ("max_gain", "decay_rate", "eps") if k in lmi_options}
 
     def solve(a: float, b: float) -> PolytopicDesign:
-        return polytopic_design(scenario, model, (a, b), disturbance=dist, uncertainty=unc, **kw)
+        return polytopic_design(case, model, (a, b), disturbance=dist, uncertainty=unc, **kw)
 
     lo, hi = float(grid[0]), float(grid[-1])
     try:

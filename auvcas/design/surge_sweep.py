@@ -18,8 +18,10 @@ from typing import Any
 
 import numpy as np
 
+from auvcas.core._deprecate import renamed_keyword
 from auvcas.core._validate import finite_float, positive_float
 from auvcas.core.errors import SynthesisError
+from auvcas.core.names import ScenarioName
 from auvcas.design import policy
 from auvcas.model.disturbance import DisturbanceModel
 from auvcas.model.dynamics import DivingPlaneModel, LinearizationMethod, LinearPlant
@@ -294,17 +296,18 @@ class SurgeSweep:
         }
 
 
-def _design_data(scenario: str, plant: LinearPlant) -> tuple[np.ndarray, np.ndarray]:
+def _design_data(case: ScenarioName | str, plant: LinearPlant) -> tuple[np.ndarray, np.ndarray]:
 
-    if scenario == "nominal":
+    if case == "nominal":
         return np.array(plant.B), np.zeros((1, 1))
     dist = DisturbanceModel()
     return np.array(dist.Di), np.array(dist.Do)
 
 
+@renamed_keyword("scenario", "case")
 def surge_sweep(
     surges: Sequence[float],
-    scenario: str = "perturbed",
+    case: ScenarioName | str = "perturbed",
     *,
     vehicle: Vehicle | None = None,
     max_gain: float | None = None,
@@ -323,7 +326,7 @@ def surge_sweep(
     ----------
     surges : sequence of float
         Surge speeds U [m/s], each finite and > 0; at least one.
-    scenario : {"nominal", "perturbed", "uncertain"}
+    case : {"nominal", "perturbed", "uncertain"}
         Which LMI (docs/paper-reading.md) designs the gain.
     vehicle : Vehicle, optional
         Default :func:`auvcas.paper_vehicle`.
@@ -353,18 +356,18 @@ def surge_sweep(
     if isinstance(surges, str | bytes) or len(surges) == 0:
         raise ValueError(f"surges must be a non-empty sequence of speeds, got {surges!r}")
     speeds = [positive_float("surge", U) for U in surges]
-    if scenario not in policy.SCENARIOS:
-        raise ValueError(f"scenario must be one of {list(policy.SCENARIOS)}, got {scenario!r}")
-    defaults = policy.SCENARIO_DEFAULTS[scenario]
+    if case not in policy.SCENARIOS:
+        raise ValueError(f"scenario must be one of {list(policy.SCENARIOS)}, got {case!r}")
+    defaults = policy.SCENARIO_DEFAULTS[case]
     mg = defaults["max_gain"] if max_gain is None else positive_float("max_gain", max_gain)
     dr = defaults["decay_rate"] if decay_rate is None else finite_float("decay_rate", decay_rate)
     model = DivingPlaneModel(paper_vehicle() if vehicle is None else vehicle)
     rows = []
     for U in speeds:
         plant = model.linearize(surge=U, method=method)
-        Di, Do = _design_data(scenario, plant)
+        Di, Do = _design_data(case, plant)
         try:
-            res = policy.design(scenario, plant, max_gain=mg, decay_rate=dr)
+            res = policy.design(case, plant, max_gain=mg, decay_rate=dr)
             status, error = res.status, None
         except SynthesisError as exc:
             res, status, error = None, exc.status, str(exc)
@@ -381,7 +384,7 @@ def surge_sweep(
             )
         )
     return SurgeSweep(
-        scenario=scenario,
+        scenario=case,
         rows=tuple(rows),
         max_gain=mg,
         decay_rate=dr,

@@ -571,21 +571,21 @@ def check_steps(dt: float, duration: float, limit: int = MAX_STEPS) -> int:
 
 
 @functools.lru_cache(maxsize=16)
-def speed_samples(profile: SpeedProfile, dt: float, duration: float) -> np.ndarray:
+def speed_samples(speed: SpeedProfile, dt: float, duration: float) -> np.ndarray:
     """Surge speeds at the RK4 stage times of a run's grid, ``2N + 1`` values [m/s].
 
     Entry ``2k`` is ``U(t_k)``, ``2k + 1`` is ``U(t_k + dt_k / 2)``, ``2N`` is
-    ``U(duration)``.  Memoised per (profile, dt, duration) and read-only.
+    ``U(duration)``.  Memoised per (speed profile, dt, duration) and read-only.
     """
     g = _grid(DepthCommand(), dt, duration)  # the times do not depend on the depth command
     n = g.n_steps
-    if profile.is_constant:
-        out = np.full(2 * n + 1, profile.knots[0][1])
+    if speed.is_constant:
+        out = np.full(2 * n + 1, speed.knots[0][1])
     else:
         times = np.empty(2 * n + 1)
         times[0::2] = g.t
         times[1::2] = g.t[:-1] + g.dt / 2
-        out = np.asarray(profile.at(times), dtype=float)
+        out = np.asarray(speed.at(times), dtype=float)
     out.setflags(write=False)
     return out
 

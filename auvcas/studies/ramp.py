@@ -20,6 +20,8 @@ import numpy as np
 
 from auvcas.control.hinf import HinfController
 from auvcas.control.scheduled_hinf import ScheduledHinf
+from auvcas.core._deprecate import renamed_keyword
+from auvcas.core.names import ScenarioName
 from auvcas.design.certificate import hinf_norm
 from auvcas.design.schedule import GainSchedule, closed_loop, design_schedule, performance_channel
 from auvcas.model.disturbance import DisturbanceModel
@@ -183,10 +185,12 @@ def _saturated_time(res: SimulationResult, limit: float) -> tuple[float, ...]:
     return tuple(out)
 
 
+@renamed_keyword("scenario_name", "case")
+@renamed_keyword("profile", "speed")
 def compare_on_ramp(
-    scenario_name: str = "perturbed",
+    case: ScenarioName | str = "perturbed",
     *,
-    profile: SpeedProfile = RAMP_PROFILE,
+    speed: SpeedProfile = RAMP_PROFILE,
     schedule: GainSchedule | None = None,
     surges: Any = None,
     fixed_surge: float = 2.0,
@@ -199,10 +203,10 @@ def compare_on_ramp(
 
     Parameters
     ----------
-    scenario_name : {"nominal", "perturbed", "uncertain"}
+    case : {"nominal", "perturbed", "uncertain"}
         Scenario of the mission and of both designs (default perturbed).
-    profile : SpeedProfile
-        ``U(t)`` (default :data:`RAMP_PROFILE`, 0.8 -> 2.5 m/s).
+    speed : SpeedProfile
+        Surge speed profile ``U(t)`` (default :data:`RAMP_PROFILE`, 0.8 -> 2.5 m/s).
     schedule : GainSchedule, optional
         Default: :func:`design_schedule` on ``surges`` (default 26 points on [0.5, 3]).
     fixed_surge : float
@@ -219,10 +223,10 @@ def compare_on_ramp(
     """
     if schedule is None:
         grid = np.linspace(0.5, 3.0, 26) if surges is None else surges
-        schedule = design_schedule(scenario_name, grid)
-    sc_fixed = scenario(scenario_name, surge=fixed_surge)
+        schedule = design_schedule(case, grid)
+    sc_fixed = scenario(case, surge=fixed_surge)
     K = np.asarray(resolve_gain(sc_fixed), float)
-    sc = dataclasses.replace(sc_fixed, speed=profile)
+    sc = dataclasses.replace(sc_fixed, speed=speed)
     if duration is not None:
         sc = dataclasses.replace(sc, duration=duration)
     limit = sc.controller_vehicle.stern_limit
@@ -231,12 +235,12 @@ def compare_on_ramp(
         res = simulate(sc, ctrl, backend=backend, dt=dt)
         runs.append(RampRun(label, res, mission_metrics(res), _saturated_time(res, limit)))
     model = model_of(sc.controller_vehicle)
-    lo, hi = profile.range
+    lo, hi = speed.range
     us = np.linspace(lo, hi, frozen_points)
     eig_f, eig_s, h_f, h_s = [], [], [], []
     for u in us:
         plant = model.linearize(surge=float(u))
-        ch = performance_channel(scenario_name, plant, sc.disturbance or _default_disturbance())
+        ch = performance_channel(case, plant, sc.disturbance or _default_disturbance())
         for Kx, E, H in ((K, eig_f, h_f), (schedule.gain(float(u)), eig_s, h_s)):
             A_cl = closed_loop(plant.A, plant.B, Kx, float(u))
             E.append(np.sort_complex(np.linalg.eigvals(A_cl)))
@@ -247,7 +251,7 @@ def compare_on_ramp(
     )  # fmt: skip
     return RampComparison(
         scheduled=runs[0], fixed=runs[1], frozen=frozen, fixed_gain=K, fixed_surge=fixed_surge,
-        schedule=schedule, profile=profile, backend=runs[0].result.backend,
+        schedule=schedule, profile=speed, backend=runs[0].result.backend,
     )  # fmt: skip
 
 

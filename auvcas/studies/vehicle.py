@@ -23,6 +23,7 @@ from auvcas.control.foftsmc import FOFTSMC
 from auvcas.control.hinf import HinfController
 from auvcas.control.pid import PIDAutopilot
 from auvcas.core import _io
+from auvcas.core._deprecate import renamed_keyword
 from auvcas.core.errors import AuvcasError, SimulationError
 from auvcas.core.names import RunStatus, ScenarioName
 from auvcas.design.policy import design
@@ -36,13 +37,15 @@ from auvcas.sim.simulation import SimulationResult, simulate
 __all__ = ["StudyRun", "VehicleStudy", "run_vehicle_study", "scaled_uncertainty", "write_study"]
 
 
-def _wq_norms(v: Vehicle, U: float) -> tuple[float, float]:
-    plant = DivingPlaneModel(v).linearize(surge=U)
+def _wq_norms(v: Vehicle, surge: float) -> tuple[float, float]:
+    plant = DivingPlaneModel(v).linearize(surge=surge)
     return float(np.linalg.norm(plant.B)), float(np.linalg.norm(plant.A[:2]))
 
 
-def scaled_uncertainty(v: Vehicle, U: float) -> tuple[DisturbanceModel, UncertaintyModel, dict]:
-    """The paper's disturbance and uncertainty, scaled to vehicle ``v`` at speed ``U``.
+@renamed_keyword("U", "surge")
+def scaled_uncertainty(v: Vehicle, surge: float) -> tuple[DisturbanceModel, UncertaintyModel, dict]:
+    """The paper's disturbance and uncertainty, scaled to vehicle ``v`` at design speed
+    ``surge`` [m/s] (``U`` below).
 
     ``D_i`` (accelerations per unit omega) is scaled by the ratio of stern-plane authority
     ``||B(U)|| / ||B_paper(2 m/s)||``, so the disturbance is the same fraction of what the
@@ -55,7 +58,7 @@ def scaled_uncertainty(v: Vehicle, U: float) -> tuple[DisturbanceModel, Uncertai
     disturbance, uncertainty, factors
         ``factors = {"D_i": ..., "N": ...}``.
     """
-    b, a = _wq_norms(v, U)
+    b, a = _wq_norms(v, surge)
     b0, a0 = _wq_norms(paper_vehicle(), 2.0)
     kd, kn = b / b0, a / a0
     base = DisturbanceModel()

@@ -151,7 +151,7 @@ def test_dense_check_is_ten_times_denser_and_its_worst_values_recompute(grid_sch
     plant = model.linearize(surge=U)
     A_cl = plant.A + plant.B @ s.gain(U).reshape(1, 3) @ T(U)
     rho = SCENARIO_DEFAULTS[s.scenario]["effort_weight"]
-    ch = performance_channel(s.scenario, plant, DisturbanceModel(), K=s.gain(U), U=U, rho=rho)
+    ch = performance_channel(s.scenario, plant, DisturbanceModel(), K=s.gain(U), surge=U, rho=rho)
     assert auvcas.hinf_norm(A_cl, ch.B_w, ch.C_z, ch.D_zw) == pytest.approx(dc.worst_norm, rel=1e-9)
     d = s.to_dict()["dense_check"]
     assert {"points", "worst_surge", "worst_norm", "worst_max_real_eigenvalue"} <= set(d)
@@ -176,7 +176,7 @@ def test_dense_check_flags_a_bad_table(model):
     rho = SCENARIO_DEFAULTS["perturbed"]["effort_weight"]
 
     def channel(p, k, u):
-        return performance_channel("perturbed", p, DisturbanceModel(), K=k, U=u, rho=rho)
+        return performance_channel("perturbed", p, DisturbanceModel(), K=k, surge=u, rho=rho)
 
     dc = dense_check(s.grid, K, s.bound, channel, lambda u: model.linearize(surge=u))
     assert not dc.passed

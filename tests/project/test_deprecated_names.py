@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib
 
+import numpy as np
 import pytest
 
 import auvcas
@@ -37,3 +38,19 @@ def test_scenario_schedule_is_a_warning_alias_of_depth_steps() -> None:
     assert sc.depth_steps == cmd
     with pytest.warns(DeprecationWarning, match="depth_steps"):
         assert sc.schedule is sc.depth_steps
+
+
+def test_renamed_keyword_is_accepted_with_a_warning() -> None:
+    from auvcas.core.paper import paper_gain
+
+    # truth: the same call with the new keyword (the paper's Table 2 gain either way)
+    with pytest.warns(DeprecationWarning, match="case="):
+        old = paper_gain(scenario="perturbed")
+    np.testing.assert_array_equal(old, paper_gain(case="perturbed"))
+
+
+def test_renamed_keyword_twice_is_a_type_error() -> None:
+    from auvcas.core.paper import paper_gain
+
+    with pytest.raises(TypeError, match="both 'scenario' and 'case'"):
+        paper_gain(scenario="perturbed", case="nominal")
