@@ -107,6 +107,8 @@ _DEPRECATED: dict[str, tuple[str, str]] = {
     "realism_scenario": ("auvcas.sim.sampled", "realism_preset"),
     "SCENARIO_RATE": ("auvcas.sim.sampled", "PRESET_RATE"),
     "SCENARIO_FAULT_TIME": ("auvcas.sim.sampled", "PRESET_FAULT_TIME"),
+    # The four library loaders read compiled_<what>.
+    "batch_library": ("auvcas.codegen.batch_lib", "compiled_batch"),
 }
 
 

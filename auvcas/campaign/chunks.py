@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from auvcas.campaign.metrics import finish
-from auvcas.codegen.batch_lib import BatchOutput, Segments, batch_library
+from auvcas.codegen.batch_lib import BatchOutput, Segments, compiled_batch
 
 __all__ = ["ChunkInput", "ChunkOutput", "SharedInput", "run_chunk"]
 
@@ -83,7 +83,7 @@ class ChunkOutput:
 def run_chunk(common: SharedInput, chunk: ChunkInput) -> ChunkOutput:
     """Run one chunk on the batched C library built from ``common.files`` (thread pool
     threads and Dask workers alike)."""
-    lib = batch_library(common.files)
+    lib = compiled_batch(common.files)
     out: BatchOutput = lib.run(
         chunk.X0, chunk.pc, chunk.pp, chunk.limit, common.t, common.dt, common.z_ref,
         common.U, common.segments, decim=common.decim,

@@ -9,7 +9,7 @@ from auvcas.codegen.batch_lib import (
     BatchOutput,
     CompiledBatch,
     Segments,
-    batch_library,
+    compiled_batch,
 )
 from auvcas.codegen.compiler import (
     CFLAGS,
@@ -70,7 +70,7 @@ __all__ = [
     "BatchOutput",
     "CompiledBatch",
     "Segments",
-    "batch_library",
+    "compiled_batch",
     "PERIOD_FILES",
     "PLANT_NAME",
     "CompiledPeriod",

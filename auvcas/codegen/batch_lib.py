@@ -5,7 +5,7 @@ initial state and parameter vectors), four at a time through ``cl_step4``
 (:mod:`auvcas.codegen.vector_step`), and returns online metrics instead of trajectories;
 ctypes releases the GIL for the call, so threads run calls in parallel.  The library is
 the closed loop's (:func:`auvcas.codegen.mission_lib.closed_loop_sources` includes the batch files):
-:func:`batch_library` builds it from its C sources with
+:func:`compiled_batch` builds it from its C sources with
 :func:`auvcas.codegen.compiler.build_library`
 into the local cache, which is what a Dask worker does with the sources it is sent.
 """
@@ -24,7 +24,7 @@ from auvcas.codegen.mission_lib import library_sizes
 from auvcas.core._memo import Memo
 from auvcas.core.errors import CodegenError
 
-__all__ = ["BATCH_METRICS", "BatchOutput", "CompiledBatch", "Segments", "batch_library"]
+__all__ = ["BATCH_METRICS", "BatchOutput", "CompiledBatch", "Segments", "compiled_batch"]
 
 #: Columns of :attr:`BatchOutput.metrics` (``auvcas_batch.h``): IAE [m s], energy
 #: [rad^2 s], total variation [rad], max |z - z_ref| [m], saturated time [s], max |theta|
@@ -205,7 +205,7 @@ def _load(path: Path) -> CompiledBatch:
 _BATCHES: Memo[CompiledBatch] = Memo("compiled batch libraries", maxsize=16)
 
 
-def batch_library(files: dict[str, str]) -> CompiledBatch:
+def compiled_batch(files: dict[str, str]) -> CompiledBatch:
     """The batch entry point of the library of C ``files`` (compiled into the local cache).
 
     Memoised per (sha256 of the sources, cache folder), so a worker compiles once.
