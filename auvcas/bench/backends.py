@@ -30,6 +30,7 @@ from auvcas.codegen import mission_lib as c_backend
 from auvcas.core._timing import median_seconds
 from auvcas.core._validate import positive_float
 from auvcas.core.errors import SimulationError
+from auvcas.core.names import BACKEND_NAMES, DEFAULT_DT
 from auvcas.core.paper import paper_gain
 from auvcas.sim.scenarios import Scenario, resolve_gain, scenario
 from auvcas.sim.simulation import BACKENDS, DIVERGED_LIMIT, build_closed_loop, simulate
@@ -100,7 +101,7 @@ print(t2 - t1)
 def run_benchmark(
     repeats: int = 5,
     c_repeats: int = 21,
-    dt: float = 0.01,
+    dt: float = DEFAULT_DT,
     progress: Callable[[str], None] | None = None,
 ) -> BenchResult:
     """Time every backend and the SciPy reference on the 600-s perturbed mission.
@@ -153,7 +154,7 @@ def run_benchmark(
         raise SimulationError(f"cache-hit child process failed: {last}")
     process_s = time.perf_counter() - t0
     cache_hit_s = float(out.stdout.strip().splitlines()[-1])
-    ratios = {f"scipy_over_{k}": seconds["scipy"] / seconds[k] for k in ("c", "rk4", "cvodes")}
+    ratios = {f"scipy_over_{k}": seconds["scipy"] / seconds[k] for k in BACKEND_NAMES}
     return BenchResult(
         seconds=seconds,
         ratios=ratios,
@@ -280,8 +281,8 @@ class BackendComparison:
 def compare_backends(
     scenario: Any,
     *,
-    backends: Sequence[str] = ("c", "rk4", "cvodes"),
-    dt: float = 0.01,
+    backends: Sequence[str] = BACKEND_NAMES,
+    dt: float = DEFAULT_DT,
     duration: float | None = None,
     repeats: int = 3,
 ) -> BackendComparison:

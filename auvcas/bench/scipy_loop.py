@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from auvcas.core.names import DEFAULT_DT, MISSION_DURATION
 from auvcas.sim.scenarios import Scenario
 
 __all__ = ["scipy_mission", "scipy_rhs"]
@@ -114,8 +115,8 @@ def scipy_rhs(
 def scipy_mission(
     sc: Scenario,
     K: Any,
-    dt: float = 0.01,
-    duration: float = 600.0,
+    dt: float = DEFAULT_DT,
+    duration: float = MISSION_DURATION,
     *,
     method: str = "RK45",
     rtol: float = 1e-6,

@@ -55,7 +55,7 @@ from auvcas.campaign.metrics import RUN_METRICS, segments
 from auvcas.codegen import mission_lib as c_backend
 from auvcas.core._io import dumps
 from auvcas.core.errors import AuvcasError
-from auvcas.core.names import ControllerName, RunStatus
+from auvcas.core.names import DEFAULT_DT, ControllerName, RunStatus
 from auvcas.model.presets import PRESETS
 from auvcas.model.vehicle import Vehicle
 from auvcas.sim.controllers import make_controller
@@ -134,7 +134,7 @@ class CampaignSpec:
     controller: str = "hinf"
     vehicle: Vehicle | None = None
     spread: float = 0.2
-    dt: float = 0.01
+    dt: float = DEFAULT_DT
     duration: float | None = None
     gain: tuple[float, float, float] | None = None
     envelope_step_s: float = 1.0

@@ -9,6 +9,7 @@ from typing import Any
 
 from auvcas.core import _io
 from auvcas.core._validate import finite_float, finite_vector, positive_float
+from auvcas.core.names import SCENARIO_NAMES
 from auvcas.model.speed import parse_speed_profile
 
 
@@ -105,3 +106,29 @@ def format_matrix(name: str, M: Any, fmt: str = "{:10.4f}") -> str:
     M = np.atleast_2d(np.asarray(M, dtype=float))
     rows = ["  [" + " ".join(fmt.format(v) for v in row) + " ]" for row in M]
     return f"{name} =\n" + "\n".join(rows)
+
+
+def add_scenario_argument(
+    p: argparse.ArgumentParser, *, default: str | None = None, required: bool = False,
+    unless: str | None = None,
+) -> None:  # fmt: skip
+    """``--scenario``, declared the same way by every subcommand.
+
+    The choices are :data:`auvcas.core.names.SCENARIO_NAMES`; the help text names each
+    case and states the default rule: ``default`` (a case), ``required``, or
+    ``unless`` (required unless that other option is given, checked by the caller).
+    """
+    if unless is not None:
+        rule = f"required unless {unless}"
+    elif required:
+        rule = "required"
+    else:
+        rule = f"default {default}"
+    p.add_argument(
+        "--scenario",
+        choices=SCENARIO_NAMES,
+        default=default,
+        required=required,
+        help="paper case: nominal, perturbed (D_i omega(t)) or uncertain (+ M Delta(t) N x); "
+        + rule,
+    )

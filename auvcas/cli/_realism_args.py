@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from auvcas.cli._common import finite_pair_list, positive
+from auvcas.core.names import REALISM_PRESET_NAMES
 from auvcas.export.embedded import CController
 from auvcas.model.actuator import parse_fault
 from auvcas.sim.sampled import (
@@ -19,8 +20,6 @@ from auvcas.sim.simulation import build_closed_loop
 #: Controller name of software-in-the-loop: the compiled C99 H-inf controller.
 C_SIL = "c-sil"
 
-_SCENARIOS = ("sampled", "noisy", "fault-loe", "fault-stuck", "fault-hardover")
-
 
 def _fault(text: str):
 
@@ -31,7 +30,7 @@ def add_realism_arguments(p: argparse.ArgumentParser) -> None:
     """Add ``--realism --control-rate --actuator-tau --rate-limit --noise --seed --fault``."""
     g = p.add_argument_group("realism (issue 14; default: the paper's ideal loop)")
     g.add_argument(
-        "--realism", choices=_SCENARIOS, default=None,
+        "--realism", choices=REALISM_PRESET_NAMES, default=None,
         help="named variant: 10 Hz ZOH with the default servo (tau 0.1 s, 0.5 rad/s); noisy "
         "adds sensor noise; fault-* a fault at 210 s (loe keeps 50 %% lift, stuck, hard-over "
         "to +limit). The flags below override its parts",

@@ -8,6 +8,7 @@ from pathlib import Path
 from auvcas.cli._common import finite_pair_list, positive, print_json, speed_profile, vector3
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
 from auvcas.control.scheduled_hinf import ScheduledHinf
+from auvcas.core.names import DEFAULT_DT
 from auvcas.design.schedule import load_schedule
 from auvcas.export.embedded import vector_plan, write_controller_project
 from auvcas.export.mission import write_mission_project
@@ -110,7 +111,7 @@ def _controller_only(args: argparse.Namespace) -> int:
 
     if not args.controller_only or args.rate is None:
         raise ValueError("--rate HZ and --controller-only go together")
-    if args.speed_profile is not None or args.dt != 0.01:
+    if args.speed_profile is not None or args.dt != DEFAULT_DT:
         raise ValueError("--speed-profile and --dt do not apply to --controller-only")
     vehicle = vehicle_from_args(args)
     overrides: dict = {"vehicle": vehicle, "surge": vehicle.nominal_speed}

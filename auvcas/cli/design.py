@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from auvcas.cli._common import finite, format_matrix, positive, print_json
+from auvcas.cli._common import add_scenario_argument, finite, format_matrix, positive, print_json
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
 from auvcas.design import policy as design
 from auvcas.model.dynamics import DivingPlaneModel
@@ -59,12 +59,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument(
-        "--scenario",
-        choices=("nominal", "perturbed", "uncertain"),
-        default=None,
-        help="paper scenario (required unless --sweep)",
-    )
+    add_scenario_argument(p, unless="--sweep")
     p.add_argument(
         "--surge",
         type=positive,

@@ -10,14 +10,14 @@ from pathlib import Path
 
 from auvcas.campaign.montecarlo import CONTROLLERS
 from auvcas.campaign.report import write_campaign
-from auvcas.cli._common import print_json, vector3, whole_number
+from auvcas.cli._common import add_scenario_argument, print_json, vector3, whole_number
 from auvcas.cli._vehicle_arg import (
     add_design_point_argument,
     add_vehicle_argument,
     design_point_from_args,
     vehicle_from_args,
 )
-from auvcas.core.names import DEFAULT_DT, ScenarioName
+from auvcas.core.names import DEFAULT_DT
 
 HELP = "Monte Carlo robustness campaign: sampled coefficients, signals and initial states"
 
@@ -66,7 +66,7 @@ def register(sub: argparse._SubParsersAction) -> None:
             "workers and the engine."
         ),
     )
-    p.add_argument("--scenario", choices=[str(n) for n in ScenarioName], required=True)
+    add_scenario_argument(p, required=True)
     p.add_argument("--runs", type=_runs, required=True, metavar="N", help="missions, > 0")
     p.add_argument("--seed", type=_seed, default=0, metavar="K", help="campaign seed (0)")
     p.add_argument("--controller", choices=CONTROLLERS, default=CONTROLLERS[0],

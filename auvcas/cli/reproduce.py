@@ -8,7 +8,7 @@ import time
 
 from auvcas.cli._common import positive, print_json
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
-from auvcas.core.names import MISSION_DURATION
+from auvcas.core.names import BACKEND_NAMES, MISSION_DURATION
 from auvcas.sim.simulation import check_steps
 from auvcas.studies.extended import run_extended, write_extended
 from auvcas.studies.vehicle import run_vehicle_study, table_rows, write_study
@@ -41,7 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--backend",
-        choices=("c", "rk4", "cvodes"),
+        choices=BACKEND_NAMES,
         default="c",
         help="simulation backend (default c: generated, compiled C)",
     )

@@ -5,9 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from auvcas.cli._common import finite, positive, print_json, whole_number
+from auvcas.cli._common import add_scenario_argument, finite, positive, print_json, whole_number
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
-from auvcas.core.names import ScenarioName
 from auvcas.design.schedule import design_schedule
 from auvcas.sim import plotting
 
@@ -37,9 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument(
-        "--scenario", choices=[str(n) for n in ScenarioName], required=True, help="paper scenario"
-    )
+    add_scenario_argument(p, required=True)
     p.add_argument("--surge-min", type=positive, default=0.5, metavar="U", help="[m/s] (0.5)")
     p.add_argument("--surge-max", type=positive, default=3.0, metavar="U", help="[m/s] (3)")
     p.add_argument("--points", type=_points, default=26, metavar="N", help="grid points (26)")

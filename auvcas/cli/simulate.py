@@ -7,7 +7,14 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from auvcas.cli._common import finite_pair_list, positive, print_json, speed_profile, vector3
+from auvcas.cli._common import (
+    add_scenario_argument,
+    finite_pair_list,
+    positive,
+    print_json,
+    speed_profile,
+    vector3,
+)
 from auvcas.cli._realism_args import C_SIL, add_realism_arguments, realism_from_args, run_realistic
 from auvcas.cli._replay import run_replay
 from auvcas.cli._vehicle_arg import (
@@ -51,13 +58,7 @@ def register(sub: argparse._SubParsersAction) -> None:
             "How auvcas reads the paper: docs/paper-reading.md."
         ),
     )
-    p.add_argument(
-        "--scenario",
-        choices=[str(n) for n in ScenarioName],
-        default=str(ScenarioName.NOMINAL),
-        help="paper case: nominal, perturbed (D_i omega(t)) or uncertain (+ M Delta(t) N x); "
-        "default nominal",
-    )
+    add_scenario_argument(p, default=str(ScenarioName.NOMINAL))
     p.add_argument(
         "--controller",
         choices=[*(str(n) for n in ControllerName), C_SIL],

@@ -12,6 +12,7 @@ from typing import Any
 import casadi as ca
 
 from auvcas.core._validate import positive_float
+from auvcas.core.names import DEFAULT_K_Z, DEFAULT_THETA_I
 
 __all__ = ["Guidance", "theta_d_expr"]
 
@@ -30,8 +31,8 @@ class Guidance:
         Backstepping gain [1/m], > 0 (paper: 0.4).
     """
 
-    theta_I: float = 0.1
-    K_z: float = 0.4
+    theta_I: float = DEFAULT_THETA_I
+    K_z: float = DEFAULT_K_Z
 
     def __post_init__(self) -> None:
         positive_float("theta_I", self.theta_I)

@@ -39,11 +39,14 @@ from __future__ import annotations
 from enum import StrEnum
 
 __all__ = [
+    "BACKEND_NAMES",
     "DEFAULT_DT",
     "DEFAULT_K_Z",
     "DEFAULT_SURGE",
     "DEFAULT_THETA_I",
     "MISSION_DURATION",
+    "REALISM_PRESET_NAMES",
+    "SCENARIO_NAMES",
     "BackendName",
     "ControllerName",
     "RunStatus",
@@ -85,6 +88,15 @@ class RunStatus(StrEnum):
     UNBOUNDED = "unbounded"
     DIVERGED = "diverged"
 
+
+#: The paper's scenario names, in its order (Cases 1-3).
+SCENARIO_NAMES: tuple[str, ...] = tuple(m.value for m in ScenarioName)
+#: Valid simulation backend names (default first).
+BACKEND_NAMES: tuple[str, ...] = tuple(m.value for m in BackendName)
+#: Names of the realism presets (:data:`auvcas.sim.sampled.REALISM_PRESETS`), CLI order.
+REALISM_PRESET_NAMES: tuple[str, ...] = (
+    "sampled", "noisy", "fault-loe", "fault-stuck", "fault-hardover",
+)  # fmt: skip
 
 #: Integration step of the fixed-step backends [s].
 DEFAULT_DT = 0.01

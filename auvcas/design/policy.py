@@ -51,7 +51,7 @@ import numpy as np
 
 from auvcas.core._deprecate import renamed_keyword
 from auvcas.core._validate import positive_float
-from auvcas.core.names import ScenarioName
+from auvcas.core.names import SCENARIO_NAMES, ScenarioName
 from auvcas.design import lmi
 from auvcas.design.lmi import SynthesisResult
 from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
@@ -68,7 +68,7 @@ __all__ = [
 ]
 
 #: Scenario names accepted by :func:`design`.
-SCENARIOS: tuple[str, ...] = ("nominal", "perturbed", "uncertain")
+SCENARIOS: tuple[str, ...] = SCENARIO_NAMES
 
 #: Default effort weight rho of ``z = [C x; rho u]`` (module docstring, trade-off study).
 DEFAULT_EFFORT_WEIGHT = 1.0

@@ -24,6 +24,7 @@ from auvcas.control.base import Controller
 from auvcas.core._io import atomic_write_bytes
 from auvcas.core._validate import positive_float
 from auvcas.core.errors import CodegenError
+from auvcas.core.names import DEFAULT_DT
 from auvcas.model.dynamics import model_family
 from auvcas.sim.scenarios import Scenario
 from auvcas.sim.scenarios import scenario as make_scenario
@@ -176,7 +177,7 @@ def write_mission_project(
     out: str | Path,
     scenario: Scenario | None = None,
     controller: Controller | None = None,
-    dt: float = 0.01,
+    dt: float = DEFAULT_DT,
 ) -> MissionProject:
     """Write a standalone C project of a mission (default: the nominal scenario).
 
@@ -266,7 +267,7 @@ def build_standalone_mission(
     out: str | Path,
     scenario: Any = None,
     *,
-    dt: float = 0.01,
+    dt: float = DEFAULT_DT,
     write: bool = True,
     controller: Controller | None = None,
 ) -> StandaloneMission:

@@ -16,6 +16,7 @@ import casadi as ca
 import numpy as np
 
 from auvcas.core._validate import finite_vector, positive_float
+from auvcas.core.names import DEFAULT_SURGE
 from auvcas.model.vehicle import VEHICLE_LAYOUT, Vehicle, vehicle_coefficients
 
 __all__ = [
@@ -262,7 +263,7 @@ class DivingPlaneModel:
 
     def linearize(
         self,
-        surge: float = 2.0,
+        surge: float = DEFAULT_SURGE,
         point: tuple[float, float, float] | np.ndarray = (0.0, 0.0, 0.0),
         method: LinearizationMethod = "jacobian",
     ) -> LinearPlant:

@@ -18,6 +18,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from auvcas.core.layout import Layout
+from auvcas.core.names import DEFAULT_SURGE
 
 __all__ = ["FEATURES", "VEHICLE_LAYOUT", "Vehicle", "paper_vehicle", "vehicle_coefficients"]
 
@@ -115,7 +116,7 @@ class Vehicle:
     M_ww: float = 0.0
     M_qq: float = 0.0
     speed_range: tuple[float, float] = (0.5, 3.0)
-    nominal_speed: float = 2.0
+    nominal_speed: float = DEFAULT_SURGE
     name: str = "custom"
     source: str = ""
 

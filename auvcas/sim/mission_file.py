@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from auvcas.core._toml_values import kind, number, one_line, parse, read_text
+from auvcas.core.names import DEFAULT_DT, MISSION_DURATION
 from auvcas.model.speed import SpeedProfile
 from auvcas.sim.scenarios import DepthCommand, Scenario
 
@@ -82,8 +83,8 @@ class Mission:
     depths: tuple[float, ...] = (2.0, 8.0, 6.0)
     z0: float = 0.0
     speed: tuple[tuple[float, float], ...] | None = None
-    duration: float = 600.0
-    dt: float = 0.01
+    duration: float = MISSION_DURATION
+    dt: float = DEFAULT_DT
     x0: tuple[float, float, float, float] = (0.1, 0.1, 0.1, 0.0)
     realism: tuple[tuple[str, Any], ...] | None = None
 

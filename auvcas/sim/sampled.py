@@ -34,6 +34,7 @@ import numpy as np
 from auvcas.control.base import Controller
 from auvcas.core._memo import Memo
 from auvcas.core._validate import positive_float
+from auvcas.core.names import DEFAULT_DT
 from auvcas.model.actuator import Actuator, Fault, parse_fault
 from auvcas.sim.sampled_plant import plant_periods
 from auvcas.sim.scenarios import Scenario
@@ -386,7 +387,7 @@ def simulate_realistic(
     controller: Controller | None = None,
     realism: Realism | None = None,
     backend: Backend = "rk4",
-    dt: float = 0.01,
+    dt: float = DEFAULT_DT,
     duration: float | None = None,
     sampler: Any = None,
 ) -> SimulationResult:

@@ -20,6 +20,7 @@ import numpy as np
 from auvcas.control.guidance import Guidance
 from auvcas.core._memo import Memo
 from auvcas.core._validate import finite_float, finite_vector, positive_float
+from auvcas.core.names import DEFAULT_SURGE, MISSION_DURATION, SCENARIO_NAMES
 from auvcas.design.policy import design
 from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
 from auvcas.model.dynamics import DivingPlaneModel, LinearPlant
@@ -37,9 +38,6 @@ __all__ = [
     "resolve_gain",
     "scenario",
 ]
-
-#: Names accepted by :func:`scenario`, in the paper's order (Cases 1-3).
-SCENARIO_NAMES: tuple[str, ...] = ("nominal", "perturbed", "uncertain")
 
 
 @dataclass(frozen=True)
@@ -185,11 +183,11 @@ class Scenario:
 
     name: str
     vehicle: Vehicle = field(default_factory=paper_vehicle)
-    surge: float = 2.0
+    surge: float = DEFAULT_SURGE
     speed: SpeedProfile | None = None
     x0: tuple[float, float, float, float] = (0.1, 0.1, 0.1, 0.0)
     depth_steps: DepthCommand = field(default_factory=DepthCommand)
-    duration: float = 600.0
+    duration: float = MISSION_DURATION
     guidance: Guidance = field(default_factory=Guidance)
     disturbance: DisturbanceModel | None = None
     uncertainty: UncertaintyModel | None = None

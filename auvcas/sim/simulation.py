@@ -44,6 +44,7 @@ from auvcas.core._memo import Memo
 from auvcas.core._validate import positive_float
 from auvcas.core.errors import CodegenError, SimulationError
 from auvcas.core.layout import Layout
+from auvcas.core.names import BACKEND_NAMES, DEFAULT_DT
 from auvcas.model.actuator import ACTUATOR_LAYOUT, Actuator, fin_expressions
 from auvcas.model.dynamics import STATE_LABELS, model_family
 from auvcas.model.speed import SpeedProfile
@@ -85,7 +86,7 @@ __all__ = [
 Backend = Literal["c", "rk4", "cvodes"]
 
 #: Valid backend names of :func:`simulate`.
-BACKENDS: tuple[str, ...] = ("c", "rk4", "cvodes")
+BACKENDS: tuple[str, ...] = BACKEND_NAMES
 
 #: The plant parameter vector ``pp``: the simulated vehicle's coefficients, then the
 #: scenario's ``d = D_i (1, 1, 1)``, ``M`` and ``N``, then the signals as oscillators
@@ -951,7 +952,7 @@ def simulate(
     scenario: Scenario,
     controller: Controller | None = None,
     backend: Backend = "c",
-    dt: float = 0.01,
+    dt: float = DEFAULT_DT,
     duration: float | None = None,
     speed: SpeedProfile | None = None,
     actuator: Actuator | None = None,

@@ -20,7 +20,7 @@ import numpy as np
 
 from auvcas.core._io import atomic_write_text
 from auvcas.core.errors import SimulationError
-from auvcas.core.names import RunStatus
+from auvcas.core.names import MISSION_DURATION, RunStatus
 from auvcas.sim.controllers import make_controller
 from auvcas.sim.metrics import run_status
 from auvcas.sim.plotting import save_figure
@@ -79,7 +79,7 @@ def _row(variant: str, name: str, realism: Realism, duration: float) -> tuple[Ex
 
 
 def run_extended(
-    duration: float = 600.0,
+    duration: float = MISSION_DURATION,
     variants: dict[str, Realism] | None = None,
     controllers: tuple[str, ...] = CONTROLLERS,
     progress: Callable[[str], None] | None = None,

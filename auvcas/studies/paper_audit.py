@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from auvcas.core.names import SCENARIO_NAMES
 from auvcas.core.paper import load_paper_values, paper_plant_matrices
 from auvcas.design import blocks as lmi_blocks
 from auvcas.design.certificate import hinf_norm
@@ -216,7 +217,7 @@ def audit_paper_results(disturbance: DisturbanceModel | None = None) -> PaperAud
     )
     cases: dict[str, CaseAudit] = {}
     findings: list[str] = []
-    for case in ("nominal", "perturbed", "uncertain"):
+    for case in SCENARIO_NAMES:
         c = printed[case]
         label = labels[case]
         alpha = float(c["alpha"])

@@ -21,7 +21,7 @@ import numpy as np
 from auvcas.control.hinf import HinfController
 from auvcas.control.scheduled_hinf import ScheduledHinf
 from auvcas.core._deprecate import renamed_keyword
-from auvcas.core.names import ScenarioName
+from auvcas.core.names import DEFAULT_DT, DEFAULT_SURGE, ScenarioName
 from auvcas.design.certificate import hinf_norm
 from auvcas.design.schedule import GainSchedule, closed_loop, design_schedule, performance_channel
 from auvcas.model.disturbance import DisturbanceModel
@@ -193,9 +193,9 @@ def compare_on_ramp(
     speed: SpeedProfile = RAMP_PROFILE,
     schedule: GainSchedule | None = None,
     surges: Any = None,
-    fixed_surge: float = 2.0,
+    fixed_surge: float = DEFAULT_SURGE,
     backend: str = "c",
-    dt: float = 0.01,
+    dt: float = DEFAULT_DT,
     duration: float | None = None,
     frozen_points: int = 35,
 ) -> RampComparison:

@@ -28,6 +28,7 @@ from auvcas.control.hinf import HinfController
 from auvcas.control.hinf import HinfController as _H
 from auvcas.core import _io
 from auvcas.core.errors import SimulationError
+from auvcas.core.names import DEFAULT_DT, SCENARIO_NAMES
 from auvcas.core.paper import load_paper_values, paper_gain
 from auvcas.design.policy import design, guidance_transform
 from auvcas.sim.metrics import MAX_DEPTH_ERROR_M, MAX_PITCH_RAD, run_status
@@ -49,7 +50,7 @@ __all__ = [
     "write_outputs",
 ]
 
-SCENARIOS: tuple[str, ...] = ("nominal", "perturbed", "uncertain")
+SCENARIOS: tuple[str, ...] = SCENARIO_NAMES
 
 #: Gain source of the runs whose gain solves the paper's LMIs exactly as printed, i.e. for
 #: u = K x, although the controller applies K to e = (w, q, theta - theta_D) (see
@@ -81,7 +82,7 @@ class ReproduceOptions:
     """
 
     backend: str = "c"
-    dt: float = 0.01
+    dt: float = DEFAULT_DT
     theta_I: float = 0.1
     dpi: int = 110
 

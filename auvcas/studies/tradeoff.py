@@ -23,6 +23,7 @@ import numpy as np
 
 from auvcas.core import _io
 from auvcas.core.errors import SynthesisError
+from auvcas.core.names import DEFAULT_SURGE
 from auvcas.design.policy import DEFAULT_EFFORT_WEIGHT, SCENARIO_DEFAULTS, SCENARIOS, design
 from auvcas.model.dynamics import DivingPlaneModel
 from auvcas.model.vehicle import paper_vehicle
@@ -242,7 +243,7 @@ def effort_sweep(
     weights: Sequence[float],
     *,
     scenarios: Sequence[str] = SCENARIOS,
-    surge: float = 2.0,
+    surge: float = DEFAULT_SURGE,
     vehicle: Any = None,
     simulate: bool = False,
     **lmi_options: Any,

@@ -25,7 +25,7 @@ from auvcas.control.pid import PIDAutopilot
 from auvcas.core import _io
 from auvcas.core._deprecate import renamed_keyword
 from auvcas.core.errors import AuvcasError, SimulationError
-from auvcas.core.names import RunStatus, ScenarioName
+from auvcas.core.names import DEFAULT_DT, RunStatus, ScenarioName
 from auvcas.design.policy import design
 from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
 from auvcas.model.dynamics import DivingPlaneModel
@@ -105,7 +105,7 @@ def run_vehicle_study(
     *,
     surge: float | None = None,
     backend: str = "c",
-    dt: float = 0.01,
+    dt: float = DEFAULT_DT,
     progress: Callable[[str], None] | None = None,
 ) -> VehicleStudy:
     """Design and fly H-inf, FOFTSMC and PID on ``vehicle`` in the three scenarios.
