@@ -83,7 +83,7 @@ def run_montecarlo_benchmark(
     Parameters
     ----------
     runs : int
-        Missions of the full 2-thread campaign (the issue's target: 1000 in <= 5 s).
+        Missions of the full 2-thread campaign (target: 1000 in <= 5 s).
     small : int
         Missions of the 1- vs 2-thread and Dask comparisons.
     scipy_sample : int

@@ -21,7 +21,7 @@ from auvcas.design.schedule import design_schedule
 
 __all__ = ["ScheduleTiming", "time_schedule"]
 
-#: Target of the warm 26-point grid schedule [s] (issue 13).
+#: Target of the warm 26-point grid schedule [s].
 TARGET_WARM_S = 1.0
 
 

@@ -1,4 +1,4 @@
-"""Command-line options of the realism loop (issue 14): control rate, servo, noise, faults."""
+"""Command-line options of the realism loop: control rate, servo, noise, faults."""
 
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ def _fault(text: str):
 
 def add_realism_arguments(p: argparse.ArgumentParser) -> None:
     """Add ``--realism --control-rate --actuator-tau --rate-limit --noise --seed --fault``."""
-    g = p.add_argument_group("realism (issue 14; default: the paper's ideal loop)")
+    g = p.add_argument_group("realism (default: the paper's ideal loop; docs/sensor-noise.md)")
     g.add_argument(
         "--realism", choices=REALISM_PRESET_NAMES, default=None,
         help="named variant: 10 Hz ZOH with the default servo (tau 0.1 s, 0.5 rad/s); noisy "

@@ -61,7 +61,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "which is data in mission.c (the speed profile must stay in its range)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
-    # issue 14: the embeddable controller
+    # the embeddable C99 controller
     p.add_argument(
         "--controller-only",
         action="store_true",

@@ -64,7 +64,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--extended",
         action="store_true",
-        help="also run the issue-14 study (servo, 10 Hz ZOH, noise, faults; H-inf, FOFTSMC, "
+        help="also run the extended study (servo, 10 Hz ZOH, noise, faults; H-inf, FOFTSMC, "
         "PID): extended.csv, extended.md, extended_*.png (~35 s more)",
     )
     p.set_defaults(func=run)

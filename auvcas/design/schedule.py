@@ -1024,7 +1024,7 @@ def design_schedule(
     Parameters
     ----------
     case : {"nominal", "perturbed", "uncertain"}
-        The LMI of the design (Theorem 3 or 4, SPEC section 4).
+        The LMI of the design (Theorem 3 or 4, docs/paper-reading.md section 5).
     surges : sequence of float
         Design grid [m/s], strictly increasing, > 0 (one point gives a fixed gain).
     vehicle : Vehicle, optional

@@ -58,7 +58,7 @@ __all__ = [
 
 #: The hand-written files (package data ``auvcas/codegen/c``).
 CTRL_FILES: tuple[str, ...] = ("auvcas_ctrl.c", "auvcas_ctrl.h", "auvcas_ctrl_test.c")
-#: Flags the controller must compile with (issue 14).
+#: Flags the controller must compile with (strict C99, warnings as errors).
 STRICT_CFLAGS: tuple[str, ...] = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
 #: The libm functions the controller may call.
 ALLOWED_LIBM: frozenset[str] = frozenset({"sin", "cos", "tan", "atan", "tanh", "sqrt", "fabs"})

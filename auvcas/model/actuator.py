@@ -47,13 +47,13 @@ __all__ = [
     "parse_fault",
 ]
 
-#: Servo time constant tau [s].  Source: issue 14's suggested value for a small-AUV fin
-#: servo.  No fin-servo datasheet was found in the stored public material; the one public
+#: Servo time constant tau [s].  A typical value for a small-AUV fin servo
+#: (assumed).  No fin-servo datasheet was found in the stored public material; the one public
 #: REMUS 100 model found, Fossen's Python Vehicle Simulator (``remus100.py``,
 #: ``T_delta = 1.0`` s "rudder/stern plane time constant", no rate limit), uses a slower
 #: servo; ``--actuator-tau 1.0`` reproduces it (docs/sensor-noise.md, "Actuator").
 DEFAULT_TAU = 0.1
-#: Fin rate limit r_max [rad/s] (~29 deg/s).  Source: issue 14's suggested value; see above.
+#: Fin rate limit r_max [rad/s] (~29 deg/s).  A typical small-AUV value (assumed); see above.
 DEFAULT_RATE_LIMIT = 0.5
 
 

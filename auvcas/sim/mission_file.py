@@ -75,7 +75,7 @@ class Mission:
     x0 : tuple of 4 floats
         Initial state ``(w [m/s], q [rad/s], theta [rad], z [m])``.
     realism : tuple of (key, value) or None
-        The file's ``[realism]`` table, as given (issue 14: control rate, servo, noise,
+        The file's ``[realism]`` table, as given (control rate, servo, noise,
         fault); read by :func:`auvcas.sim.sampled.realism_from_mapping`.
     """
 
@@ -201,7 +201,7 @@ def mission_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>"
                 f"{filename}: mission.{given} has {len(kw[given])} entries; give mission."
                 f"{other} too (the default has {n_default})"
             )
-    if "realism" in data:  # issue 14; its keys are checked by auvcas.sim.sampled
+    if "realism" in data:  # its keys are checked by auvcas.sim.sampled
         if not isinstance(data["realism"], Mapping):
             raise ValueError(f"{filename}: realism must be a table, got {kind(data['realism'])}")
         kw["realism"] = tuple((str(k), v) for k, v in data["realism"].items())

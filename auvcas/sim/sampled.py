@@ -1,7 +1,7 @@
 """Sampled-data control with a zero-order hold, sensor noise, and the realism presets.
 
 The paper's controller is evaluated at every integrator instant on the true state.  Here
-(issue 14) the controller runs at ``f_s`` Hz: at each sample instant ``t_k = k h``
+the controller runs at ``f_s`` Hz: at each sample instant ``t_k = k h``
 (``h = 1 / f_s``) it reads the measurement ``y_k = x(t_k) + b + sigma n_k`` (bias ``b``,
 white noise ``n_k`` from a seeded generator, :class:`Sensors`), the depth command and the
 surge speed at ``t_k``, and returns a command held (ZOH) until ``t_(k+1)``; the plant,
@@ -101,8 +101,8 @@ _GYRO_DENSITY, _GYRO_BAND = 0.01, 5.0
 #: Bar30 (MS5837-30BA) pressure resolution [mbar] and seawater density [kg/m^3].
 _BAR30_RES_MBAR, _RHO_SEA, _G = 0.2, 1025.0, 9.81
 
-#: The default sigmas of ``(w, q, theta, z)`` with their sources (issue 14).  Pages as stored
-#: by the project's search corpus (see docs/sensor-noise.md for the addresses).
+#: The default sigmas of ``(w, q, theta, z)`` with their sources (public datasheets and
+#: papers; docs/sensor-noise.md gives the addresses).
 SIGMA_SOURCES: tuple[SigmaSource, ...] = (
     SigmaSource(
         "w [m/s]",

@@ -192,8 +192,8 @@ class ClosedLoop:
     key : tuple
         Value key of the graph (controller law name and state count; plus "actuator").
     actuator : Actuator, optional
-        The stern-plane servo (issue 14): then ``X = (x, xc, delta)`` with the fin angle
-        ``delta`` last, ``pp`` is :data:`PLANT_LAYOUT` then
+        The stern-plane servo (:mod:`auvcas.model.actuator`): then ``X = (x, xc, delta)``
+        with the fin angle ``delta`` last, ``pp`` is :data:`PLANT_LAYOUT` then
         :data:`~auvcas.model.actuator.ACTUATOR_LAYOUT`, and the ``delta`` outputs of ``rhs``,
         ``step`` and ``output`` are the law's *command*.
     """
@@ -401,7 +401,7 @@ def actuated_plant_rhs(
     y=None,
     structure: tuple[bool, ...] | None = None,
 ) -> tuple[ca.SX, ca.SX]:
-    """Plant with the stern-plane servo (issue 14): ``(xdot[4], fin_dot)`` (symbolic).
+    """Plant with the stern-plane servo: ``(xdot[4], fin_dot)`` (symbolic).
 
     ``pp`` is :data:`PLANT_LAYOUT` then :data:`~auvcas.model.actuator.ACTUATOR_LAYOUT`; ``u`` is
     the law's command, ``fin`` the fin angle state, ``active`` the fault flag (0 or 1),

@@ -1,4 +1,4 @@
-"""The extended study (issue 14): the paper's controllers with a real servo, ZOH, noise and faults.
+"""The extended study: the paper's controllers with a real servo, ZOH, noise and faults.
 
 For each realism variant of :data:`auvcas.sim.sampled.REALISM_PRESETS` (plus the ideal loop
 as the baseline) and each controller (H-inf, FOFTSMC, the PID baseline) it runs the nominal
@@ -156,7 +156,7 @@ def write_extended(
         csv.append(",".join("" if v is None else str(v).replace(",", ";") for v in vals))
     files.append(atomic_write_text(out / "extended.csv", "\n".join(csv) + "\n"))
     md = [
-        "# Extended study: servo, sampled-data control, noise and faults (issue 14)",
+        "# Extended study: servo, sampled-data control, noise and faults",
         "",
         "Nominal mission (2, 8, 6 m at 0, 200, 400 s), rk4 plant at dt = 0.01 s. Variants:",
         "",

@@ -32,7 +32,7 @@ from auvcas.sim.simulation import SimulationResult, simulate
 
 __all__ = ["RAMP_PROFILE", "FrozenSpeedLoop", "RampComparison", "RampRun", "compare_on_ramp"]
 
-#: The issue's ramp: 0.8 m/s to 200 s, linear to 2.5 m/s at 300 s, then constant.
+#: The ramp of the study: 0.8 m/s to 200 s, linear to 2.5 m/s at 300 s, then constant.
 RAMP_PROFILE = SpeedProfile(((0.0, 0.8), (200.0, 0.8), (300.0, 2.5)))
 
 

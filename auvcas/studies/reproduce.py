@@ -535,7 +535,7 @@ def _discussion(rep: Reproduction, rows: list[dict[str, Any]]) -> str:
 
 
 def _ramp_section(rep: Reproduction) -> str:
-    """The scheduled controller against the fixed 2 m/s gain on the ramp (issue 13)."""
+    """The scheduled controller against the fixed 2 m/s gain on the ramp (studies.ramp)."""
     if rep.ramp is None:
         return "not run"
     r = rep.ramp

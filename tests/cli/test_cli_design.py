@@ -1,7 +1,8 @@
 """`auvcas design` as a user runs it (subprocess): JSON keys, paper mode, sweep, failures.
 
 Truth sources: closed loops rebuilt here from the printed K alone (numpy + the independent
-auvcas.hinf_norm), the issue's feasibility-solve numbers, and the files the command writes.
+auvcas.hinf_norm), the measured feasibility-solve numbers (docs/paper-reading.md), and
+the files the command writes.
 """
 
 from __future__ import annotations
@@ -77,7 +78,7 @@ def test_text_output():
 
 
 def test_feasibility_alpha_is_the_paper_mode(model):
-    # Issue 10.3: the printed Theorem 3 solved for feasibility at the paper's alpha gives
+    # The printed Theorem 3 solved for feasibility at the paper's alpha gives
     # K ~ (2.204, -1.005, 4.287) and max Re eig(A + B K T) = -0.446 (Clarabel; 3 decimals).
     out = run_cli("design", "--scenario", "perturbed", "--feasibility-alpha", "1.7463", "--json")
     assert out.returncode == 0, out.stderr

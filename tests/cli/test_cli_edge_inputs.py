@@ -1,4 +1,4 @@
-"""Regression tests of the hardening issue: no traceback, hang or silent NaN at the edges.
+"""Regression tests of the edge inputs: no traceback, hang or silent NaN at the edges.
 
 Each test fails on the first release: extreme numbers gave OverflowError / MemoryError /
 endless runs, a NaN command became the stern limit, a closed stdout gave a traceback,

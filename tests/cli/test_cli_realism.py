@@ -1,4 +1,4 @@
-"""``auvcas simulate`` realism flags and ``--controller c-sil`` (issue 14)."""
+"""``auvcas simulate`` realism flags and ``--controller c-sil``."""
 
 from __future__ import annotations
 

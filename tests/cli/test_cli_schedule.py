@@ -121,7 +121,7 @@ def test_standalone_c_mission_runs_the_schedule(schedule_file, tmp_path):
     sc = auvcas.scenario("nominal", speed=prof, duration=60.0)
     ctrl = ScheduledHinf(load_schedule(schedule_file))
     m = build_standalone_mission(tmp_path / "proj", sc, controller=ctrl)
-    assert m.max_abs_diff <= 1e-9  # SPEC section 7 (c vs rk4)
+    assert m.max_abs_diff <= 1e-9  # c vs rk4: the same RK4 step, rounding only
     assert main(["codegen", "--out", str(tmp_path / "cli"), "--schedule", str(schedule_file),
                  "--speed-profile", "0:0.8,300:2.5"]) == 0  # fmt: skip
     # the CLI project: built and run as written, against Python RK4 of the same mission

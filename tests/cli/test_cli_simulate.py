@@ -99,7 +99,7 @@ def test_simulate_divergence_exit_1(capsys):
 
 
 def test_runaway_paper_case1_gain_is_reported_not_passed_off(capsys):
-    """The paper's case-1 gain as printed loops the vehicle (issue 11 #9): status
+    """The paper's case-1 gain as printed loops the vehicle: status
     unbounded on stderr and in the JSON, exit 3, the JSON still printed."""
     rc = main(["simulate", "--scenario", "nominal", "--gain=3.2742,-10.7198,-0.6806", "--backend",
                "rk4", "--duration", "60", "--json"])  # fmt: skip

@@ -1,4 +1,4 @@
-"""The compiled-library cache is trusted only when private (issue 11).
+"""The compiled-library cache is trusted only when private.
 
 Truth sources: the attack itself -- a library with an ``__attribute__((constructor))`` that
 writes a marker file when loaded, planted at the cache entry's name with a forged hash

@@ -1,4 +1,4 @@
-"""Gain scheduling (issue 13): certificates at and between grid points, the polytopic LMI.
+"""Gain scheduling: certificates at and between grid points, the polytopic LMI.
 
 Truth sources: the independent H-inf norm (Hamiltonian, ``auvcas.hinf_norm``) and a plain
 numpy frequency sweep of ``C (jwI - A_cl)^-1 B_w + D``; the closed loop rebuilt here from
@@ -232,8 +232,10 @@ def test_backends_agree_on_a_speed_ramp(grid_schedule):
     sc = auvcas.scenario(grid_schedule.scenario, speed=prof, duration=60.0)
     ctrl = ScheduledHinf(grid_schedule)
     runs = {b: auvcas.simulate(sc, ctrl, backend=b) for b in ("c", "rk4", "cvodes")}
-    assert np.max(np.abs(runs["c"].x - runs["rk4"].x)) <= 1e-9  # SPEC section 7
-    assert np.max(np.abs(runs["cvodes"].z - runs["rk4"].z)) <= 1e-4  # SPEC section 7
+    # c vs rk4: the same RK4 step, so rounding only; cvodes (rtol 1e-10) vs RK4 at
+    # dt = 0.01 s: the RK4 truncation error, well under 1e-4 m.
+    assert np.max(np.abs(runs["c"].x - runs["rk4"].x)) <= 1e-9
+    assert np.max(np.abs(runs["cvodes"].z - runs["rk4"].z)) <= 1e-4
 
 
 # --------------------------------------------------------------------------- polytopic

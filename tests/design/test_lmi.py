@@ -257,9 +257,9 @@ def test_running_loop_is_checked_whatever_the_design_coordinates(plant2):
 
 
 def test_paper_feasibility_solve_gives_a_stable_running_loop(plant2):
-    # Issue 10: a feasibility solve (no objective, as YALMIP) of the printed Theorem 3 at the
+    # A feasibility solve (no objective, as YALMIP) of the printed Theorem 3 at the
     # paper's alpha gives K ~ (2.204, -1.005, 4.287) and max Re eig(A + B K T) = -0.446
-    # (Clarabel, as in the issue; 3 decimals as reported there).
+    # (Clarabel; 3 decimals, as measured when this was first checked).
     T = guidance_T(2.0)
     res = lmi.synthesize_perturbed(
         plant2, DIST.Di, DIST.Do, objective="feasibility", alpha=1.7463, T=T, transform_plant=False
@@ -288,7 +288,7 @@ def test_unstabilisable_plant_raises_with_status():
 
 
 def test_no_stern_authority_is_not_a_certified_zero_gain(model, vehicle):
-    # Issue 11.10: B = 0 used to give a "certified" K = 0.  Every mode is unreachable.
+    # B = 0 used to give a "certified" K = 0.  Every mode is unreachable.
     plant = type(model)(replace(vehicle, Z_uuds=0.0, M_uuds=0.0)).linearize(surge=2.0)
     assert not np.any(plant.B)
     for call in (
@@ -331,7 +331,7 @@ def test_tiny_max_gain_never_returns_a_gain(plant2):
 
 @pytest.mark.parametrize("surge", [0.05, 0.1])
 def test_low_speed_failure_is_named_infeasible_not_solver_error(model, surge):
-    # Issue 10.5: B ~ U^2 made Clarabel stop with 'solver_error'.  Now the alpha -> inf limit
+    # B ~ U^2 made Clarabel stop with 'solver_error'.  Now the alpha -> inf limit
     # decides: the decay rate 0.1 1/s with ||K|| <= 20 is out of reach at these speeds
     # (the open-loop poles are slower than -0.1 and ||B|| ||K|| <= 20 ||B|| ~ 0.01-0.05).
     plant = model.linearize(surge=surge)
@@ -389,10 +389,10 @@ def test_problem_is_reused_across_speeds_and_deterministic(model, plant2):
 
 
 def test_concurrent_designs_match_sequential(model):
-    # Issue 11.13: a shared cvxpy problem overwritten by another thread gave spurious
+    # A shared cvxpy problem overwritten by another thread gave spurious
     # "certificate failed (solver status 'optimal')".  Truth: the sequential results.
     plants = [model.linearize(surge=U) for U in (1.0, 1.5, 2.0, 2.5)]
-    jobs = [(i % 4, i % 3) for i in range(96)]  # 96 calls, as in the issue
+    jobs = [(i % 4, i % 3) for i in range(96)]  # 96 calls: enough overlap on 2 threads
 
     def one(job):
         plant, theorem = plants[job[0]], job[1]
@@ -419,7 +419,7 @@ def test_concurrent_designs_match_sequential(model):
 
 
 def test_lmi_knows_nothing_of_guidance_or_scenarios():
-    # Issue 9: the theorems only; policy (scenarios, guidance, defaults) is auvcas.design.policy.
+    # The theorems only; policy (scenarios, guidance, defaults) is auvcas.design.policy.
     # auvcas/__init__ imports every module, so read lmi's own imports from its source.
     src = (REPO / "auvcas" / "design" / "lmi.py").read_text()
     imported = set(re.findall(r"^(?:from|import) (auvcas[\w.]*)", src, flags=re.M))

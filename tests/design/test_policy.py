@@ -69,7 +69,7 @@ def test_defaults_certify_the_running_loop(plant2, defaults, scenario):
 
 @pytest.mark.parametrize("scenario", design.SCENARIOS)
 def test_default_effort_weight_leaves_the_gain_bound_inactive(defaults, scenario):
-    # Issue 10.1 criterion (design module docstring): ||K|| <= 0.8 max_gain and the
+    # Criterion of the default design (auvcas.design.policy): ||K|| <= 0.8 max_gain and the
     # gain-bound LMI blocks have a margin of at least 100 eps (a riding bound sits at ~eps).
     res = defaults[scenario]
     assert np.linalg.norm(res.K, 2) <= 0.8 * res.max_gain

@@ -1,4 +1,4 @@
-"""The embeddable C99 controller (issue 14): flags, symbols, vectors, make test, SIL.
+"""The embeddable C99 controller: flags, symbols, vectors, make test, SIL.
 
 Fixed gain and gain schedule.  The schedule here is hand-made (the nominal LMI gain scaled
 by 0.8, 1, 1.1, 1.3 on an uneven grid 1, 1.7, 2.3, 3.1 m/s): the tests check that the C

@@ -1,4 +1,4 @@
-"""The stern-plane servo and its faults (issue 14) against closed forms and hand checks."""
+"""The stern-plane servo and its faults against closed forms and hand checks."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Sampled-data control with ZOH and sensor noise (issue 14): convergence, timing, statistics."""
+"""Sampled-data control with ZOH and sensor noise: convergence, timing, statistics."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The sampled-data loop on every backend (issue 14): c and cvodes against rk4.
+"""The sampled-data loop on every backend: c and cvodes against rk4.
 
 Truth sources: the rk4 sampled loop (CasADi ``mapaccum`` of ``plant_step``, tested in
 tests/test_sampled.py against the continuous loop and closed forms) for the ``c`` backend,
@@ -70,7 +70,8 @@ def test_c_equals_rk4(sc, rk4_runs, name):
     ref = rk4_runs[name]
     assert isinstance(res, SampledResult) and res.backend == "c" and ref.backend == "rk4"
     # same RK4 arithmetic in C: only FMA contraction and round-off differ (measured
-    # 1e-16 .. 4e-16 m in z, <= 4e-16 rad in delta); 1e-9 is the issue's c-vs-rk4 bound
+    # 1e-16 .. 4e-16 m in z, <= 4e-16 rad in delta); 1e-9 is the continuous loop's
+    # c-vs-rk4 bound
     assert np.abs(res.z - ref.z).max() <= 1e-9
     assert np.abs(res.delta - ref.delta).max() <= 1e-9  # fin angle / held command [rad]
     _noise_is_the_table(res, real.sensors)
@@ -85,7 +86,7 @@ def test_cvodes_agrees_with_rk4(sc, rk4_runs, name):
     assert res.backend == "cvodes"
     # RK4 at dt = 0.01 s errs ~1e-9 m on the smooth loop and ~3e-6 m where the servo's rate
     # limit (a kink in the RHS) switches inside a step (measured: zoh 8e-10, servo, stuck,
-    # noisy 2.9e-6 m); CVODES ~1e-10 relative.  1e-4 m is the issue's backend tolerance
+    # noisy 2.9e-6 m); CVODES ~1e-10 relative.  1e-4 m is the backends' documented tolerance
     assert np.abs(res.z - ref.z).max() <= 1e-4
     _noise_is_the_table(res, real.sensors)
     if name == "stuck":  # the fin holds its angle from the fault on, on both backends

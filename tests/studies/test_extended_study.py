@@ -1,4 +1,4 @@
-"""The issue-14 extended study: lost loops are reported, the verdict follows the numbers."""
+"""The extended study: lost loops are reported, the verdict follows the numbers."""
 
 from __future__ import annotations
 

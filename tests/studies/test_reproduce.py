@@ -77,7 +77,8 @@ def test_table_rows_and_paper_columns(reproduced, paper_values):
     }
     feas = next(r for r in rows if r["gain_source"] == "feasibility at printed alpha"
                 and r["scenario"] == "perturbed")  # fmt: skip
-    assert float(feas["settling_time_s"]) == pytest.approx(63.0, abs=0.5)  # issue 10: 63.0 s
+    # measured once and recorded in docs/paper-reading.md (63.0 s)
+    assert float(feas["settling_time_s"]) == pytest.approx(63.0, abs=0.5)
     keys = {(r["scenario"], r["controller"], r["gain_source"]) for r in rows}
     for s in SCENARIOS:
         assert {
@@ -156,7 +157,7 @@ def test_bad_argument_exits_2(tmp_path):
 
 
 def test_output_set_is_swapped_in_whole(tmp_path, monkeypatch):
-    """A run that dies while writing leaves the earlier set as it was (issue 11 #11)."""
+    """A run that dies while writing leaves the earlier set as it was."""
     from auvcas.core import _io
     from auvcas.studies.reproduce import write_outputs
 
