@@ -13,14 +13,13 @@ option set with cvxpy ``Parameter`` s for the plant data (DPP), so re-solving at
 surge speed only re-fills the parameters; the built problems live in a per-thread cache
 keyed on (shape, options) values, so concurrent designs from several threads never share a
 problem (:func:`clear_caches` empties every thread's cache); solves do not warm-start, so a
-result depends only on the data, not on what the cached problem solved before (with warm
-starts, the same plant gave K differing in the 5th digit after other solves).  Strict
-inequalities carry an
-explicit margin ``eps``, blocks are symmetrised, only solver status ``optimal`` is accepted,
-and every returned result carries a :class:`~auvcas.design.certificate.Certificate` recomputed in
-numpy (LMI margins, eigenvalues of both loops, ``||K||_2``, the H-infinity norm of the
-certified system by an independent Hamiltonian method, PBH stabilisability; for Theorem 4
-also on sampled uncertainties).  A result is never returned when its certificate fails.
+result depends only on the data, not on what the cached problem solved before.  Strict
+inequalities carry an explicit margin ``eps``, blocks are symmetrised, only solver status
+``optimal`` is accepted, and every returned result carries a
+:class:`~auvcas.design.certificate.Certificate` recomputed in numpy (LMI margins,
+eigenvalues of both loops, ``||K||_2``, the H-infinity norm of the certified system by an
+independent Hamiltonian method, PBH stabilisability; for Theorem 4 also on sampled
+uncertainties).  A result is never returned when its certificate fails.
 
 Failures are typed: :class:`~auvcas.core.errors.SynthesisError` carries ``status`` (e.g.
 ``"infeasible"``, ``"solver_error"``, ``"uncontrollable"``, ``"unstabilisable"`` (PBH test
@@ -40,20 +39,19 @@ Effort channel (``effort_weight`` rho).  The performance output ``z = [C x; rho 
 keeps it an LMI.  ``effort_weight = 0`` (the default here) is the paper's Eq. 21 / 24.
 
 Gain bound (``max_gain``).  Minimising alpha without a bound on the gain drives ``||K||``
-to ~1e6 with the paper's output (the infimum sits at ``alpha -> ||D_o||``), so the
-syntheses accept ``max_gain``: with a scalar ``lam > 0``, ``X >= lam I`` and
+to very large values with the paper's output (the infimum sits at ``alpha -> ||D_o||``), so
+the syntheses accept ``max_gain``: with a scalar ``lam > 0``, ``X >= lam I`` and
 ``[[max_gain^2 lam I, W], [W^T, X]] >= 0`` give ``||K||_2 <= max_gain``.
 
 Centring (``alpha_slack``).  The minimum of alpha is degenerate: near it, alpha improves
-only in the 3rd-4th digit while ``||K||`` grows without bound (measured at U = 2 m/s for
-Theorem 4 with the effort channel: alpha 0.03364 at ``max_gain = 20``, 0.03347 unbounded,
-``||K||_2`` 13 -> 418), so the minimiser rides the gain bound whatever its value.  With
+only in the 3rd-4th digit while ``||K||`` grows without bound, so the minimiser rides the
+gain bound whatever its value.  With
 ``alpha_slack`` the synthesis first minimises alpha (``alpha_min``) and then returns the
 point an interior-point feasibility solve finds at ``alpha = (1 + slack) alpha_min`` (the
 paper's YALMIP way, at a level we chose), which sits inside the gain bound.
 
-Scaling and failures.  ``B`` is proportional to U^2 (Eq. 12), so at U <= 0.1 m/s its
-entries are ~1e-3 and Clarabel used to stop with ``solver_error``.  The input is scaled by
+Scaling and failures.  ``B`` is proportional to U^2 (Eq. 12), so at low speeds its entries
+are small and the solver may stop with ``solver_error``.  The input is scaled by
 the power of two nearest ``||B||_2`` (exact in floating point; ``B / s``, ``W s``, gain bound
 ``max_gain s``, effort weight ``rho / s``); when a solve fails, it is repeated once with the
 state balanced as well (``e~ = S e``, S from LAPACK balancing of ``[A, B]``; a congruence
@@ -63,6 +61,9 @@ its alpha -> infinity limit (``_build_diagnosis``, a normalised problem that alw
 optimum) decides: no strictly feasible point means status ``"infeasible"`` with the best
 margin and ``||B||`` in the message; otherwise the solver's status is kept with the note
 that the rest is feasible.  The certificate is always evaluated in the original units.
+
+The measurements behind these choices (warm starts, the degenerate minimum, low-speed
+solves) are in docs/design-notes.md.
 """
 
 from __future__ import annotations

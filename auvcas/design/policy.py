@@ -8,30 +8,21 @@ documented defaults (:data:`SCENARIO_DEFAULTS`):
   ``"perturbed"``: Theorem 3 with :class:`~auvcas.model.disturbance.DisturbanceModel` ``D_i, D_o``;
   ``"uncertain"``: Theorem 4 (Eq. 24) with those and
   :class:`~auvcas.model.disturbance.UncertaintyModel` ``M, N``.
-- ``max_gain = 20`` (a guaranteed bound on ``||K||_2``; the paper's printed gains have
-  ``||K||_2`` of 11.2 (case 1, whose loop is unstable), 28.2 (case 2) and 17.0 (case 3)) and
-  ``decay_rate = 0.1`` 1/s (a guard at low speeds; at U = 2 the poles lie left of -1.5).
+- ``max_gain = 20``: a guaranteed bound on ``||K||_2``, of the size of the paper's printed
+  gains; ``decay_rate = 0.1`` 1/s: a guard at low speeds.
 - ``effort_weight = 1`` (:data:`DEFAULT_EFFORT_WEIGHT`): the performance output is
   ``z = [C x; rho u]``.  With the paper's ``z = C x`` and ``D_o = (0, W_u, 0)`` alpha is
   >= 99 % feedthrough (``||D_o|| = W_u = 0.01``) and minimising it just drives ``||K||_2``
   onto ``max_gain``; weighting the stern-plane angle gives the gain something to trade.
 - ``alpha_slack = 0.05`` (:data:`DEFAULT_ALPHA_SLACK`): alpha is taken 5 % above its
   minimum and the gain is the central point a feasibility solve finds there
-  (:mod:`auvcas.design.lmi`, "Centring").  The minimiser itself rides the gain bound whatever rho
-  (Theorem 4: ``||K||_2`` 13.3 at ``max_gain = 20``, 28 at 40, 418 unbounded, for a 0.5 %
-  change of alpha, measured at U = 2 m/s, rho = 2).
-- How rho was chosen: the trade-off study :func:`auvcas.studies.tradeoff.effort_sweep`
-  (``python -m auvcas design --sweep effort-weight=0:2:21 --simulate``, paper vehicle,
-  U = 2 m/s) tabulates alpha, ``||K||_2 / max_gain``, the gain-bound LMI margin, the
-  running loop's slowest pole, the input phase margin and the mission.  The bound is
-  inactive (``||K||_2 <= 0.8 max_gain`` and margin >= 100 eps) in all three scenarios from
-  rho = 0.7 on (there the uncertain design is at 0.76, within 5 % of the threshold);
-  rho = 1 leaves room (0.34 / 0.35 / 0.74 of the bound, margins 1.3e-2 / 5.7e-4 / 4.7e-5)
-  at little cost: 2 % settling 61.1 / 60.6 / 59.8 s against 60.1 / 60.1 / 60.4 s at
-  rho = 0 (the guidance's approach angle sets that time), 0.5-1.3 s at the stern limit
-  instead of 2.2-2.4 s, phase margin ~89 deg, slowest poles -0.39 / -0.48 / -0.74 1/s.
-  Larger rho only slows the nominal and perturbed loops further.  ``effort_weight=0,
+  (:mod:`auvcas.design.lmi`, "Centring"), because the minimiser itself rides the gain
+  bound whatever rho.
+- rho = 1 is the smallest round value for which the trade-off study
+  (:func:`auvcas.studies.tradeoff.effort_sweep`) finds the gain bound inactive in all
+  three scenarios, with little cost in settling time.  ``effort_weight=0,
   alpha_slack=None`` restores the paper's Eq. 21 / 24 minimiser.
+- The measurements behind these choices are in docs/design-notes.md.
 - Guidance-error coordinates (``guidance=True``): the controller (Eqs. 9-10) feeds back
   ``e = (w, q, theta - theta_D)`` and ``theta_D`` contains ``atan(w / U)`` (Theorem 1), so
   the loop it actually closes is ``A + B K T`` with :func:`guidance_transform`
