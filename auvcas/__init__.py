@@ -14,6 +14,7 @@ from auvcas.control.foftsmc import FOFTSMC
 from auvcas.control.fractional import OustaloupFilter
 from auvcas.control.hinf import HinfController
 from auvcas.control.scheduled_hinf import ScheduledHinf
+from auvcas.core._deprecate import deprecated_getattr
 from auvcas.core._io import write_json
 from auvcas.core._memo import clear_caches
 from auvcas.core.errors import AuvcasError, CodegenError, SimulationError, SynthesisError
@@ -112,19 +113,4 @@ _DEPRECATED: dict[str, tuple[str, str]] = {
 }
 
 
-def __getattr__(name: str) -> object:
-    """Deprecated aliases of renamed public names (each warns with DeprecationWarning)."""
-    if name in _DEPRECATED:
-        import importlib
-        import warnings
-
-        module, new = _DEPRECATED[name]
-        warnings.warn(
-            f"auvcas.{name} is deprecated; use auvcas.{new}"
-            if new in __all__
-            else f"auvcas.{name} is deprecated; use {module}.{new}",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return getattr(importlib.import_module(module), new)
-    raise AttributeError(f"module 'auvcas' has no attribute {name!r}")
+__getattr__ = deprecated_getattr("auvcas", _DEPRECATED)

@@ -53,6 +53,7 @@ from auvcas.campaign.report import (
     replay,
     write_campaign,
 )
+from auvcas.core._deprecate import deprecated_getattr
 
 __all__ = [
     "CHUNK_SIZE",
@@ -95,3 +96,16 @@ __all__ = [
     "replay",
     "write_campaign",
 ]
+
+#: Renamed for one word per concept; the old names warn for one release.
+__getattr__ = deprecated_getattr(
+    __name__,
+    {
+        "SAMPLED_FIELDS": ("auvcas.campaign.draws", "DRAWN_FIELDS"),
+        "SAMPLE_NAMES": ("auvcas.campaign.draws", "DRAW_NAMES"),
+        "CampaignSamples": ("auvcas.campaign.draws", "CampaignDraws"),
+        "SamplingLaw": ("auvcas.campaign.draws", "DrawLaw"),
+        "sample_campaign": ("auvcas.campaign.draws", "draw_campaign"),
+        "sampled_scenario": ("auvcas.campaign.draws", "drawn_scenario"),
+    },
+)

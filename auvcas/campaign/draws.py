@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from auvcas.core._deprecate import deprecated_getattr
 from auvcas.sim.scenarios import Scenario
 
 __all__ = [
@@ -195,3 +196,17 @@ def drawn_scenario(base: Scenario, values: Mapping[str, float]) -> Scenario:
         disturbance=dist,
         uncertainty=unc,
     )
+
+
+#: Renamed for one word per concept; the old names warn for one release.
+__getattr__ = deprecated_getattr(
+    __name__,
+    {
+        "SAMPLED_FIELDS": ("auvcas.campaign.draws", "DRAWN_FIELDS"),
+        "SAMPLE_NAMES": ("auvcas.campaign.draws", "DRAW_NAMES"),
+        "CampaignSamples": ("auvcas.campaign.draws", "CampaignDraws"),
+        "SamplingLaw": ("auvcas.campaign.draws", "DrawLaw"),
+        "sample_campaign": ("auvcas.campaign.draws", "draw_campaign"),
+        "sampled_scenario": ("auvcas.campaign.draws", "drawn_scenario"),
+    },
+)

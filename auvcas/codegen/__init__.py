@@ -46,6 +46,7 @@ from auvcas.codegen.vector_step import (
     VMATH_FILE,
     vector_step_source,
 )
+from auvcas.core._deprecate import deprecated_getattr
 
 __all__ = [
     "CFLAGS",
@@ -81,3 +82,11 @@ __all__ = [
     "VMATH_FILE",
     "vector_step_source",
 ]
+
+#: Renamed for one word per concept; the old names warn for one release.
+__getattr__ = deprecated_getattr(
+    __name__,
+    {
+        "batch_library": ("auvcas.codegen.batch_lib", "compiled_batch"),
+    },
+)

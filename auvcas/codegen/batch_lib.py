@@ -21,6 +21,7 @@ import numpy as np
 
 from auvcas.codegen import compiler as codegen
 from auvcas.codegen.mission_lib import library_sizes
+from auvcas.core._deprecate import deprecated_getattr
 from auvcas.core._memo import Memo
 from auvcas.core.errors import CodegenError
 
@@ -220,3 +221,12 @@ def compiled_batch(files: dict[str, str]) -> CompiledBatch:
         h.update(name.encode() + b"\0" + files[name].encode() + b"\0")
     key = (h.hexdigest(), str(codegen.cache_dir()))
     return _BATCHES.get(key, lambda: codegen.build_and_load(files, _load))
+
+
+#: Renamed for one word per concept; the old names warn for one release.
+__getattr__ = deprecated_getattr(
+    __name__,
+    {
+        "batch_library": ("auvcas.codegen.batch_lib", "compiled_batch"),
+    },
+)

@@ -7,7 +7,7 @@ import warnings
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-__all__ = ["renamed_keyword"]
+__all__ = ["deprecated_getattr", "renamed_keyword"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -35,3 +35,26 @@ def renamed_keyword(old: str, new: str) -> Callable[[F], F]:
         return inner  # type: ignore[return-value]
 
     return wrap
+
+
+def deprecated_getattr(module: str, renamed: dict[str, tuple[str, str]]) -> Callable[[str], Any]:
+    """A module-level ``__getattr__`` serving renamed names, each with a DeprecationWarning.
+
+    ``renamed`` maps an old name to ``(home module, new name)``; the new object is imported
+    from its home when the old name is first asked for.  Other names raise AttributeError.
+    """
+
+    def __getattr__(name: str) -> Any:
+        if name not in renamed:
+            raise AttributeError(f"module {module!r} has no attribute {name!r}")
+        import importlib
+
+        home, new = renamed[name]
+        warnings.warn(
+            f"{module}.{name} is deprecated; use {home}.{new}",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return getattr(importlib.import_module(home), new)
+
+    return __getattr__

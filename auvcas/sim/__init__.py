@@ -4,6 +4,7 @@ continuous and sampled-data loops, metrics and plotting.
 
 from __future__ import annotations
 
+from auvcas.core._deprecate import deprecated_getattr
 from auvcas.sim.controllers import (
     CONTROLLER_NAMES,
     make_controller,
@@ -179,3 +180,15 @@ __all__ = [
     "plot_schedule",
     "save_figure",
 ]
+
+#: Renamed for one word per concept; the old names warn for one release.
+__getattr__ = deprecated_getattr(
+    __name__,
+    {
+        "DepthSchedule": ("auvcas.sim.scenarios", "DepthCommand"),
+        "REALISM_SCENARIOS": ("auvcas.sim.sampled", "REALISM_PRESETS"),
+        "realism_scenario": ("auvcas.sim.sampled", "realism_preset"),
+        "SCENARIO_RATE": ("auvcas.sim.sampled", "PRESET_RATE"),
+        "SCENARIO_FAULT_TIME": ("auvcas.sim.sampled", "PRESET_FAULT_TIME"),
+    },
+)

@@ -32,6 +32,7 @@ import casadi as ca
 import numpy as np
 
 from auvcas.control.base import Controller
+from auvcas.core._deprecate import deprecated_getattr
 from auvcas.core._memo import Memo
 from auvcas.core._validate import positive_float
 from auvcas.core.names import DEFAULT_DT
@@ -634,3 +635,15 @@ def reference_vectors(
 def with_realism(realism: Realism, **changes: Any) -> Realism:
     """``dataclasses.replace`` of a :class:`Realism` (for CLI overrides)."""
     return dataclasses.replace(realism, **changes)
+
+
+#: Renamed for one word per concept; the old names warn for one release.
+__getattr__ = deprecated_getattr(
+    __name__,
+    {
+        "REALISM_SCENARIOS": ("auvcas.sim.sampled", "REALISM_PRESETS"),
+        "realism_scenario": ("auvcas.sim.sampled", "realism_preset"),
+        "SCENARIO_RATE": ("auvcas.sim.sampled", "PRESET_RATE"),
+        "SCENARIO_FAULT_TIME": ("auvcas.sim.sampled", "PRESET_FAULT_TIME"),
+    },
+)

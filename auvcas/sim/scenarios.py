@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from auvcas.control.guidance import Guidance
+from auvcas.core._deprecate import deprecated_getattr
 from auvcas.core._memo import Memo
 from auvcas.core._validate import finite_float, finite_vector, positive_float
 from auvcas.core.names import DEFAULT_SURGE, MISSION_DURATION, SCENARIO_NAMES
@@ -355,3 +356,12 @@ def scenario(name: str, **overrides: Any) -> Scenario:
         raise ValueError(f"unknown Scenario field(s) {bad}; valid: {sorted(valid)}")
     base.update(overrides)
     return Scenario(**base)
+
+
+#: Renamed for one word per concept; the old names warn for one release.
+__getattr__ = deprecated_getattr(
+    __name__,
+    {
+        "DepthSchedule": ("auvcas.sim.scenarios", "DepthCommand"),
+    },
+)

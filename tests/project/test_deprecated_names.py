@@ -54,3 +54,22 @@ def test_renamed_keyword_twice_is_a_type_error() -> None:
 
     with pytest.raises(TypeError, match="both 'scenario' and 'case'"):
         paper_gain(scenario="perturbed", case="nominal")
+
+
+SUBMODULE_ALIASES = [
+    ("auvcas.campaign", "sample_campaign"),
+    ("auvcas.campaign.draws", "SAMPLED_FIELDS"),
+    ("auvcas.sim", "DepthSchedule"),
+    ("auvcas.sim.sampled", "REALISM_SCENARIOS"),
+    ("auvcas.sim.scenarios", "DepthSchedule"),
+    ("auvcas.codegen", "batch_library"),
+    ("auvcas.codegen.batch_lib", "batch_library"),
+]
+
+
+@pytest.mark.parametrize(("module", "old"), SUBMODULE_ALIASES)
+def test_old_names_also_warn_where_they_were_defined(module: str, old: str) -> None:
+    home, new = auvcas._DEPRECATED[old]
+    with pytest.warns(DeprecationWarning, match=new):
+        obj = getattr(importlib.import_module(module), old)
+    assert obj is getattr(importlib.import_module(home), new)
