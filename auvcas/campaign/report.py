@@ -90,13 +90,14 @@ def worst_cases(res: CampaignResult) -> dict[str, int]:
     return out
 
 
-def replay_record(res: CampaignResult, i: int, case: str) -> dict[str, Any]:
-    """The replay file of run ``i``: the campaign, the run's draws and its batch metrics."""
+def replay_record(res: CampaignResult, i: int, worst: str) -> dict[str, Any]:
+    """The replay file of run ``i``, the worst by metric ``worst``: the campaign, the run's
+    draws and its batch metrics."""
     plan = res.plan
     spec = dataclasses.replace(plan.spec, gain=None if plan.base.gain is None
                                else tuple(float(k) for k in plan.base.gain))  # fmt: skip
     return {
-        "case": case,
+        "case": worst,
         "campaign": spec.to_dict(),
         "index": i,
         "seed": int(plan.draws.seeds[i]),

@@ -436,12 +436,12 @@ def _loop_eigs(rep: Reproduction, K: Any) -> np.ndarray:
     return np.linalg.eigvals(rep.plant.A + rep.plant.B @ np.atleast_2d(K) @ T)
 
 
-def _design_line(rep: Reproduction, name: str, d: Any) -> str:
+def _design_line(rep: Reproduction, case: str, d: Any) -> str:
 
     cert = d.certificate
     beta = "" if d.beta is None else f", beta = {d.beta:.4g}"
     return (
-        f"- **{name}** ({d.theorem}): K = {_matrix(d.K)}, alpha = {d.alpha:.4g}{beta}, "
+        f"- **{case}** ({d.theorem}): K = {_matrix(d.K)}, alpha = {d.alpha:.4g}{beta}, "
         f"||K||₂ = {cert.gain_norm:.3g} (max_gain {d.max_gain:g}, "
         f"decay rate {d.decay_rate:g} 1/s, effort weight rho = {d.effort_weight:g}); "
         f"certificate {'passed' if cert.passed else 'FAILED'}: independent closed-loop H∞ "

@@ -227,9 +227,9 @@ def input_margins(A: Any, B: Any, K: Any, T: Any = None) -> tuple[float, float]:
     return gm_db, pm_deg
 
 
-def _mission(name: str, K: np.ndarray) -> tuple[float, float | None, float]:
+def _mission(case: str, K: np.ndarray) -> tuple[float, float | None, float]:
 
-    sc = scenario(name, gain=np.asarray(K, dtype=float).reshape(3))
+    sc = scenario(case, gain=np.asarray(K, dtype=float).reshape(3))
     res = simulate(sc, backend="rk4")
     delta = np.asarray(res.delta, dtype=float)
     t = np.asarray(res.t, dtype=float)
