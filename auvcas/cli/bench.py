@@ -12,6 +12,7 @@ from auvcas.bench.lmi import time_solves
 from auvcas.bench.montecarlo import run_montecarlo_benchmark
 from auvcas.bench.schedule import time_schedule
 from auvcas.cli._common import print_json, whole_number
+from auvcas.core.names import DEFAULT_DT, MISSION_DURATION
 
 HELP = "benchmark the simulation backends against a plain scipy solve_ivp implementation"
 
@@ -25,7 +26,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "bench",
         help=HELP,
         description=(
-            "Time a 600-s perturbed mission (dt = 0.01 s, paper Case-2 gain) on the c, rk4 and "
+            f"Time a {MISSION_DURATION:g}-s perturbed mission (dt = {DEFAULT_DT:g} s, paper Case-2 "
+            "gain) on the c, rk4 and "
             "cvodes backends and with scipy.integrate.solve_ivp (RK45, rtol 1e-6) on a plain "
             "numpy right-hand side; report medians, speed-ups, the one-off C compile time and "
             "the time a fresh process needs to load the library from a warm cache."
@@ -90,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
         extra = {"schedule": None if sched is None else sched.to_dict()}
         print_json({**res.to_dict(), "lmi": [t.to_dict() for t in lmi], **extra})
         return 0
-    print("median seconds per 600-s mission (dt = 0.01 s):")
+    print(f"median seconds per {MISSION_DURATION:g}-s mission (dt = {DEFAULT_DT:g} s):")
     for k, v in res.seconds.items():
         ratio = "" if k == "scipy" else f"   scipy/{k} = {res.seconds['scipy'] / v:8.1f}x"
         print(f"  {k:<7}{v * 1e3:10.2f} ms{ratio}")
@@ -145,7 +147,8 @@ def _montecarlo(args: argparse.Namespace) -> int:
     if args.json:
         print_json(r.to_dict())
         return 0
-    print(f"Monte Carlo, uncertain scenario, H-inf, 600-s missions, dt = 0.01 s "
+    print(f"Monte Carlo, uncertain scenario, H-inf, {MISSION_DURATION:g}-s missions, "
+          f"dt = {DEFAULT_DT:g} s "
           f"(medians of {r.repeats}):")  # fmt: skip
     print(f"  {r.runs} runs on 2 threads: {r.campaign_s:.2f} s ({r.runs / r.campaign_s:.0f} "
           "missions/s)")  # fmt: skip
