@@ -26,8 +26,9 @@ class SynthesisError(AuvcasError):
         ``"infeasible_inaccurate"``, ``"unbounded"``, ...), ``"solver_error"`` (the solver
         stopped without a status), ``"certificate_failed"`` (the numpy re-check rejected the
         solver's point), ``"unstabilisable"`` (an unstable / too slow mode is not reachable
-        from B, PBH test) or ``"running_loop_unstable"`` (the loop the gain closes,
-        ``A + B K T``, is not Hurwitz).  Read this field; do not parse the message.
+        from B, PBH test) or ``"unstable-running-loop"`` (the loop the gain closes,
+        ``A + B K T``, or the running loop (w, q, theta, z) with the guidance closed, is not
+        Hurwitz).  Read this field; do not parse the message.
     theorem : str or None
         The theorem whose LMI failed (an :class:`auvcas.design.lmi.Theorem`, a ``str``), or None.
     """

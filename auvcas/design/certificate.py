@@ -378,7 +378,12 @@ def _loop_check(sys_: ClosedLoopSystem) -> LoopCheck:
 
 
 #: JSON key of a loop name.
-LOOP_KEYS = {"A + B K": "A_plus_BK", "A + B K T": "A_plus_BKT", "A": "A"}
+LOOP_KEYS = {
+    "A + B K": "A_plus_BK",
+    "A + B K T": "A_plus_BKT",
+    "A": "A",
+    "running loop (w, q, theta, z)": "running_loop",
+}
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ uncertainties).  A result is never returned when its certificate fails.
 
 Failures are typed: :class:`~auvcas.core.errors.SynthesisError` carries ``status`` (e.g.
 ``"infeasible"``, ``"solver_error"``, ``"uncontrollable"``, ``"unstabilisable"`` (PBH test
-before any solve), ``"certificate_failed"``, ``"running_loop_unstable"``) and ``theorem``
+before any solve), ``"certificate_failed"``, ``"unstable-running-loop"``) and ``theorem``
 (a :class:`Theorem`).
 
 Coordinates (``T``).  A gain may act on ``e = T x`` instead of x (the guidance error of
@@ -1010,7 +1010,7 @@ def _synthesize(
     if not cert.passed:
         running = "A + B K T" if T is not None else "A + B K"
         unstable_run = running in cert.loops and not cert.loops[running].hurwitz
-        code = "running_loop_unstable" if unstable_run else "certificate_failed"
+        code = "unstable-running-loop" if unstable_run else "certificate_failed"
         raise SynthesisError(
             f"{theorem}: certificate failed (solver status '{status}', status '{code}'): "
             + "; ".join(cert.failures),

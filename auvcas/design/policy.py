@@ -36,15 +36,23 @@ documented defaults (:data:`SCENARIO_DEFAULTS`):
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any, Literal
 
 import numpy as np
 
 from auvcas.core._deprecate import renamed_keyword
 from auvcas.core._validate import positive_float
+from auvcas.core.errors import SynthesisError
 from auvcas.core.names import SCENARIO_NAMES, ScenarioName
 from auvcas.design import lmi
 from auvcas.design.lmi import SynthesisResult
+from auvcas.design.running_loop import (
+    UNSTABLE_RUNNING_LOOP,
+    RunningLoopGuidance,
+    running_loop_check,
+    running_loop_system,
+)
 from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
 
 __all__ = [
@@ -144,6 +152,7 @@ def design(
     uncertainty: Any = None,
     guidance: bool = True,
     coordinates: Literal["e", "x"] = "e",
+    guidance_law: Any = None,
     **lmi_options: Any,
 ) -> SynthesisResult:
     """Certified gain of a paper scenario with the documented defaults (module docstring).
@@ -167,7 +176,14 @@ def design(
         With ``guidance=True``: solve the LMI in e-coordinates (default; the certified
         system is ``A + B K T``) or on (A, B) as printed (certified system ``A + B K``,
         and ``A + B K T`` must be Hurwitz or the design is rejected with status
-        ``"running_loop_unstable"``).
+        ``"unstable-running-loop"``).
+    guidance_law : object with ``theta_I`` [rad] and ``K_z`` [1/m], optional
+        The guidance the gain will fly with (e.g. a ``Guidance``; default
+        :class:`~auvcas.design.running_loop.RunningLoopGuidance`, the simulation's).  With
+        ``guidance=True`` the running loop ``(w, q, theta, z)`` with this guidance closed
+        (:mod:`auvcas.design.running_loop`) must be Hurwitz at the design point, or the
+        design is refused with status ``"unstable-running-loop"``; its check is in
+        ``certificate.loops`` under that loop's name.
     **lmi_options
         ``max_gain``, ``decay_rate``, ``effort_weight`` (default :data:`SCENARIO_DEFAULTS`;
         pass ``None`` for ``max_gain`` / ``decay_rate`` to drop the constraint), ``eps``,
@@ -216,6 +232,46 @@ def design(
     else:
         label = f"u = K e, e = (w, q, theta - w/U), U = {surge:g} m/s (LMI solved in x, as printed)"
     res.extras.update(scenario=case, coordinates=label, guidance_surge=surge)
+    if guidance:
+        res = _with_running_loop(res, plant, RunningLoopGuidance.of(guidance_law))
+    return res
+
+
+def _with_running_loop(
+    res: SynthesisResult, plant: Any, guidance_law: RunningLoopGuidance
+) -> SynthesisResult:
+    """``res`` with the running loop's check in its certificate; refused when not Hurwitz."""
+    cert = res.certificate
+    sys_ = cert.system
+    run = running_loop_system(
+        plant, res.K, sys_.B_w, sys_.C_z, sys_.D_zw,
+        effort_weight=res.effort_weight, guidance=guidance_law,
+    )  # fmt: skip
+    chk = running_loop_check(run)
+    loops = {**cert.loops, chk.name: chk}
+    failures = cert.failures
+    if not chk.hurwitz:
+        eig = ", ".join(f"{e.real:.4g}{e.imag:+.4g}j" for e in chk.eigenvalues)
+        failures = (
+            *failures,
+            f"{chk.name} not Hurwitz: max real part {chk.max_real_part:.4g} 1/s "
+            f"(eigenvalues {eig}; theta_I = {guidance_law.theta_I:g} rad, "
+            f"K_z = {guidance_law.K_z:g} 1/m)",
+        )
+    cert = dataclasses.replace(cert, loops=loops, stable=cert.stable and chk.hurwitz,
+                               failures=failures)  # fmt: skip
+    if not chk.hurwitz:
+        raise SynthesisError(
+            f"{res.theorem}: status '{UNSTABLE_RUNNING_LOOP}': "
+            + "; ".join(failures)
+            + f"; K = {np.round(np.asarray(res.K).ravel(), 4).tolist()}",
+            status=UNSTABLE_RUNNING_LOOP,
+            theorem=res.theorem,
+        )
+    res = dataclasses.replace(res, certificate=cert)
+    res.extras.update(
+        running_loop_guidance={"theta_I": guidance_law.theta_I, "K_z": guidance_law.K_z}
+    )
     return res
 
 

@@ -252,7 +252,7 @@ def test_running_loop_is_checked_whatever_the_design_coordinates(plant2):
         lmi.synthesize_perturbed(
             plant2, DIST.Di, DIST.Do, max_gain=20.0, T=T, transform_plant=False
         )
-    assert info.value.status == "running_loop_unstable"
+    assert info.value.status == "unstable-running-loop"
     assert info.value.theorem is Theorem.PERTURBED
 
 

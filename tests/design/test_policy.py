@@ -89,7 +89,7 @@ def test_coordinates_x_rejects_an_unstable_running_loop(plant2):
     # The printed LMI's min-alpha gain at the bound: A + B K fine, A + B K T unstable.
     with pytest.raises(SynthesisError) as info:
         design.design("perturbed", plant2, coordinates="x", effort_weight=0.0, alpha_slack=None)
-    assert info.value.status == "running_loop_unstable"
+    assert info.value.status == "unstable-running-loop"
     plain = design.design("perturbed", plant2, guidance=False, effort_weight=0.0, alpha_slack=None)
     K = plain.K  # same LMI, but a gain for u = K x: not rejected, and its A + B K T is unstable
     assert np.max(np.linalg.eigvals(plant2.A + plant2.B @ K @ T_by_hand(2.0)).real) > 0

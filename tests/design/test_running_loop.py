@@ -1,0 +1,130 @@
+"""The running loop (w, q, theta, z) with the guidance closed: its Jacobian and its check.
+
+Truth sources, all independent of :mod:`auvcas.design.running_loop`:
+
+- the closed-loop right-hand side that flies, i.e. the model's CasADi dynamics composed
+  with :class:`HinfController`'s CasADi law (the exact nonlinear loop, saturation
+  included), differentiated by CasADi (exact Jacobian) and by central finite differences;
+- the growth rate of an explicit nonlinear simulation (scipy ``solve_ivp`` of that loop);
+- the eigenvalues of the finite-difference Jacobian by numpy.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.signal import find_peaks
+
+from auvcas.control.base import ControlContext
+from auvcas.control.guidance import Guidance
+from auvcas.control.hinf import HinfController
+from auvcas.core.errors import SynthesisError
+from auvcas.design.policy import design
+from auvcas.design.running_loop import RUNNING_LOOP, running_loop_matrix
+from auvcas.model.dynamics import DivingPlaneModel
+from auvcas.model.presets import remus100
+from auvcas.model.trim import trim
+from auvcas.model.vehicle import paper_vehicle
+
+#: The gain ``auvcas design --scenario uncertain --feasibility-alpha 167.8`` found before
+#: the running loop was checked (Theorem 4 at the paper's printed alpha): A + B K T is
+#: Hurwitz (max Re -0.050), the running loop is not.
+K_PRINTED_ALPHA = np.array([1.2584, 9.9039, 28.0054])
+
+
+def _closed_loop_rhs(model, K, surge, guidance, point=(0.0, 0.0, 0.0), trim_delta=None):
+    ctx = ControlContext(
+        model=model, surge=surge, guidance=guidance, stern_limit=0.4,
+        point=tuple(point), trim_delta=trim_delta,
+    )  # fmt: skip
+    ctrl = HinfController(K)
+    p, law = ctrl.parameters(ctx), ctrl.law()
+
+    def rhs(_t, x):
+        delta = float(law(0.0, x, np.zeros(0), 0.0, surge, p)[0])
+        return np.asarray(model.dynamics(x, delta, surge), dtype=float).ravel()
+
+    x = ca.SX.sym("x", 4)
+    f = model.dynamics(x, law(0.0, x, ca.SX(0, 1), 0.0, surge, p)[0], surge)
+    rhs.jacobian = ca.Function("J", [x], [ca.jacobian(f, x)])
+    rhs.fast = ca.Function("f", [x], [f])  # one graph call per evaluation (for solve_ivp)
+    return rhs
+
+
+def _fd_jacobian(rhs, x0, h=1e-8):
+    # Central differences.  The model's q|q| damping makes the error O(h) at q = 0 (the
+    # difference quotient of q|q| is h), so h is small: error ~ 1e-2 h + eps |f| / h ~ 1e-8.
+    return np.column_stack(
+        [(rhs(0.0, x0 + h * e) - rhs(0.0, x0 - h * e)) / (2 * h) for e in np.eye(4)]
+    )
+
+
+def _check_jacobian(A_run, rhs, x0):
+    # CasADi's exact Jacobian of the composed loop: agreement to rounding (entries ~30).
+    np.testing.assert_allclose(A_run, np.asarray(rhs.jacobian(x0)), rtol=0, atol=1e-12)
+    # Finite differences: the error budget of _fd_jacobian, with a factor 100 of room.
+    np.testing.assert_allclose(A_run, _fd_jacobian(rhs, x0), rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("theta_I, K_z", [(0.1, 0.4), (0.3, 0.2)])
+def test_running_loop_matrix_is_the_jacobian_of_the_loop_that_flies(theta_I, K_z):
+    model = DivingPlaneModel(paper_vehicle())
+    g = Guidance(theta_I=theta_I, K_z=K_z)
+    rhs = _closed_loop_rhs(model, K_PRINTED_ALPHA, 2.0, g)
+    A_run = running_loop_matrix(model.linearize(surge=2.0), K_PRINTED_ALPHA, g)
+    _check_jacobian(A_run, rhs, np.zeros(4))
+
+
+def test_running_loop_about_a_trim_matches_finite_differences():
+    # REMUS 100 flies about its level trim (w0, theta0 != 0, delta0 != 0): the exact
+    # atan(w/U) slope and the depth row at theta0 matter there.
+    v = remus100()
+    model = DivingPlaneModel(v)
+    tr = trim(v, 1.5)
+    K = np.array([0.5, 2.0, 3.0])
+    rhs = _closed_loop_rhs(model, K, 1.5, Guidance(), tr.point, tr.delta)
+    x0 = np.array(tr.x0)
+    assert np.max(np.abs(rhs(0.0, x0))) < 1e-9  # the trim is an equilibrium of the loop
+    _check_jacobian(running_loop_matrix(tr.plant(), K, Guidance()), rhs, x0)
+
+
+def test_printed_alpha_gain_grows_as_the_running_loop_predicts():
+    # Nonlinear simulation of the loop from a small pitch offset: the oscillation's peaks
+    # grow at the real part of the running loop's complex pair (+0.0069 1/s).
+    model = DivingPlaneModel(paper_vehicle())
+    rhs = _closed_loop_rhs(model, K_PRINTED_ALPHA, 2.0, Guidance())
+    sol = solve_ivp(lambda _t, x: np.asarray(rhs.fast(x)).ravel(), (0.0, 400.0),
+                    [0.0, 0.0, 1e-3, 0.0], method="DOP853", rtol=1e-8, atol=1e-12,
+                    dense_output=True)  # fmt: skip
+    t = np.linspace(100.0, 400.0, 30001)  # after the -0.08 1/s depth mode has decayed
+    theta = sol.sol(t)[2]
+    peaks, _ = find_peaks(theta)
+    rate = np.polyfit(t[peaks], np.log(theta[peaks]), 1)[0]
+    eig = np.linalg.eigvals(running_loop_matrix(model.linearize(surge=2.0), K_PRINTED_ALPHA))
+    assert rate > 0.005  # growing, i.e. unstable: the issue's ~0.006 1/s
+    # Within 5 %: the amplitude stays ~1e-3 rad (linear regime), the fit spans 95 periods.
+    assert rate == pytest.approx(float(np.max(eig.real)), rel=0.05)
+
+
+def test_design_refuses_a_gain_whose_running_loop_is_unstable():
+    plant = DivingPlaneModel(paper_vehicle()).linearize(surge=2.0)
+    with pytest.raises(SynthesisError) as info:
+        design("uncertain", plant, coordinates="x", effort_weight=0.0,
+               objective="feasibility", alpha=167.8)  # fmt: skip
+    assert info.value.status == "unstable-running-loop"
+    assert "running loop" in str(info.value)
+
+
+def test_default_design_certifies_its_running_loop():
+    model = DivingPlaneModel(paper_vehicle())
+    plant = model.linearize(surge=2.0)
+    res = design("perturbed", plant)
+    chk = res.certificate.loops[RUNNING_LOOP]
+    rhs = _closed_loop_rhs(model, res.K.ravel(), 2.0, Guidance())
+    truth = np.linalg.eigvals(np.asarray(rhs.jacobian(np.zeros(4))))
+    np.testing.assert_allclose(np.sort_complex(chk.eigenvalues), np.sort_complex(truth),
+                               atol=1e-6)  # fmt: skip
+    assert chk.hurwitz and np.max(truth.real) < 0
+    assert res.certificate.to_dict()["loops"]["running_loop"]["hurwitz"] is True
