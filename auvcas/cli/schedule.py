@@ -82,17 +82,27 @@ def run(args: argparse.Namespace) -> int:
         f"{sched.grid.size} points on [{sched.grid[0]:g}, {sched.grid[-1]:g}] m/s, "
         f"certified, {sched.design_time_s:.2f} s"
     )
-    print(f"{'U [m/s]':>8} {'k_w':>9} {'k_q':>9} {'k_theta':>9} {'alpha':>10} {'max Re':>9}")
+    print(
+        f"{'U [m/s]':>8} {'k_w':>9} {'k_q':>9} {'k_theta':>9} {'alpha':>10} {'max Re':>9} "
+        f"{'run Re':>9}"
+    )
     for c in sched.certificates:
+        run = c.running_eigenvalues
+        run_re = float("nan") if run is None else float(np.max(run.real))
         print(
             f"{c.surge:8.3f} {c.K[0]:9.4f} {c.K[1]:9.4f} {c.K[2]:9.4f} {c.alpha:10.4g} "
-            f"{float(np.max(c.eigenvalues.real)):9.4f}"
+            f"{float(np.max(c.eigenvalues.real)):9.4f} {run_re:9.4f}"
         )
+    print(
+        "max Re: largest real part of eig(A + B K T) [1/s]; run Re: of the running loop "
+        "(w, q, theta, z) with the guidance closed (must be < 0)"
+    )
     print(f"bound {sched.bound:.6g}; interpolation: {sched.interpolation}")
     print(
         f"dense check ({dc.surges.size} frozen-U points): worst norm {dc.worst_norm:.6g} at "
         f"U = {dc.worst_surge:g} m/s; worst max Re(eig) {dc.worst_max_real_eigenvalue:.4g} 1/s "
-        f"at U = {dc.worst_eigenvalue_surge:g} m/s (margin {dc.margin:g})"
+        f"at U = {dc.worst_eigenvalue_surge:g} m/s (margin {dc.margin:g}); running loop worst "
+        f"max Re(eig) {dc.worst_running_max_real_eigenvalue:.4g} 1/s (must be < 0)"
     )
     if sched.polytopic is not None:
         cons = sched.polytopic["conservatism"]

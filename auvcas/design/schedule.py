@@ -35,6 +35,7 @@ from auvcas.core.errors import SynthesisError
 from auvcas.core.names import ScenarioName
 from auvcas.design.certificate import HINF_RTOL, hinf_norm, lmi_margin
 from auvcas.design.policy import SCENARIO_DEFAULTS, SCENARIOS, design, guidance_transform
+from auvcas.design.running_loop import RunningLoopGuidance, running_loop_matrix
 from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
 from auvcas.model.dynamics import DivingPlaneModel
 from auvcas.model.vehicle import Vehicle, paper_vehicle
@@ -183,6 +184,7 @@ def _lmi_design(
     disturbance: DisturbanceModel,
     uncertainty: UncertaintyModel,
     options: dict[str, Any],
+    guidance_law: RunningLoopGuidance | None = None,
 ) -> tuple[np.ndarray, float, dict[str, Any], PerformanceChannel]:
     """The one adapter to the LMI layer: ``(K (3,), alpha, solver certificate, channel)``.
 
@@ -194,7 +196,7 @@ def _lmi_design(
         kwargs["disturbance"] = disturbance
     if case == "uncertain":
         kwargs["uncertainty"] = uncertainty
-    res = design(case, plant, **kwargs)
+    res = design(case, plant, guidance_law=guidance_law, **kwargs)
     system = getattr(res.certificate, "system", None)
     if system is not None:
         get = system.get if isinstance(system, dict) else lambda k: getattr(system, k)
@@ -237,7 +239,11 @@ class PointCertificate:
     hinf : float
         Its H-infinity norm, recomputed here by :func:`auvcas.hinf_norm`.
     passed : bool
-        ``hinf <= alpha (1 + HINF_RTOL)`` and ``A_cl`` Hurwitz.
+        ``hinf <= alpha (1 + HINF_RTOL)``, ``A_cl`` Hurwitz and the running loop Hurwitz.
+    running_eigenvalues : numpy.ndarray of complex or None
+        Eigenvalues [1/s] of the loop that runs at U, ``(w, q, theta, z)`` with the
+        guidance's depth term closed (:func:`auvcas.design.running_loop.running_loop_matrix`);
+        must be Hurwitz.  None only in a file written before the running loop was checked.
     lmi : dict or None
         The solver-side certificate of the LMI layer (margins etc.); None for polytopic
         points (their LMI evidence is the :class:`PolytopicDesign`).
@@ -254,9 +260,11 @@ class PointCertificate:
     hinf: float
     passed: bool
     lmi: dict[str, Any] | None = None
+    running_eigenvalues: np.ndarray | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (``A_cl, B_w, C_z, D_zw, alpha, eigenvalues`` as ``[re, im]``)."""
+        run = self.running_eigenvalues
         return {
             "surge": self.surge,
             "K": self.K,
@@ -269,6 +277,13 @@ class PointCertificate:
             "max_real_eigenvalue": float(np.max(self.eigenvalues.real)),
             "hinf": self.hinf,
             "passed": self.passed,
+            "running_loop": None
+            if run is None
+            else {
+                "eigenvalues": _pairs(run),
+                "max_real_eigenvalue": float(np.max(run.real)),
+                "hurwitz": bool(np.all(run.real < 0)),
+            },
             "lmi": self.lmi,
         }
 
@@ -276,6 +291,8 @@ class PointCertificate:
     def from_dict(cls, d: dict[str, Any]) -> PointCertificate:
         """Inverse of :meth:`to_dict`."""
         eig = np.array([complex(a, b) for a, b in d["eigenvalues"]])
+        run = d.get("running_loop")
+        run_eig = None if run is None else np.array([complex(a, b) for a, b in run["eigenvalues"]])
         hinf = d["hinf"]
         return cls(
             surge=float(d["surge"]),
@@ -289,20 +306,23 @@ class PointCertificate:
             hinf=math.inf if hinf is None else float(hinf),
             passed=bool(d["passed"]),
             lmi=d.get("lmi"),
+            running_eigenvalues=run_eig,
         )
 
 
 def _certify(
-    U: float, K: np.ndarray, alpha: float, A: np.ndarray, B: np.ndarray, ch: PerformanceChannel,
-    lmi: dict[str, Any] | None,
+    U: float, K: np.ndarray, alpha: float, plant: Any, ch: PerformanceChannel,
+    lmi: dict[str, Any] | None, guidance_law: RunningLoopGuidance | None = None,
 ) -> PointCertificate:  # fmt: skip
-    A_cl = closed_loop(A, B, K, U)
+    """Certificate at U: inner loop Hurwitz within alpha, running loop Hurwitz."""
+    A_cl = closed_loop(plant.A, plant.B, K, U)
     eig = np.linalg.eigvals(A_cl)
     norm = hinf_norm(A_cl, ch.B_w, ch.C_z, ch.D_zw)
-    ok = bool(np.all(eig.real < 0) and norm <= alpha * (1 + HINF_RTOL))
+    run = np.linalg.eigvals(running_loop_matrix(plant, K, guidance_law)).astype(complex)
+    ok = bool(np.all(eig.real < 0) and np.all(run.real < 0) and norm <= alpha * (1 + HINF_RTOL))
     return PointCertificate(
         surge=U, K=K, alpha=alpha, A_cl=A_cl, B_w=ch.B_w, C_z=ch.C_z, D_zw=ch.D_zw,
-        eigenvalues=eig, hinf=norm, passed=ok, lmi=lmi,
+        eigenvalues=eig, hinf=norm, passed=ok, lmi=lmi, running_eigenvalues=run,
     )  # fmt: skip
 
 
@@ -357,6 +377,11 @@ class DenseCheck:
         Points per design interval.
     failed_intervals : tuple of (float, float)
         Design intervals [m/s] containing a failing point (empty when passed).
+    running_max_real : numpy.ndarray or None
+        Largest real part [1/s] of the running loop's eigenvalues (``(w, q, theta, z)`` with
+        the guidance closed, :func:`auvcas.design.running_loop.running_loop_matrix`) at each
+        point; it must be < 0 (Hurwitz; its slow depth mode, about ``-theta_I K_z U``, is
+        set by the guidance, not by the gain, so the inner loop's margin does not apply).
     """
 
     surges: np.ndarray
@@ -366,6 +391,7 @@ class DenseCheck:
     margin: float
     density: int
     failed_intervals: tuple[tuple[float, float], ...] = ()
+    running_max_real: np.ndarray | None = None
 
     @property
     def passed(self) -> bool:
@@ -392,6 +418,12 @@ class DenseCheck:
         """Largest real part of an eigenvalue on the dense grid [1/s]."""
         return float(np.max(self.max_real))
 
+    @property
+    def worst_running_max_real_eigenvalue(self) -> float | None:
+        """Largest real part of a running-loop eigenvalue on the dense grid [1/s]."""
+        r = self.running_max_real
+        return None if r is None else float(np.max(r))
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (points, worst surge, worst norm, worst max real eigenvalue)."""
         return {
@@ -403,6 +435,7 @@ class DenseCheck:
             "worst_norm": self.worst_norm,
             "worst_eigenvalue_surge": self.worst_eigenvalue_surge,
             "worst_max_real_eigenvalue": self.worst_max_real_eigenvalue,
+            "worst_running_max_real_eigenvalue": self.worst_running_max_real_eigenvalue,
             "passed": self.passed,
             "failed_intervals": [list(iv) for iv in self.failed_intervals],
         }
@@ -412,6 +445,7 @@ class DenseCheck:
         """A summary-only DenseCheck (the arrays hold the worst points) from :meth:`to_dict`."""
         s = np.array([d["worst_surge"], d["worst_eigenvalue_surge"]], float)
         norm = math.inf if d["worst_norm"] is None else float(d["worst_norm"])
+        run = d.get("worst_running_max_real_eigenvalue")
         return cls(
             surges=s,
             norms=np.array([norm, -math.inf]),
@@ -420,6 +454,7 @@ class DenseCheck:
             margin=float(d["stability_margin"]),
             density=int(d["density"]),
             failed_intervals=tuple(tuple(iv) for iv in d["failed_intervals"]),
+            running_max_real=None if run is None else np.array([float(run)] * 2),
         )
 
 
@@ -432,6 +467,7 @@ def dense_check(
     *,
     density: int = DEFAULT_DENSITY,
     margin: float = DEFAULT_STABILITY_MARGIN,
+    guidance_law: RunningLoopGuidance | None = None,
 ) -> DenseCheck:
     """Check the interpolated gain at frozen U between the grid points.
 
@@ -448,7 +484,10 @@ def dense_check(
     density : int
         Points per design interval (>= 10 for the stated check).
     margin : float
-        Required stability margin [1/s].
+        Required stability margin [1/s] of the inner loop ``A + B K T``.
+    guidance_law : RunningLoopGuidance, optional
+        Guidance of the running loop, which must be Hurwitz at every point (default the
+        simulation's).
 
     Returns
     -------
@@ -466,13 +505,17 @@ def dense_check(
     Ks = interpolate_gain(g, K, us).reshape(us.size, 3)
     norms = np.empty(us.size)
     max_re = np.empty(us.size)
+    run_re = np.empty(us.size)
     for i, (u, k) in enumerate(zip(us, Ks, strict=True)):
         plant = plant_at(float(u))
         A_cl = closed_loop(plant.A, plant.B, k, float(u))
         max_re[i] = float(np.max(np.linalg.eigvals(A_cl).real))
+        run_re[i] = float(
+            np.max(np.linalg.eigvals(running_loop_matrix(plant, k, guidance_law)).real)
+        )
         ch = channel_at(plant, k, float(u))
         norms[i] = hinf_norm(A_cl, ch.B_w, ch.C_z, ch.D_zw) if max_re[i] < 0 else math.inf
-    bad = (norms > bound * (1 + HINF_RTOL)) | (max_re > -margin)
+    bad = (norms > bound * (1 + HINF_RTOL)) | (max_re > -margin) | (run_re >= 0)
     failed: list[tuple[float, float]] = []
     for u in us[bad]:
         j = int(np.clip(np.searchsorted(g, u, side="left") - 1, 0, max(g.size - 2, 0)))
@@ -481,7 +524,7 @@ def dense_check(
             failed.append(iv)
     return DenseCheck(
         surges=us, norms=norms, max_real=max_re, bound=float(bound), margin=float(margin),
-        density=int(density), failed_intervals=tuple(failed),
+        density=int(density), failed_intervals=tuple(failed), running_max_real=run_re,
     )  # fmt: skip
 
 
@@ -1017,6 +1060,7 @@ def design_schedule(
     max_points: int = DEFAULT_MAX_POINTS,
     disturbance: DisturbanceModel | None = None,
     uncertainty: UncertaintyModel | None = None,
+    guidance_law: Any = None,
     **lmi_options: Any,
 ) -> GainSchedule:
     """Design and certify a surge-speed gain schedule (module docstring).
@@ -1044,6 +1088,9 @@ def design_schedule(
         Largest grid a refinement may reach.
     disturbance, uncertainty : optional
         Scenario data (defaults of the scenario).
+    guidance_law : object with ``theta_I`` [rad], ``K_z`` [1/m], optional
+        The guidance the schedule flies with (default the simulation's): the running loop
+        ``(w, q, theta, z)`` must be Hurwitz at every grid and dense-check point.
     **lmi_options
         ``max_gain``, ``decay_rate`` and the LMI layer's options (``eps``, ``solver``, ...).
 
@@ -1076,6 +1123,7 @@ def design_schedule(
     model = DivingPlaneModel(v)
     dist = disturbance or DisturbanceModel()
     unc = uncertainty or UncertaintyModel()
+    gl = RunningLoopGuidance.of(guidance_law)
     plants: dict[float, Any] = {}
 
     def plant_at(U: float) -> Any:
@@ -1096,6 +1144,7 @@ def design_schedule(
         "density": density,
         "stability_margin": margin,
         "max_refinements": max_refinements,
+        "guidance": {"theta_I": gl.theta_I, "K_z": gl.K_z},
         **{k: v for k, v in lmi_options.items()},
     }
     points: dict[float, PointCertificate] = {}
@@ -1104,15 +1153,17 @@ def design_schedule(
         if U not in points:
             plant = plant_at(U)
             try:
-                K, alpha, cert, ch = _lmi_design(case, plant, dist, unc, lmi_options)
+                K, alpha, cert, ch = _lmi_design(case, plant, dist, unc, lmi_options, gl)
             except SynthesisError as exc:
                 raise ScheduleError(
                     f"{case} design at U = {U:g} m/s failed: {exc}", interval=(U, U)
                 ) from None
-            pc = _certify(U, K, alpha, plant.A, plant.B, ch, cert)
+            pc = _certify(U, K, alpha, plant, ch, cert, gl)
             if not pc.passed:
+                run_re = float(np.max(pc.running_eigenvalues.real))
                 raise ScheduleError(
-                    f"certificate at U = {U:g} m/s failed: norm {pc.hinf:.6g}, alpha {alpha:.6g}",
+                    f"certificate at U = {U:g} m/s failed: norm {pc.hinf:.6g}, alpha {alpha:.6g}, "
+                    f"running loop max Re(eig) {run_re:.4g} 1/s",
                     interval=(U, U),
                 )
             points[U] = pc
@@ -1129,7 +1180,7 @@ def design_schedule(
     if method == "polytopic":
         return _polytopic_schedule(
             case, model, grid, dist, unc, lmi_options, plant_at, channel_at, design_point,
-            assemble, density, margin,
+            assemble, density, margin, gl,
         )  # fmt: skip
 
     g = grid
@@ -1137,7 +1188,8 @@ def design_schedule(
         certs = [design_point(float(u)) for u in g]
         bound = float(max(c.alpha for c in certs))
         K = np.array([c.K for c in certs])
-        dc = dense_check(g, K, bound, channel_at, plant_at, density=density, margin=margin)
+        dc = dense_check(g, K, bound, channel_at, plant_at, density=density, margin=margin,
+                         guidance_law=gl)  # fmt: skip
         if dc.passed:
             return assemble(g, certs, bound, dc, None, "grid")
         mids = [0.5 * (a + b) for a, b in dc.failed_intervals]
@@ -1150,7 +1202,8 @@ def design_schedule(
         f"schedule not certified between grid points: interval [{a:g}, {b:g}] m/s fails the "
         f"dense check (worst norm {dc.worst_norm:.6g} at U = {dc.worst_surge:g} m/s vs bound "
         f"{bound:.6g}; worst max Re(eig) {dc.worst_max_real_eigenvalue:.4g} 1/s at U = "
-        f"{dc.worst_eigenvalue_surge:g} m/s vs -{margin:g}) after refining to {g.size} points",
+        f"{dc.worst_eigenvalue_surge:g} m/s vs -{margin:g}; running loop worst max Re(eig) "
+        f"{dc.worst_running_max_real_eigenvalue:.4g} 1/s vs < 0) after refining to {g.size} points",
         interval=(a, b),
         schedule=sched,
     )
@@ -1158,7 +1211,7 @@ def design_schedule(
 
 def _polytopic_schedule(
     case, model, grid, dist, unc, lmi_options, plant_at, channel_at, design_point, assemble,
-    density, margin,
+    density, margin, gl=None,
 ) -> GainSchedule:  # fmt: skip
     if grid.size < 2:
         raise ValueError("the polytopic method needs at least 2 surge speeds (an interval)")
@@ -1183,11 +1236,11 @@ def _polytopic_schedule(
     for u in grid:
         plant = plant_at(float(u))
         certs.append(
-            _certify(float(u), poly.gain(float(u)), poly.alpha, plant.A, plant.B,
-                     channel_at(plant), None)
+            _certify(float(u), poly.gain(float(u)), poly.alpha, plant,
+                     channel_at(plant), None, gl)
         )  # fmt: skip
     dc = dense_check(grid, [c.K for c in certs], poly.alpha, channel_at, plant_at,
-                     density=density, margin=margin)  # fmt: skip
+                     density=density, margin=margin, guidance_law=gl)  # fmt: skip
     # The grid method on the same grid, for the conservatism of the polytopic bound.
     try:
         grid_alpha = np.array([design_point(float(u)).alpha for u in grid])
@@ -1206,7 +1259,9 @@ def _polytopic_schedule(
         iv = dc.failed_intervals[0] if dc.failed_intervals else (lo, hi)
         raise ScheduleError(
             f"polytopic schedule table not certified on [{iv[0]:g}, {iv[1]:g}] m/s "
-            f"(worst norm {dc.worst_norm:.6g} vs bound {poly.alpha:.6g})",
+            f"(worst norm {dc.worst_norm:.6g} vs bound {poly.alpha:.6g}; running loop worst "
+            f"max Re(eig) {dc.worst_running_max_real_eigenvalue:.4g} 1/s; grid points "
+            f"passed: {all(c.passed for c in certs)})",
             interval=iv,
             schedule=sched,
         )

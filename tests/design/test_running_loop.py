@@ -23,6 +23,8 @@ from auvcas.control.hinf import HinfController
 from auvcas.core.errors import SynthesisError
 from auvcas.design.policy import design
 from auvcas.design.running_loop import RUNNING_LOOP, running_loop_matrix
+from auvcas.design.schedule import dense_check, performance_channel
+from auvcas.model.disturbance import DisturbanceModel
 from auvcas.model.dynamics import DivingPlaneModel
 from auvcas.model.presets import remus100
 from auvcas.model.trim import trim
@@ -128,3 +130,24 @@ def test_default_design_certifies_its_running_loop():
                                atol=1e-6)  # fmt: skip
     assert chk.hurwitz and np.max(truth.real) < 0
     assert res.certificate.to_dict()["loops"]["running_loop"]["hurwitz"] is True
+
+
+def test_dense_check_refuses_an_unstable_running_loop():
+    # A + B K T of this gain is Hurwitz (max Re -0.0503 at 2 m/s, inside the 0.05 margin)
+    # and the bound is loose, so only the running loop can fail the interval.
+    model = DivingPlaneModel(paper_vehicle())
+    plants = {}
+
+    def plant_at(U):
+        return plants.setdefault(U, model.linearize(surge=U))
+
+    def channel_at(plant, k, U):
+        return performance_channel("perturbed", plant, DisturbanceModel())
+
+    dc = dense_check([2.0], [K_PRINTED_ALPHA], 1e3, channel_at, plant_at)
+    assert dc.failed_intervals == ((2.0, 2.0),)
+    i = 0
+    rhs = _closed_loop_rhs(model, K_PRINTED_ALPHA, 2.0, Guidance())
+    truth = float(np.max(np.linalg.eigvals(np.asarray(rhs.jacobian(np.zeros(4)))).real))
+    assert dc.running_max_real[i] == pytest.approx(truth, abs=1e-10)  # eig of equal matrices
+    assert truth > 0 and np.all(dc.max_real < -0.05)
