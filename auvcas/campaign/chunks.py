@@ -88,5 +88,5 @@ def run_chunk(common: SharedInput, chunk: ChunkInput) -> ChunkOutput:
         chunk.X0, chunk.pc, chunk.pp, chunk.limit, common.t, common.dt, common.z_ref,
         common.U, common.segments, decim=common.decim,
     )  # fmt: skip
-    metrics, status = finish(out, common.t, common.depth_steps)
+    metrics, status = finish(out, common.t, common.depth_steps, chunk.limit)
     return ChunkOutput(chunk.index, chunk.start, metrics, status, out.z)

@@ -363,6 +363,7 @@ class CampaignResult:
             "metrics": stats,
             "status_counts": counts,
             "unsettled": counts[str(RunStatus.NOT_SETTLED)],
+            "limit_cycle": counts[str(RunStatus.LIMIT_CYCLE)],
             "unbounded": counts[str(RunStatus.UNBOUNDED)],
             "diverged": counts[str(RunStatus.DIVERGED)],
             "nominal": dict(zip(RUN_METRICS, self.nominal.metrics[0].tolist(), strict=True)),

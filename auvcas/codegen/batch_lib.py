@@ -53,6 +53,9 @@ class Segments:
         Settling band ``SETTLING_BAND * size`` [m].
     direction : numpy.ndarray
         ``sign(to_depth - from_depth)`` (0 for a step of size 0).
+    dwell : numpy.ndarray of int64
+        First sample of each step's dwell (``first <= dwell <= last``), over which the fin's
+        total variation and saturated time are summed.
     """
 
     first: np.ndarray
@@ -60,6 +63,7 @@ class Segments:
     target: np.ndarray
     band: np.ndarray
     direction: np.ndarray
+    dwell: np.ndarray
 
     @property
     def n(self) -> int:
@@ -81,6 +85,10 @@ class BatchOutput:
         Largest ``direction (z - target)`` over the step [m].
     seg_final : numpy.ndarray, shape (R, S)
         ``z - target`` at the step's last sample [m].
+    seg_dwell_tv : numpy.ndarray, shape (R, S)
+        Total variation of delta over the step's dwell [rad].
+    seg_dwell_sat : numpy.ndarray, shape (R, S)
+        Time at the stern limit over the step's dwell [s].
     bad : numpy.ndarray of int64, shape (R,)
         -1, or the first sample at which the run diverged.
     z : numpy.ndarray or None, shape (R, n // decim + 1)
@@ -91,6 +99,8 @@ class BatchOutput:
     seg_out: np.ndarray
     seg_max: np.ndarray
     seg_final: np.ndarray
+    seg_dwell_tv: np.ndarray
+    seg_dwell_sat: np.ndarray
     bad: np.ndarray
     z: np.ndarray | None
 
@@ -159,7 +169,9 @@ class CompiledBatch:
             if arr.shape != shape:
                 raise ValueError(f"{name} has shape {arr.shape}, the library expects {shape}")
         S = segments.n
-        first, last = (c(a, np.int64) for a in (segments.first, segments.last))
+        first, last, dwell = (
+            c(a, np.int64) for a in (segments.first, segments.last, segments.dwell)
+        )
         target, band, direction = (
             c(a, float) for a in (segments.target, segments.band, segments.direction)
         )
@@ -167,7 +179,7 @@ class CompiledBatch:
         z = np.empty((R, n // decim + 1)) if decim > 0 else None
         metrics = np.empty((R, len(BATCH_METRICS)))
         seg_out = np.empty((R, max(S, 1)), dtype=np.int64)
-        seg_vals = np.empty((R, max(S, 1), 2))
+        seg_vals = np.empty((R, max(S, 1), 6))
         bad = np.empty(R, dtype=np.int64)
 
         def p(a: np.ndarray) -> ctypes._Pointer:
@@ -175,7 +187,7 @@ class CompiledBatch:
 
         rc = self._lib.auvcas_batch(
             R, p(X0), p(pc), p(pp), p(limit), n, p(t), p(dt), p(z_ref), p(U), S,
-            p(first), p(last), p(target), p(band), p(direction), decim,
+            p(first), p(last), p(target), p(band), p(direction), p(dwell), decim,
             None if z is None else p(z), p(metrics), p(seg_out), p(seg_vals), p(bad),
         )  # fmt: skip
         if rc != 0:
@@ -185,6 +197,8 @@ class CompiledBatch:
             seg_out=seg_out[:, :S],
             seg_max=seg_vals[:, :S, 0],
             seg_final=seg_vals[:, :S, 1],
+            seg_dwell_tv=seg_vals[:, :S, 2] + seg_vals[:, :S, 3],
+            seg_dwell_sat=seg_vals[:, :S, 4] + seg_vals[:, :S, 5],
             bad=bad,
             z=z,
         )
@@ -195,7 +209,7 @@ def _load(path: Path) -> CompiledBatch:
     f = lib.auvcas_batch
     f.restype = ctypes.c_int
     ll = ctypes.c_longlong
-    f.argtypes = [ll, _D, _D, _D, _D, ll, _D, _D, _D, _D, ll, _L, _L, _D, _D, _D, ll]
+    f.argtypes = [ll, _D, _D, _D, _D, ll, _D, _D, _D, _D, ll, _L, _L, _D, _D, _D, _L, ll]
     f.argtypes += [_D, _D, _L, _D, _L]
     lib.auvcas_batch_nmetrics.restype = ctypes.c_longlong
     if lib.auvcas_batch_nmetrics() != len(BATCH_METRICS):

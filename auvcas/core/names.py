@@ -85,6 +85,7 @@ class RunStatus(StrEnum):
 
     SETTLED = "settled"
     NOT_SETTLED = "not settled"
+    LIMIT_CYCLE = "limit cycle"
     UNBOUNDED = "unbounded"
     DIVERGED = "diverged"
 

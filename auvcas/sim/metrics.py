@@ -1,10 +1,20 @@
 """Tracking metrics of a depth mission: pure functions of a result or of arrays.
 
-Per depth step: settling time (until ``|z - z_ref|`` stays within 2 % of the step size),
+Per depth step: settling time (until ``|z - z_ref|`` stays within 2 % of the step size,
+and only if it does so over the step's final dwell, :func:`dwell_seconds`),
 overshoot (largest excursion past the target, % of step size) and steady-state error
 (``|z - z_ref| / z_ref`` at the end of the step, %).  Per mission: IAE ``∫|z - z_ref| dt``,
 control energy ``∫delta^2 dt``, total variation ``Σ|Δdelta|`` and the worst step values
 that Table 2 of the paper reports.  Integrals use the trapezoidal rule on the samples.
+
+The settled rule (docs/metrics.md gives the reasons for the numbers).  A step has settled
+when ``|z - z_ref|`` stays inside its 2 % band over the whole dwell, the last
+``max(20 % of the step, 10 s)`` of it (the whole step when shorter), and the fin is not
+limit-cycling there: over the dwell, the time at the stern limit is at most
+:data:`LIMIT_CYCLE_SATURATED_FRACTION` of the dwell and the total variation of the stern
+angle at most :data:`LIMIT_CYCLE_TV_RATE` stern limits per second.  A run is ``settled``
+when every step has settled, ``limit cycle`` when a step's fin breaks a fin threshold,
+and ``not settled`` otherwise (:func:`run_status`, with the reason).
 """
 
 from __future__ import annotations
@@ -21,7 +31,12 @@ if TYPE_CHECKING:
     from auvcas.sim.simulation import SimulationResult
 
 __all__ = [
+    "DWELL_FRACTION",
+    "DWELL_MIN_S",
+    "LIMIT_CYCLE_SATURATED_FRACTION",
+    "LIMIT_CYCLE_TV_RATE",
     "SETTLING_BAND",
+    "dwell_seconds",
     "MissionMetrics",
     "StepMetrics",
     "mission_metrics",
@@ -32,6 +47,32 @@ __all__ = [
 
 #: Settling band as a fraction of the step size (docs/paper-reading.md: 2 %).
 SETTLING_BAND = 0.02
+#: The dwell a settled step stays in its band: this fraction of the step ...
+DWELL_FRACTION = 0.2
+#: ... and at least this long [s] (the whole step when it is shorter).
+DWELL_MIN_S = 10.0
+#: Limit cycle: the fin at its limit for more than this fraction of the dwell.
+LIMIT_CYCLE_SATURATED_FRACTION = 0.1
+#: Limit cycle: a total variation of the stern angle over the dwell above this many stern
+#: limits per second of dwell [1/s].
+LIMIT_CYCLE_TV_RATE = 2.0
+
+
+def dwell_seconds(start: float, end: float) -> float:
+    """The dwell [s] of a step ``[start, end)``: ``min(L, max(0.2 L, 10 s))``, ``L = end - start``.
+
+    Examples
+    --------
+    >>> dwell_seconds(0.0, 200.0), dwell_seconds(0.0, 20.0), dwell_seconds(0.0, 5.0)
+    (40.0, 10.0, 5.0)
+    """
+    length = float(end) - float(start)
+    return min(length, max(DWELL_FRACTION * length, DWELL_MIN_S))
+
+
+def dwell_window(ts: np.ndarray, start: float, end: float) -> int:
+    """Index (into the step's samples ``ts``) of the first sample of the dwell."""
+    return int(np.searchsorted(ts, float(end) - dwell_seconds(start, end), side="left"))
 
 
 @dataclass(frozen=True)
@@ -53,6 +94,17 @@ class StepMetrics:
     sse_pct : float
         ``|z - z_ref|`` at the last sample of the step, % of the step size (the same base
         as the overshoot).
+    dwell_s : float
+        The dwell [s] (:func:`dwell_seconds`): ``settling_time_s`` is None unless the error
+        stays in the band over it.
+    dwell_saturated_s : float or None
+        Time with ``|delta| >= stern limit`` over the dwell [s] (left-rectangle sum of the
+        sample intervals); None when the stern angle was not given.
+    dwell_total_variation : float or None
+        ``sum |delta[k+1] - delta[k]|`` over consecutive dwell samples [rad]; None when the
+        stern angle was not given.
+    stern_limit : float or None
+        The stern limit [rad] the fin thresholds are relative to.
     """
 
     start: float
@@ -62,6 +114,31 @@ class StepMetrics:
     settling_time_s: float | None
     overshoot_pct: float
     sse_pct: float
+    dwell_s: float = 0.0
+    dwell_saturated_s: float | None = None
+    dwell_total_variation: float | None = None
+    stern_limit: float | None = None
+
+    @property
+    def limit_cycle(self) -> str:
+        """Why the fin is limit-cycling over the dwell (module docstring), or ``""``."""
+        if self.dwell_saturated_s is None or self.stern_limit is None or self.dwell_s <= 0:
+            return ""
+        frac = self.dwell_saturated_s / self.dwell_s
+        if frac > LIMIT_CYCLE_SATURATED_FRACTION:
+            return (
+                f"the fin is at its limit {100 * frac:.0f} % of the last {self.dwell_s:g} s of "
+                f"the step at {self.start:g} s (threshold "
+                f"{100 * LIMIT_CYCLE_SATURATED_FRACTION:g} %)"
+            )
+        rate = self.dwell_total_variation / (self.stern_limit * self.dwell_s)
+        if rate > LIMIT_CYCLE_TV_RATE:
+            return (
+                f"the fin travels {rate:.3g} stern limits per second over the last "
+                f"{self.dwell_s:g} s of the step at {self.start:g} s (total variation "
+                f"{self.dwell_total_variation:.4g} rad; threshold {LIMIT_CYCLE_TV_RATE:g}/s)"
+            )
+        return ""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON keys of ``auvcas simulate --json``: settling_time_s, overshoot_pct, sse_pct."""
@@ -118,18 +195,32 @@ class MissionMetrics:
         }
 
 
-def _one_step(t: np.ndarray, z: np.ndarray, step: DepthStep, last: bool) -> StepMetrics:
+def _one_step(
+    t: np.ndarray,
+    z: np.ndarray,
+    step: DepthStep,
+    last: bool,
+    delta: np.ndarray | None = None,
+    stern_limit: float | None = None,
+) -> StepMetrics:
     sel = (t >= step.start) & ((t <= step.end) if last else (t < step.end))
     ts, zs = t[sel], z[sel]
     if ts.size == 0:
         raise ValueError(f"no samples in step [{step.start:g}, {step.end:g}) s")
     size = step.size
     err = zs - step.to_depth
+    d = dwell_window(ts, step.start, step.end)
+    sat = tv = None
+    if delta is not None and stern_limit is not None:
+        idx = np.flatnonzero(sel)[d:]
+        h_idx = idx[idx < t.size - 1]
+        sat = float(np.sum((t[h_idx + 1] - t[h_idx])[np.abs(delta[h_idx]) >= stern_limit]))
+        tv = float(np.sum(np.abs(np.diff(delta[idx]))))
     if size > 0:
         outside = np.flatnonzero(np.abs(err) > SETTLING_BAND * size)
         if outside.size == 0:
             settling: float | None = 0.0
-        elif outside[-1] == ts.size - 1:
+        elif outside[-1] >= d:  # outside the band during the dwell: not settled
             settling = None
         else:
             settling = float(ts[outside[-1] + 1] - step.start)
@@ -147,10 +238,16 @@ def _one_step(t: np.ndarray, z: np.ndarray, step: DepthStep, last: bool) -> Step
         settling_time_s=settling,
         overshoot_pct=overshoot,
         sse_pct=sse,
+        dwell_s=dwell_seconds(step.start, step.end),
+        dwell_saturated_s=sat,
+        dwell_total_variation=tv,
+        stern_limit=None if stern_limit is None else float(stern_limit),
     )
 
 
-def step_metrics_arrays(t: Any, z: Any, command: DepthCommand) -> list[StepMetrics]:
+def step_metrics_arrays(
+    t: Any, z: Any, command: DepthCommand, delta: Any = None, stern_limit: float | None = None
+) -> list[StepMetrics]:
     """Step metrics of a depth trace ``z(t)`` [m] under ``command`` (docs/paper-reading.md).
 
     Parameters
@@ -161,6 +258,10 @@ def step_metrics_arrays(t: Any, z: Any, command: DepthCommand) -> list[StepMetri
         Depth [m].
     command : DepthCommand
         The depth command (steps from ``command.z0``).
+    delta : array, shape (n,), optional
+        Stern angle [rad], for the fin's limit-cycle measures over each dwell.
+    stern_limit : float, optional
+        Stern limit [rad] (needed with ``delta``).
 
     Raises
     ------
@@ -171,8 +272,11 @@ def step_metrics_arrays(t: Any, z: Any, command: DepthCommand) -> list[StepMetri
     z = np.asarray(z, dtype=float).ravel()
     if t.size == 0 or t.size != z.size:
         raise ValueError(f"t and z must be non-empty and equally long, got {t.size} and {z.size}")
+    dl = None if delta is None else np.asarray(delta, dtype=float).ravel()
+    if dl is not None and dl.size != t.size:
+        raise ValueError(f"delta must have {t.size} samples, got {dl.size}")
     steps = command.steps(float(t[-1]))
-    return [_one_step(t, z, s, i == len(steps) - 1) for i, s in enumerate(steps)]
+    return [_one_step(t, z, s, i == len(steps) - 1, dl, stern_limit) for i, s in enumerate(steps)]
 
 
 def step_metrics(result: SimulationResult) -> list[StepMetrics]:
@@ -187,15 +291,19 @@ def mission_metrics_arrays(
     delta: Any,
     command: DepthCommand,
     backend: str | None = None,
+    stern_limit: float | None = None,
 ) -> MissionMetrics:
-    """Mission metrics from arrays (see :class:`MissionMetrics`; trapezoidal integrals)."""
+    """Mission metrics from arrays (see :class:`MissionMetrics`; trapezoidal integrals).
+
+    With ``stern_limit`` [rad] the steps carry the fin's limit-cycle measures.
+    """
     t = np.asarray(t, dtype=float).ravel()
     z = np.asarray(z, dtype=float).ravel()
     z_ref = np.asarray(z_ref, dtype=float).ravel()
     delta = np.asarray(delta, dtype=float).ravel()
     if not (t.size == z.size == z_ref.size == delta.size):
         raise ValueError("t, z, z_ref and delta must have the same length")
-    steps = tuple(step_metrics_arrays(t, z, command))
+    steps = tuple(step_metrics_arrays(t, z, command, delta, stern_limit))
     settle = [s.settling_time_s for s in steps]
     return MissionMetrics(
         steps=steps,
@@ -213,7 +321,13 @@ def mission_metrics(result: SimulationResult) -> MissionMetrics:
     """Mission metrics of a :class:`~auvcas.sim.simulation.SimulationResult`
     (docs/paper-reading.md)."""
     return mission_metrics_arrays(
-        result.t, result.z, result.z_ref, result.delta, result.scenario.depth_steps, result.backend
+        result.t,
+        result.z,
+        result.z_ref,
+        result.delta,
+        result.scenario.depth_steps,
+        result.backend,
+        stern_limit=result.scenario.controller_vehicle.stern_limit,
     )
 
 
@@ -239,14 +353,24 @@ def envelope_violation(result: SimulationResult) -> str:
 def run_status(result: SimulationResult) -> tuple[RunStatus, str, MissionMetrics | None]:
     """How a finished run ended: status, reason, and its metrics when it stayed bounded.
 
-    ``unbounded`` (left the envelope, no metrics), ``settled`` (every step settled into its
-    2 % band) or ``not settled``.  A run that diverged never returns a result: its
-    :class:`auvcas.SimulationError` is the ``diverged`` status.
+    ``unbounded`` (left the envelope, no metrics); ``limit cycle`` (a step's fin breaks a
+    limit-cycle threshold over its dwell); ``not settled`` (a step's error leaves its 2 %
+    band during the dwell); ``settled`` (module docstring).  A run that diverged never
+    returns a result: its :class:`auvcas.SimulationError` is the ``diverged`` status.
     """
     why = envelope_violation(result)
     if why:
         return RunStatus.UNBOUNDED, why, None
     m = mission_metrics(result)
+    cycling = [s.limit_cycle for s in m.steps if s.limit_cycle]
+    if cycling:
+        return RunStatus.LIMIT_CYCLE, cycling[0], m
     if m.worst_settling_time_s is None:
-        return RunStatus.NOT_SETTLED, "a depth step did not settle into its 2 % band", m
+        bad = next(s for s in m.steps if s.settling_time_s is None)
+        return (
+            RunStatus.NOT_SETTLED,
+            f"the depth error leaves its 2 % band in the last {bad.dwell_s:g} s of the step "
+            f"at {bad.start:g} s",
+            m,
+        )
     return RunStatus.SETTLED, "", m

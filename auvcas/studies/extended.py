@@ -27,12 +27,24 @@ from auvcas.sim.plotting import save_figure
 from auvcas.sim.sampled import REALISM_PRESETS, Realism, simulate_realistic
 from auvcas.sim.scenarios import scenario
 
-__all__ = ["CONTROLLERS", "TAIL", "ExtendedRow", "run_extended", "write_extended"]
+__all__ = [
+    "CONTROLLERS",
+    "TAIL",
+    "TRACKING_BOUND_M",
+    "ExtendedRow",
+    "run_extended",
+    "write_extended",
+]
 
 #: Controllers of the study.
 CONTROLLERS: tuple[str, ...] = ("hinf", "foftsmc", "pid")
 #: Length of the end of each depth step over which the steady tracking error is taken [s].
 TAIL = 50.0
+#: A run "kept tracking" when its steady tracking error (over the last TAIL s of every step)
+#: is at most this [m]: a quarter of the mission's smallest depth step (2 m), i.e. well
+#: outside the 2 % settling band but still on the commanded depth.  Only such runs are
+#: ranked in "degrades least".
+TRACKING_BOUND_M = 0.5
 #: Variants: the ideal loop, then the named realism presets.
 VARIANTS: dict[str, Realism] = {"ideal": Realism(), **REALISM_PRESETS}
 
@@ -108,18 +120,40 @@ def _settle(r: ExtendedRow | None) -> str:
 
 
 def _ok(r: ExtendedRow) -> bool:
-    return r.status in (RunStatus.SETTLED, RunStatus.NOT_SETTLED)
+    """The loop was kept (the run stayed bounded), whether or not it settled."""
+    return r.status in (RunStatus.SETTLED, RunStatus.NOT_SETTLED, RunStatus.LIMIT_CYCLE)
+
+
+def _tracking(r: ExtendedRow) -> bool:
+    """The run kept the loop and tracked within :data:`TRACKING_BOUND_M`."""
+    return (
+        _ok(r) and r.max_tracking_error_m is not None and r.max_tracking_error_m <= TRACKING_BOUND_M
+    )
 
 
 def _verdict(rows: list[ExtendedRow], variant: str) -> str:
     """Which controller degrades least in ``variant`` relative to its own ideal run."""
     base = {r.controller: r for r in rows if r.variant == "ideal"}
     here = [r for r in rows if r.variant == variant]
-    kept = [r for r in here if _ok(r) and r.max_tracking_error_m is not None]
+    kept = [r for r in here if _tracking(r)]
     lost = [r.controller for r in here if not _ok(r)]
+    astray = [
+        f"{r.controller} ({r.max_tracking_error_m:.3g} m)"
+        for r in here
+        if _ok(r) and not _tracking(r) and r.max_tracking_error_m is not None
+    ]
     lost_txt = f" Lost the loop: {', '.join(lost)}." if lost else ""
+    lost_txt += (
+        f" Kept the loop but not the depth (tracking error > {TRACKING_BOUND_M:g} m): "
+        f"{', '.join(astray)}."
+        if astray
+        else ""
+    )
     if not kept:
-        return f"- **{variant}**: every controller lost the loop.{lost_txt}"
+        return (
+            f"- **{variant}**: none degrades least: no controller kept tracking within "
+            f"{TRACKING_BOUND_M:g} m.{lost_txt}"
+        )
 
     def score(r: ExtendedRow) -> tuple:
         b = base.get(r.controller)
@@ -175,9 +209,12 @@ def write_extended(
         f"Tracking error: max |z - z_ref| over the last {TAIL:g} s of each step; saturated "
         "time: the command on the stern limit; fin travel: sum of |fin angle steps|. 'lost' "
         "marks a run that left the envelope or diverged (its numbers would mean nothing); "
-        "'not settled': a step never stayed in its 2 % band. 'Degrades least': among the "
-        "runs that kept the loop, settled first, then the smallest growth of the tracking "
-        "error over the controller's own ideal run, then the least fin travel.",
+        "'not settled': a step's error left its 2 % band during the step's final dwell; "
+        "'limit cycle': the fin chattered or sat on its limit there (docs/metrics.md). "
+        f"'Degrades least': among the runs that kept tracking (max tracking error <= "
+        f"{TRACKING_BOUND_M:g} m), settled first, then the smallest growth of the tracking "
+        "error over the controller's own ideal run, then the least fin travel; none when no "
+        "run kept tracking.",
         "",
         "| variant | controller | status | settling [s] | max tracking error [m] | "
         "saturated [s] | fin travel [rad] |",

@@ -62,7 +62,7 @@ PLAIN = "ours, LMI as printed"
 PAPER_WAY = "feasibility at printed alpha"
 
 #: Statuses of runs that stayed inside the envelope (and therefore have metrics).
-BOUNDED: tuple[str, ...] = ("settled", "not settled")
+BOUNDED: tuple[str, ...] = ("settled", "not settled", "limit cycle")
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -260,7 +260,7 @@ def _report(study: VehicleStudy, rows: list[dict[str, Any]], figures: list[str])
         )
         or "- no H-inf design succeeded"
     )
-    lost = [r for r in rows if r["status"] not in ("settled", "not settled")]
+    lost = [r for r in rows if r["status"] not in ("settled", "not settled", "limit cycle")]
     lost_text = "\n".join(f"- {r['scenario']} / {r['controller']}: **{r['status']}** {r['note']}"
                           for r in lost) or "- none"  # fmt: skip
     figs = "\n".join(f"![{n}]({n})" for n in figures)

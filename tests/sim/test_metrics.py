@@ -117,3 +117,57 @@ def test_sse_and_overshoot_share_the_step_size_base():
     (m,) = step_metrics_arrays(t, z, sched)
     assert m.sse_pct == pytest.approx(abs(z[-1] - 6.0) / 2.0 * 100.0, rel=1e-12)
     assert m.overshoot_pct == 0.0
+
+
+# ---------------------------------------------------------------- the settled rule
+
+
+def test_entering_the_band_in_the_last_dwell_is_not_settled():
+    # A 0 -> 2 m ramp reaching the target at 199.92 s of a 200 s step: the old rule called
+    # that "settled at 199.92 s".  The dwell is max(0.2 * 200, 10) = 40 s by its definition.
+    t = np.arange(0.0, 200.0 + DT / 2, DT)
+    z = np.minimum(2.0, 2.0 * t / 199.92)
+    (m,) = step_metrics_arrays(t, z, ONE)
+    assert m.dwell_s == 40.0
+    assert m.settling_time_s is None
+    # the same ramp reaching the target at 150 s: in band from 0.98 * 150 = 147 s on,
+    # i.e. over the whole 40 s dwell -> settled at 147 s (within one sample)
+    z2 = np.minimum(2.0, 2.0 * t / 150.0)
+    (m2,) = step_metrics_arrays(t, z2, ONE)
+    assert m2.settling_time_s == pytest.approx(147.0, abs=2 * DT)
+
+
+def test_bang_bang_fin_in_the_dwell_is_a_limit_cycle():
+    # In band the whole time, but the fin switches between +-limit every 0.12 s (8.33 Hz
+    # ZOH-like chatter).  Over the 40 s dwell it is saturated the whole time (fraction 1 >
+    # 0.1) and travels 2 * limit per switch (counted by hand below).
+    limit = 0.4
+    t = np.arange(0.0, 200.0 + DT / 2, DT)
+    z = np.full_like(t, 2.0)
+    delta = limit * np.where(np.floor(t / 0.12) % 2 == 0, 1.0, -1.0)
+    mm = mission_metrics_arrays(t, z, z, delta, ONE, stern_limit=limit)
+    (s,) = mm.steps
+    # every interval of the dwell [160, 200] starts at |delta| = limit: 40 s (to one sample)
+    assert s.dwell_saturated_s == pytest.approx(40.0, abs=2 * DT)
+    n_switch = np.count_nonzero(np.diff(delta[t >= 160.0 - DT / 2]))
+    assert s.dwell_total_variation == pytest.approx(2 * limit * n_switch, rel=1e-12)
+    assert "at its limit 100 %" in s.limit_cycle
+    # a calm fin with the same trace: no limit cycle
+    calm = mission_metrics_arrays(t, z, z, np.full_like(t, 0.05), ONE, stern_limit=limit)
+    assert calm.steps[0].limit_cycle == ""
+
+
+def test_fin_travel_threshold_without_saturation():
+    # A small fast dither (amplitude 0.1 limit, 5 Hz): never saturated, travels
+    # 4 * 0.1 limit * 5 = 2 limits per second (sine: TV per period = 4 * amplitude).
+    limit = 0.4
+    t = np.arange(0.0, 200.0 + DT / 2, DT)
+    z = np.full_like(t, 2.0)
+    for amp, cycling in ((0.09, False), (0.11, True)):  # 1.8 and 2.2 limits/s vs 2.0
+        delta = amp * limit * np.sin(2 * np.pi * 5.0 * t)
+        (s,) = mission_metrics_arrays(t, z, z, delta, ONE, stern_limit=limit).steps
+        assert s.dwell_saturated_s == 0.0
+        assert s.dwell_total_variation / (limit * s.dwell_s) == pytest.approx(
+            4 * amp * 5.0, rel=1e-3  # sampled sine: 200 samples per period
+        )
+        assert bool(s.limit_cycle) is cycling

@@ -27,7 +27,7 @@ def test_short_study_reports_lost_loops(tmp_path):
     md = (tmp_path / "extended.md").read_text()
     assert "| fault-stuck | hinf | unbounded | lost | lost |" in md
     assert "fault-stuck / hinf: unbounded (depth error exceeds 50 m" in md
-    assert "**fault-stuck**: every controller lost the loop" in md
+    assert "**fault-stuck**: none degrades least: no controller kept tracking" in md
 
 
 def _r(variant, ctrl, status, err, travel, settle=50.0):
@@ -36,14 +36,28 @@ def _r(variant, ctrl, status, err, travel, settle=50.0):
 
 def test_verdict_ranks_settled_then_error_growth_then_travel():
     rows = [
-        _r("ideal", "a", "settled", 0.01, 1.0), _r("ideal", "b", "settled", 0.5, 1.0),
+        _r("ideal", "a", "settled", 0.01, 1.0), _r("ideal", "b", "settled", 0.35, 1.0),
         _r("x", "a", "settled", 0.30, 5.0),  # +0.29 m over its ideal
-        _r("x", "b", "settled", 0.60, 9.0),  # +0.10 m over its ideal: degrades least
+        _r("x", "b", "settled", 0.45, 9.0),  # +0.10 m over its ideal: degrades least
         _r("x", "c", "unbounded", None, 3.0, None),
     ]  # fmt: skip
     v = _verdict(rows, "x")
     assert v.startswith("- **x**: b degrades least") and "Lost the loop: c." in v
-    assert "max tracking error 0.6 m" in v and "fin travel 9 rad" in v
+    assert "max tracking error 0.45 m" in v and "fin travel 9 rad" in v
+
+
+def test_verdict_ranks_only_runs_that_kept_tracking():
+    # The stuck-fin PID case: bounded but 34.4 m off its depth.  It must not be ranked;
+    # with no run within TRACKING_BOUND_M (0.5 m) the verdict says none degrades least.
+    rows = [
+        _r("ideal", "pid", "not settled", 1.37, 1.0),
+        _r("stuck", "pid", "not settled", 34.4, 0.1, None),
+        _r("stuck", "hinf", "unbounded", None, 3.0, None),
+    ]  # fmt: skip
+    v = _verdict(rows, "stuck")
+    assert "none degrades least" in v and "pid (34.4 m)" in v and "Lost the loop: hinf." in v
+    rows.append(_r("stuck", "foftsmc", "limit cycle", 0.4, 50.0, None))
+    assert _verdict(rows, "stuck").startswith("- **stuck**: foftsmc degrades least")
 
 
 def test_report_prints_the_sigmas_and_their_sources(tmp_path):

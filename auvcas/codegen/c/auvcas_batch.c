@@ -40,12 +40,22 @@ static void ksum_add(ksum *a, double v) {
 
 static double ksum_value(const ksum *a) { return a->s + a->c; }
 
+/* ksum_add on a (sum, compensation) pair stored in an output buffer. */
+static void ksum_add_pair(double *sc, double v) {
+  ksum a;
+  a.s = sc[0];
+  a.c = sc[1];
+  ksum_add(&a, v);
+  sc[0] = a.s;
+  sc[1] = a.c;
+}
+
 
 /* What every run of a call shares. */
 typedef struct {
   long long n, nx, npc, npp, nosc, n_seg, decim, n_dec;
   const double *t, *dt, *z_ref, *U, *seg_target, *seg_band, *seg_dir;
-  const long long *seg_first, *seg_last;
+  const long long *seg_first, *seg_last, *seg_dwell;
 } grid;
 
 /* One run in progress: its buffers, oscillators and online metrics. */
@@ -72,7 +82,7 @@ static int run_init(run_state *s, const grid *g, long long r, const double *X0,
   s->m = metrics + r * AUVCAS_NMETRICS;
   s->zo = z_out ? z_out + r * g->n_dec : NULL;
   s->seg_out = seg_out + r * g->n_seg;
-  s->seg_vals = seg_vals + r * g->n_seg * 2;
+  s->seg_vals = seg_vals + r * g->n_seg * 6;
   s->limit = limit[r];
   s->xa = xa;
   s->xb = xb;
@@ -80,8 +90,10 @@ static int run_init(run_state *s, const grid *g, long long r, const double *X0,
   s->seg = 0;
   for (j = 0; j < g->n_seg; ++j) {
     s->seg_out[j] = -1;
-    s->seg_vals[2 * j] = -INFINITY;
-    s->seg_vals[2 * j + 1] = NAN;
+    s->seg_vals[6 * j] = -INFINITY;
+    s->seg_vals[6 * j + 1] = NAN;
+    s->seg_vals[6 * j + 2] = s->seg_vals[6 * j + 3] = 0.0;
+    s->seg_vals[6 * j + 4] = s->seg_vals[6 * j + 5] = 0.0;
   }
   if (s->zo)
     for (i = 0; i < g->n_dec; ++i) s->zo[i] = NAN;
@@ -101,6 +113,7 @@ static int run_init(run_state *s, const grid *g, long long r, const double *X0,
 static void acc_sample(run_state *a, const grid *g, long long k, const double *x,
                        double delta) {
   double z = x[3], err = fabs(z - g->z_ref[k]), d2 = delta * delta, h, e, de;
+  double prev = a->prev_delta;
   if (err > a->max_err) a->max_err = err;
   if (fabs(x[2]) > a->max_theta) a->max_theta = fabs(x[2]);
   if (k > 0) {
@@ -119,8 +132,11 @@ static void acc_sample(run_state *a, const grid *g, long long k, const double *x
     e = z - g->seg_target[j];
     if (fabs(e) > g->seg_band[j]) a->seg_out[j] = k;
     de = g->seg_dir[j] * e;
-    if (de > a->seg_vals[2 * j]) a->seg_vals[2 * j] = de;
-    if (k == g->seg_last[j]) a->seg_vals[2 * j + 1] = e;
+    if (de > a->seg_vals[6 * j]) a->seg_vals[6 * j] = de;
+    if (k == g->seg_last[j]) a->seg_vals[6 * j + 1] = e;
+    if (k > g->seg_dwell[j]) ksum_add_pair(a->seg_vals + 6 * j + 2, fabs(delta - prev));
+    if (k >= g->seg_dwell[j] && k < g->n && fabs(delta) >= a->limit)
+      ksum_add_pair(a->seg_vals + 6 * j + 4, g->t[k + 1] - g->t[k]);
   }
 }
 
@@ -216,8 +232,8 @@ int auvcas_batch(long long n_runs, const double *X0, const double *pc, const dou
                  const double *z_ref, const double *U, long long n_seg,
                  const long long *seg_first, const long long *seg_last,
                  const double *seg_target, const double *seg_band, const double *seg_dir,
-                 long long decim, double *z_out, double *metrics, long long *seg_out,
-                 double *seg_vals, long long *bad) {
+                 const long long *seg_dwell, long long decim, double *z_out, double *metrics,
+                 long long *seg_out, double *seg_vals, long long *bad) {
   auvcas_work wk;
   double *buf = NULL, *scratch;
   long long r, k, j, live, any, nx = auvcas_nx();
@@ -242,6 +258,7 @@ int auvcas_batch(long long n_runs, const double *X0, const double *pc, const dou
   g.seg_target = seg_target;
   g.seg_band = seg_band;
   g.seg_dir = seg_dir;
+  g.seg_dwell = seg_dwell;
   rc = auvcas_cl_work(&wk);
   /* per lane: two state buffers, and the scratch outputs (nx + 2) */
   buf = malloc(sizeof(*buf) * (size_t)(AUVCAS_LANES * (3 * nx + 2)));

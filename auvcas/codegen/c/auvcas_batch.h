@@ -20,14 +20,19 @@
  *      the last sample [m]; U (2n+1): surge speeds at the RK4 stage times [m/s];
  *   n_seg depth steps of the schedule, step j on samples seg_first[j]..seg_last[j]
  *      (inclusive, increasing, disjoint), target depth seg_target[j] [m], settling band
- *      seg_band[j] [m] and direction seg_dir[j] (+1 down, -1 up, 0 no step);
+ *      seg_band[j] [m] and direction seg_dir[j] (+1 down, -1 up, 0 no step); its dwell
+ *      (the samples a settled step stays in its band) on samples seg_dwell[j]..seg_last[j];
  *   decim, z_out: if z_out is not NULL, depth z of every decim-th sample (k = 0, decim,
  *      ...; n/decim + 1 per run) [m], NaN after a divergence.
  * Outputs per run r:
  *   metrics[r * AUVCAS_NMETRICS + m] (above); NaN for a diverged run;
  *   seg_out[r * n_seg + j]: last sample of step j with |z - seg_target| > seg_band, or -1;
- *   seg_vals[(r * n_seg + j) * 2 + 0]: max of seg_dir (z - seg_target) over step j [m],
- *   seg_vals[(r * n_seg + j) * 2 + 1]: z - seg_target at seg_last[j] [m];
+ *   seg_vals[(r * n_seg + j) * 6 + 0]: max of seg_dir (z - seg_target) over step j [m],
+ *   seg_vals[(r * n_seg + j) * 6 + 1]: z - seg_target at seg_last[j] [m],
+ *   seg_vals[(r * n_seg + j) * 6 + 2, 3]: sum and compensation of |delta[k] - delta[k-1]|
+ *      over seg_dwell[j] < k <= seg_last[j] [rad],
+ *   seg_vals[(r * n_seg + j) * 6 + 4, 5]: sum and compensation of t[k+1] - t[k] over
+ *      seg_dwell[j] <= k <= seg_last[j], k < n, with |delta[k]| >= limit [s];
  *   bad[r]: -1, or the first sample at which the run diverged (a state entry NaN or not
  *      below AUVCAS_DIVERGED in magnitude, or a non-finite delta), as in auvcas_mission.
  * No allocation per step or per run; no globals (thread-safe; ctypes releases the GIL).
@@ -38,8 +43,8 @@ int auvcas_batch(long long n_runs, const double *X0, const double *pc, const dou
                  const double *z_ref, const double *U, long long n_seg,
                  const long long *seg_first, const long long *seg_last,
                  const double *seg_target, const double *seg_band, const double *seg_dir,
-                 long long decim, double *z_out, double *metrics, long long *seg_out,
-                 double *seg_vals, long long *bad);
+                 const long long *seg_dwell, long long decim, double *z_out, double *metrics,
+                 long long *seg_out, double *seg_vals, long long *bad);
 
 /* Number of entries of a run's row of metrics (AUVCAS_NMETRICS). */
 long long auvcas_batch_nmetrics(void);
