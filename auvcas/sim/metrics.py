@@ -7,7 +7,8 @@ overshoot (largest excursion past the target, % of step size) and steady-state e
 control energy ``∫delta^2 dt``, total variation ``Σ|Δdelta|`` and the worst step values
 that Table 2 of the paper reports.  Integrals use the trapezoidal rule on the samples.
 
-The settled rule (docs/metrics.md gives the reasons for the numbers).  A step has settled
+The settled rule (docs/paper-reading.md, section 7, gives the reasons for the numbers).
+A step has settled
 when ``|z - z_ref|`` stays inside its 2 % band over the whole dwell, the last
 ``max(20 % of the step, 10 s)`` of it (the whole step when shorter), and the fin is not
 limit-cycling there: over the dwell, the time at the stern limit is at most
