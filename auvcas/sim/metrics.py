@@ -8,8 +8,7 @@ control energy ``∫delta^2 dt``, total variation ``Σ|Δdelta|`` and the worst 
 that Table 2 of the paper reports.  Integrals use the trapezoidal rule on the samples.
 
 The settled rule (docs/paper-reading.md, section 7, gives the reasons for the numbers).
-A step has settled
-when ``|z - z_ref|`` stays inside its 2 % band over the whole dwell, the last
+A step has settled when ``|z - z_ref|`` stays inside its 2 % band over the whole dwell, the last
 ``max(20 % of the step, 10 s)`` of it (the whole step when shorter), and the fin is not
 limit-cycling there: over the dwell, the time at the stern limit is at most
 :data:`LIMIT_CYCLE_SATURATED_FRACTION` of the dwell and the total variation of the stern
