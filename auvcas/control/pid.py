@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import casadi as ca
@@ -21,11 +21,23 @@ import numpy as np
 
 from auvcas.control.base import ControlContext, controller_layout, saturate
 from auvcas.core._validate import finite_float, positive_float
+from auvcas.core.errors import AuvcasError
 from auvcas.core.layout import Layout
 from auvcas.model.dynamics import DivingPlaneModel
 from auvcas.model.vehicle import Vehicle
 
-__all__ = ["PID_LAYOUT", "PIDAutopilot", "PIDDesign", "pid_law"]
+__all__ = ["DEPTH_RATIOS", "PID_LAYOUT", "PIDAutopilot", "PIDDesign", "PIDDesignError", "pid_law"]
+
+#: Inner-to-outer bandwidth ratios :meth:`PIDAutopilot.tuned` tries in turn when none is
+#: given: the first whose whole linearised loop is Hurwitz is kept.  Successive-loop
+#: closure assumes the depth loop much slower than the pitch loop; on the paper vehicle at
+#: 2 m/s the textbook 5 leaves the coupled loop unstable (+0.036 +- 0.389j), 8 does not.
+DEPTH_RATIOS: tuple[float, ...] = (5.0, 8.0, 12.0, 20.0)
+
+
+class PIDDesignError(AuvcasError):
+    """No successive-loop PID design with a Hurwitz running loop (the message says why)."""
+
 
 #: Layout of :class:`PIDAutopilot`'s parameter vector (context, then gains and trims).
 PID_LAYOUT = controller_layout(
@@ -72,7 +84,12 @@ class PIDDesign:
         Roots of the reduced pitch loop's characteristic polynomial with the gains.
     full_loop : numpy.ndarray
         Eigenvalues of the whole linearised loop ``(w, q, theta, xi_theta, z, xi_z)``
-        (heave coupling and ``z' = -U sin(theta) + w cos(theta)`` included, clamp off).
+        (heave coupling and ``z' = -U sin(theta) + w cos(theta)`` included, clamp off):
+        the running loop, which must be Hurwitz.
+    depth_ratio : float or None
+        The inner-to-outer bandwidth ratio used.
+    tried : tuple of (float, float)
+        ``(depth_ratio, max Re(full_loop))`` of every ratio tried [-, 1/s].
     """
 
     surge: float
@@ -90,6 +107,8 @@ class PIDDesign:
     placed_outer: np.ndarray
     achieved_inner: np.ndarray
     full_loop: np.ndarray
+    depth_ratio: float | None = None
+    tried: tuple[tuple[float, float], ...] = ()
 
     @property
     def stable(self) -> bool:
@@ -174,11 +193,12 @@ class PIDAutopilot:
         omega_n: float = 1.0,
         zeta: float = 0.8,
         integral_ratio: float = 10.0,
-        depth_ratio: float = 5.0,
+        depth_ratio: float | None = None,
         zeta_z: float = 1.0,
         theta_max: float = 0.2,
         point: tuple[float, float, float] | None = None,
         reduction: Literal["residualize", "neglect"] = "residualize",
+        require_stable: bool = True,
     ) -> PIDAutopilot:
         """Place the poles of both loops on the linearised dynamics at ``surge``.
 
@@ -218,8 +238,9 @@ class PIDAutopilot:
             Inner-loop natural frequency [rad/s] and damping ratio (> 0).
         integral_ratio : float
             ``r`` > 1: integral pole at ``-omega_n / r``.
-        depth_ratio : float
-            Inner-to-outer bandwidth ratio, >= 5.
+        depth_ratio : float, optional
+            Inner-to-outer bandwidth ratio, >= 5.  None (default): the first of
+            :data:`DEPTH_RATIOS` whose running loop is Hurwitz.
         zeta_z : float
             Outer-loop damping ratio (> 0).
         theta_max : float
@@ -228,6 +249,10 @@ class PIDAutopilot:
             Design point ``(w0, q0, theta0)``; default the level-flight trim
             (:func:`auvcas.model.trim.trim`), whose stern angle and pitch become the
             feed-forward ``delta0``, ``theta0``.
+        require_stable : bool
+            True (default): refuse a design whose running loop (:meth:`closed_loop_matrix`,
+            every state of the loop that flies, linearised at the design point) is not
+            Hurwitz.  False: return it, for inspection (``design.stable`` is False).
 
         Raises
         ------
@@ -236,7 +261,41 @@ class PIDAutopilot:
             ``b2 = 0`` (no pitch authority).
         auvcas.model.trim.TrimError
             If ``point`` is None and the vehicle has no trim at ``surge``.
+        PIDDesignError
+            ``require_stable`` and no ratio tried gives a Hurwitz running loop (the message
+            lists each ratio's largest real part).
         """
+        ratios = DEPTH_RATIOS if depth_ratio is None else (depth_ratio,)
+        tried: list[tuple[float, float]] = []
+        for ratio in ratios:
+            pid = cls._tuned_at(
+                vehicle, surge, omega_n=omega_n, zeta=zeta, integral_ratio=integral_ratio,
+                depth_ratio=ratio, zeta_z=zeta_z, theta_max=theta_max, point=point,
+                reduction=reduction,
+            )  # fmt: skip
+            assert pid.design is not None
+            tried.append((float(ratio), float(np.max(pid.design.full_loop.real))))
+            if pid.design.stable:
+                break
+        object.__setattr__(
+            pid, "design", replace(pid.design, depth_ratio=float(ratio), tried=tuple(tried))
+        )
+        if require_stable and not pid.design.stable:
+            where = ", ".join(f"ratio {r:g}: {m:+.4g} 1/s" for r, m in tried)
+            raise PIDDesignError(
+                f"PID tuning for {vehicle.name} at U = {float(surge):g} m/s: the running loop "
+                f"(w, q, theta, xi, z, xi_z) is not Hurwitz for any depth ratio tried "
+                f"(max real part {where}; omega_n = {omega_n:g} rad/s, reduction {reduction})"
+            )
+        return pid
+
+    @classmethod
+    def _tuned_at(
+        cls, vehicle: Vehicle, surge: float, *, omega_n: float, zeta: float,
+        integral_ratio: float, depth_ratio: float, zeta_z: float, theta_max: float,
+        point: tuple[float, float, float] | None, reduction: str,
+    ) -> PIDAutopilot:  # fmt: skip
+        """One pole placement (:meth:`tuned` with a given ``depth_ratio``, no check)."""
         U = positive_float("surge", surge)
         omega_n = positive_float("omega_n", omega_n)
         zeta = positive_float("zeta", zeta)

@@ -16,7 +16,7 @@ import pytest
 import auvcas
 from auvcas.control.base import ControlContext
 from auvcas.control.guidance import Guidance
-from auvcas.control.pid import PIDAutopilot, pid_law
+from auvcas.control.pid import PIDAutopilot, PIDDesignError, pid_law
 from auvcas.model.presets import remus100
 from auvcas.model.trim import TrimError
 from auvcas.sim.metrics import mission_metrics
@@ -26,7 +26,9 @@ from auvcas.sim.metrics import mission_metrics
 @pytest.mark.parametrize("reduction", ["residualize", "neglect"])
 def test_inner_loop_poles_are_the_placed_poles(U, reduction):
     v = remus100()
-    pid = PIDAutopilot.tuned(v, U, omega_n=1.2, zeta=0.7, reduction=reduction)
+    pid = PIDAutopilot.tuned(
+        v, U, omega_n=1.2, zeta=0.7, reduction=reduction, depth_ratio=5.0, require_stable=False
+    )
     d = pid.design
     # closed form: -zeta wn +/- j wn sqrt(1 - zeta^2) and -wn / 10
     wn, z = 1.2, 0.7
@@ -57,15 +59,18 @@ def test_residualised_design_stabilises_the_coupled_loop():
     # leaves the coupled linear loop unstable at 1.5 m/s, residualising it does not
     v = remus100()
     good = PIDAutopilot.tuned(v, 1.5).design
-    bad = PIDAutopilot.tuned(v, 1.5, reduction="neglect").design
-    assert good.stable and not bad.stable
+    bad = PIDAutopilot.tuned(v, 1.5, reduction="neglect", depth_ratio=5.0, require_stable=False)
+    assert good.stable and not bad.design.stable
+    with pytest.raises(PIDDesignError, match="not Hurwitz"):
+        PIDAutopilot.tuned(v, 1.5, reduction="neglect", depth_ratio=5.0)
 
 
-def test_full_loop_matrix_is_the_linearised_closed_loop():
+@pytest.mark.parametrize("vehicle, U", [(remus100(), 1.5), (auvcas.paper_vehicle(), 2.0)])
+def test_full_loop_matrix_is_the_linearised_closed_loop(vehicle, U):
     # truth: central differences of the nonlinear closed loop (model + law) about the trim,
     # state (w, q, theta, xi, z, xi_z), z_ref = 0; h = 1e-6 keeps clamp and saturation off.
     # q = 0 is a kink of q|q| (error <= h |Minv| |M_qq| ~ 3e-5), hence atol 5e-5.
-    v, U = remus100(), 1.5
+    v = vehicle
     pid = PIDAutopilot.tuned(v, U)
     model = auvcas.DivingPlaneModel(v)
     ctx = ControlContext(model=model, surge=U, guidance=Guidance(), stern_limit=v.stern_limit)
@@ -85,6 +90,18 @@ def test_full_loop_matrix_is_the_linearised_closed_loop():
     J = np.column_stack([(f(s0 + h * e) - f(s0 - h * e)) / (2 * h) for e in np.eye(6)])
     plant = model.linearize(surge=U, point=pid.design.point)
     np.testing.assert_allclose(pid.closed_loop_matrix(plant), J, atol=5e-5)
+    # the shipped design's running loop is Hurwitz by numpy's eigenvalues of the FD Jacobian
+    assert pid.design.stable and np.max(np.linalg.eigvals(J).real) < 0
+
+
+def test_every_shipped_vehicle_gets_a_stable_pid():
+    # paper vehicle at 2 m/s: the textbook ratio 5 is unstable (+0.036 1/s, its own
+    # evidence), so the tuning widens the loop separation; REMUS keeps ratio 5.
+    paper = PIDAutopilot.tuned(auvcas.paper_vehicle(), 2.0).design
+    assert paper.tried[0][0] == 5.0 and paper.tried[0][1] == pytest.approx(0.0362, abs=1e-4)
+    assert paper.stable and paper.depth_ratio == 8.0
+    remus = PIDAutopilot.tuned(remus100(), 1.5).design
+    assert remus.stable and remus.depth_ratio == 5.0
 
 
 def test_tuning_rules_are_enforced():
