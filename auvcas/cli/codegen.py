@@ -9,7 +9,7 @@ from auvcas.cli._common import finite_pair_list, positive, print_json, speed_pro
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
 from auvcas.control.scheduled_hinf import ScheduledHinf
 from auvcas.core.names import DEFAULT_DT
-from auvcas.design.schedule import load_schedule
+from auvcas.design.schedule import load_schedule, verify_schedule
 from auvcas.export.embedded import vector_plan, write_controller_project
 from auvcas.export.mission import write_mission_project
 from auvcas.sim.sampled import reference_vectors
@@ -93,6 +93,7 @@ def run(args: argparse.Namespace) -> int:
     if args.schedule is not None:
         if args.gain is not None:
             raise ValueError("--gain and --schedule exclude each other")
+        verify_schedule(args.schedule, vehicle)  # re-run the file's certificate on this vehicle
         (lo, hi), (ulo, uhi) = args.schedule.range, sc.profile.range
         if ulo < lo or uhi > hi:
             raise ValueError(f"speed [{ulo:g}, {uhi:g}] m/s leaves the schedule's [{lo:g}, {hi:g}]")
@@ -122,12 +123,7 @@ def _controller_only(args: argparse.Namespace) -> int:
     if args.schedule is not None:
         if args.gain is not None:
             raise ValueError("--gain and --schedule exclude each other")
-        designed_for = args.schedule.vehicle
-        if designed_for and designed_for != vehicle.name:
-            raise ValueError(
-                f"the schedule was designed for vehicle {designed_for!r}, not {vehicle.name!r} "
-                "(give --vehicle, or design a schedule for this vehicle)"
-            )
+        verify_schedule(args.schedule, vehicle)  # re-run the file's certificate on this vehicle
         controller = ScheduledHinf(args.schedule)
     speeds = None
     if controller is not None:  # the mission ramps over the schedule; nodes, ends, beyond

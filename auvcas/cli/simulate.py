@@ -25,7 +25,7 @@ from auvcas.cli._vehicle_arg import (
 )
 from auvcas.control.open_loop import parse_stern_profile
 from auvcas.core.names import DEFAULT_DT, BackendName, ControllerName, RunStatus, ScenarioName
-from auvcas.design.schedule import load_schedule
+from auvcas.design.schedule import load_schedule, verify_schedule
 from auvcas.sim.controllers import make_controller
 from auvcas.sim.metrics import run_status
 from auvcas.sim.mission_file import apply_mission, load_mission
@@ -280,6 +280,7 @@ def _schedule_options(args: argparse.Namespace, sc) -> dict:
         raise ValueError("--controller hinf-scheduled needs --schedule FILE")
     if args.gain is not None:
         raise ValueError("--gain and --schedule exclude each other")
+    verify_schedule(args.schedule, sc.vehicle)  # the file's certificate, re-run on this vehicle
     lo, hi = args.schedule.range
     ulo, uhi = sc.profile.range
     if ulo < lo or uhi > hi:

@@ -38,7 +38,7 @@ from auvcas.design.policy import SCENARIO_DEFAULTS, SCENARIOS, design, guidance_
 from auvcas.design.running_loop import RunningLoopGuidance, running_loop_matrix
 from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
 from auvcas.model.dynamics import DivingPlaneModel
-from auvcas.model.vehicle import Vehicle, paper_vehicle
+from auvcas.model.vehicle import Vehicle, coefficient_hash, paper_vehicle
 
 __all__ = [
     "DEFAULT_DENSITY",
@@ -52,6 +52,7 @@ __all__ = [
     "PointCertificate",
     "PolytopicDesign",
     "ScheduleError",
+    "UntrustedScheduleError",
     "closed_loop",
     "dense_check",
     "design_schedule",
@@ -59,6 +60,7 @@ __all__ = [
     "load_schedule",
     "performance_channel",
     "polytopic_design",
+    "verify_schedule",
 ]
 
 Method = Literal["grid", "polytopic"]
@@ -877,7 +879,9 @@ class GainSchedule:
     scenario : str
         Paper scenario whose LMI designed it.
     vehicle : str
-        Vehicle name.
+        Vehicle name (for people; the vehicle is identified by ``vehicle_hash``).
+    vehicle_hash : str
+        :func:`auvcas.model.vehicle.coefficient_hash` of the vehicle it was designed for.
     certificates : tuple of PointCertificate
         One per grid point.
     dense_check : DenseCheck or None
@@ -901,6 +905,7 @@ class GainSchedule:
     method: str = "grid"
     scenario: str = "perturbed"
     vehicle: str = "paper"
+    vehicle_hash: str = ""
     certificates: tuple[PointCertificate, ...] = ()
     dense_check: DenseCheck | None = None
     certified: bool = False
@@ -943,6 +948,7 @@ class GainSchedule:
             "method": self.method,
             "scenario": self.scenario,
             "vehicle": self.vehicle,
+            "vehicle_hash": self.vehicle_hash,
             "certified": self.certified,
             "grid": self.grid,
             "K": self.K,
@@ -982,6 +988,7 @@ class GainSchedule:
                 method=str(d["method"]),
                 scenario=str(d.get("scenario", "")),
                 vehicle=str(d.get("vehicle", "")),
+                vehicle_hash=str(d.get("vehicle_hash", "")),
                 certificates=certs,
                 dense_check=None if dc is None else DenseCheck.from_dict(dc),
                 certified=bool(d.get("certified", False)),
@@ -998,13 +1005,122 @@ class GainSchedule:
         return _io.atomic_write_text(path, _io.dumps(self.to_dict()) + "\n")
 
 
-def load_schedule(path: Any) -> GainSchedule:
+class UntrustedScheduleError(ValueError):
+    """A schedule file failed a re-check against the vehicle it would fly (names the check)."""
+
+
+def verify_schedule(
+    sched: GainSchedule,
+    vehicle: Vehicle,
+    *,
+    disturbance: DisturbanceModel | None = None,
+    guidance_law: Any = None,
+) -> GainSchedule:
+    """Re-run a schedule's certificate against ``vehicle``; return it, or refuse it.
+
+    Nothing the file says about itself is believed: ``certified`` must be true (a file
+    that says false is refused), the vehicle is identified by
+    :func:`~auvcas.model.vehicle.coefficient_hash` (not its name), and then every check
+    :func:`design_schedule` made is made again on ``vehicle``'s own linearisation: at each
+    grid point the inner loop ``A + B K T`` and the running loop ``(w, q, theta, z)`` are
+    Hurwitz and the H-infinity norm of the scenario's channel is within the stored alpha
+    (and alpha within the stored bound); between the points the dense check of
+    :func:`dense_check` holds against the stored bound, with the file's density and margin
+    (but never fewer than :data:`DEFAULT_DENSITY` points per interval or a margin below
+    :data:`DEFAULT_STABILITY_MARGIN`).  The channel uses ``disturbance`` (default the
+    scenario's :class:`~auvcas.model.disturbance.DisturbanceModel`) and the effort weight the
+    file states.
+
+    Raises
+    ------
+    UntrustedScheduleError
+        One line naming the failing check.
+    """
+    who = f"schedule for vehicle {sched.vehicle!r}" if sched.vehicle else "unnamed schedule"
+    if not sched.certified:
+        raise UntrustedScheduleError(f"{who} is marked 'certified: false': refused")
+    want = coefficient_hash(vehicle)
+    if sched.vehicle_hash != want:
+        have = sched.vehicle_hash or "none"
+        raise UntrustedScheduleError(
+            f"{who} was certified for another vehicle: its coefficient hash {have[:23]} is not "
+            f"{vehicle.name!r}'s {want[:23]} (vehicles are identified by their coefficients, "
+            "not their names; design a schedule for this vehicle)"
+        )
+    if sched.scenario not in SCENARIOS:
+        raise UntrustedScheduleError(f"{who}: unknown scenario {sched.scenario!r}")
+    opts = sched.options
+    rho = float(opts.get("effort_weight", SCENARIO_DEFAULTS[sched.scenario]["effort_weight"]))
+    if not (math.isfinite(rho) and rho >= 0):
+        raise UntrustedScheduleError(f"{who}: effort weight {rho!r} is not a number >= 0")
+    g_opts = opts.get("guidance") or {}
+    gl = RunningLoopGuidance.of(guidance_law) if guidance_law is not None else (
+        RunningLoopGuidance(**{k: float(g_opts[k]) for k in ("theta_I", "K_z") if k in g_opts})
+    )  # fmt: skip
+    density = max(int(opts.get("density", DEFAULT_DENSITY)), DEFAULT_DENSITY)
+    margin = max(float(opts.get("stability_margin", DEFAULT_STABILITY_MARGIN)),
+                 DEFAULT_STABILITY_MARGIN)  # fmt: skip
+    bound = float(sched.bound)
+    if not (math.isfinite(bound) and bound > 0):
+        raise UntrustedScheduleError(f"{who}: stored bound {bound!r} is not a number > 0")
+    model = DivingPlaneModel(vehicle)
+    dist = disturbance or DisturbanceModel()
+    plants: dict[float, Any] = {}
+
+    def plant_at(U: float) -> Any:
+        return plants.setdefault(U, model.linearize(surge=U))
+
+    def channel_at(plant: Any, k: Any = None, U: float | None = None) -> PerformanceChannel:
+        return performance_channel(sched.scenario, plant, dist, K=k, surge=U, rho=rho)
+
+    for U, K, alpha in zip(sched.grid, sched.K, sched.alpha, strict=True):
+        U, alpha = float(U), float(alpha)
+        at = f"{who} at U = {U:g} m/s"
+        if not (alpha > 0 and alpha <= bound * (1 + HINF_RTOL)):
+            raise UntrustedScheduleError(
+                f"{at}: stored alpha {alpha:.6g} exceeds the bound {bound:.6g}"
+            )
+        plant = plant_at(U)
+        pc = _certify(U, np.asarray(K, float), alpha, plant, channel_at(plant, K, U), None, gl)
+        inner = float(np.max(pc.eigenvalues.real))
+        run = float(np.max(pc.running_eigenvalues.real))
+        if inner >= 0:
+            raise UntrustedScheduleError(
+                f"{at}: inner loop A + B K T is not Hurwitz (max Re {inner:.4g} 1/s)"
+            )
+        if run >= 0:
+            raise UntrustedScheduleError(
+                f"{at}: running loop (w, q, theta, z) is not Hurwitz (max Re {run:.4g} 1/s)"
+            )
+        if not pc.passed:
+            raise UntrustedScheduleError(
+                f"{at}: H-inf norm {pc.hinf:.6g} exceeds the stored alpha {alpha:.6g}"
+            )
+    dc = dense_check(sched.grid, sched.K, bound, channel_at, plant_at, density=density,
+                     margin=margin, guidance_law=gl)  # fmt: skip
+    if not dc.passed:
+        a, b = dc.failed_intervals[0]
+        raise UntrustedScheduleError(
+            f"{who}: the check between grid points fails on [{a:g}, {b:g}] m/s (worst norm "
+            f"{dc.worst_norm:.6g} vs bound {bound:.6g}; worst max Re(eig) of A + B K T "
+            f"{dc.worst_max_real_eigenvalue:.4g} 1/s vs -{margin:g}; of the running loop "
+            f"{dc.worst_running_max_real_eigenvalue:.4g} 1/s vs < 0)"
+        )
+    return sched
+
+
+def load_schedule(path: Any, vehicle: Vehicle | None = None) -> GainSchedule:
     """Read a ``schedule.json`` written by :meth:`GainSchedule.save`.
+
+    With ``vehicle`` (the vehicle it will fly) the schedule is re-checked by
+    :func:`verify_schedule` before it is returned.
 
     Raises
     ------
     ValueError
         The file is missing, not JSON, or not a schedule (one line).
+    UntrustedScheduleError
+        With ``vehicle``: a check failed (the message names it).
     """
     import json
 
@@ -1016,9 +1132,15 @@ def load_schedule(path: Any) -> GainSchedule:
     except (json.JSONDecodeError, UnicodeDecodeError):
         raise ValueError(f"{path} is not a schedule file (not JSON)") from None
     try:
-        return GainSchedule.from_dict(data)
+        sched = GainSchedule.from_dict(data)
     except ValueError as exc:
         raise ValueError(f"{path}: {exc}") from None
+    if vehicle is None:
+        return sched
+    try:
+        return verify_schedule(sched, vehicle)
+    except UntrustedScheduleError as exc:
+        raise UntrustedScheduleError(f"{path}: {exc}") from None
 
 
 def _versions() -> dict[str, str]:
@@ -1172,7 +1294,8 @@ def design_schedule(
     def assemble(g, certs, bound, dc, poly, meth) -> GainSchedule:
         return GainSchedule(
             grid=g, K=np.array([c.K for c in certs]), alpha=np.array([c.alpha for c in certs]),
-            bound=bound, method=meth, scenario=case, vehicle=v.name, certificates=tuple(certs),
+            bound=bound, method=meth, scenario=case, vehicle=v.name,
+            vehicle_hash=coefficient_hash(v), certificates=tuple(certs),
             dense_check=dc, certified=dc.passed and all(c.passed for c in certs),
             options=options, polytopic=poly, design_time_s=time.perf_counter() - t0,
         )  # fmt: skip

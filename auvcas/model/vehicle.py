@@ -12,6 +12,7 @@ model graph (:data:`VEHICLE_LAYOUT`), so one compiled library serves every vehic
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass, fields
 
@@ -20,7 +21,14 @@ import numpy as np
 from auvcas.core.layout import Layout
 from auvcas.core.names import DEFAULT_SURGE
 
-__all__ = ["FEATURES", "VEHICLE_LAYOUT", "Vehicle", "paper_vehicle", "vehicle_coefficients"]
+__all__ = [
+    "FEATURES",
+    "VEHICLE_LAYOUT",
+    "Vehicle",
+    "coefficient_hash",
+    "paper_vehicle",
+    "vehicle_coefficients",
+]
 
 #: Fields that are numbers (everything but ``name`` and ``source``).
 _TEXT_FIELDS = ("name", "source")
@@ -245,6 +253,19 @@ def _inverse_mass(M: np.ndarray) -> np.ndarray:
         return np.diag([1.0 / M[0, 0], 1.0 / M[1, 1]])
     det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
     return np.array([[M[1, 1], -M[0, 1]], [-M[1, 0], M[0, 0]]]) / det
+
+
+def coefficient_hash(v: Vehicle) -> str:
+    """``"sha256:<hex>"`` of the vehicle's dynamics: its runtime coefficients and stern limit.
+
+    Identifies the vehicle a gain file was certified for by what it *is*, not by its name:
+    two vehicles with the same coefficients (float64 bytes of :func:`vehicle_coefficients`
+    and ``stern_limit``) share a hash, a renamed copy keeps it, and any changed
+    coefficient changes it.
+    """
+    data = np.ascontiguousarray(vehicle_coefficients(v), dtype="<f8").tobytes()
+    data += np.array([v.stern_limit], dtype="<f8").tobytes()
+    return "sha256:" + hashlib.sha256(data).hexdigest()
 
 
 def vehicle_coefficients(v: Vehicle) -> np.ndarray:

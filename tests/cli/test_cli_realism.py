@@ -48,8 +48,13 @@ def schedule_file(tmp_path_factory):
     from auvcas.sim.simulation import build_closed_loop
 
     K = np.asarray(build_closed_loop(scenario("nominal")).controller.K)
+    from auvcas.model.vehicle import coefficient_hash, paper_vehicle
+
+    # marked certified for the paper vehicle: simulate and codegen re-run the certificate
+    # on loading (verify_schedule), and this table passes it (alpha = 1 is loose here)
     s = GainSchedule(grid=[1.0, 1.7, 2.3, 3.1], K=np.outer([0.8, 1.0, 1.1, 1.3], K),
-                     alpha=np.ones(4), bound=1.0, vehicle="paper")  # fmt: skip
+                     alpha=np.ones(4), bound=1.0, vehicle="paper", certified=True,
+                     vehicle_hash=coefficient_hash(paper_vehicle()))  # fmt: skip
     return s.save(tmp_path_factory.mktemp("sched") / "schedule.json")
 
 
@@ -84,7 +89,7 @@ def test_c_sil_schedule_errors(schedule_file, argv, msg, capsys):
 @pytest.mark.parametrize(
     ("argv", "msg"),
     [(["--gain", "1,2,3"], "--gain and --schedule exclude each other"),
-     (["--vehicle", "remus100"], "designed for vehicle 'paper', not 'remus100'"),
+     (["--vehicle", "remus100"], "certified for another vehicle"),
      (["--speed-profile", "0:2"], "do not apply to --controller-only")],
 )  # fmt: skip
 def test_codegen_schedule_errors(schedule_file, tmp_path, argv, msg, capsys):

@@ -29,6 +29,7 @@ from auvcas.export.embedded import (
     vector_plan,
 )
 from auvcas.model.speed import SpeedProfile
+from auvcas.model.vehicle import coefficient_hash
 from auvcas.sim.sampled import Realism, Sensors, reference_vectors, simulate_realistic
 from auvcas.sim.simulation import build_closed_loop
 
@@ -50,7 +51,17 @@ SCALE = np.array([0.8, 1.0, 1.1, 1.3])
 def schedule(loop):
     _, cl = loop
     K = np.outer(SCALE, cl.controller.K)
-    return GainSchedule(grid=GRID, K=K, alpha=np.ones(4), bound=1.0, vehicle="paper")
+    # marked certified for the paper vehicle: the CLI re-runs the certificate on loading
+    # (verify_schedule), and this table passes it (alpha = 1 is loose for these gains)
+    return GainSchedule(
+        grid=GRID,
+        K=K,
+        alpha=np.ones(4),
+        bound=1.0,
+        vehicle="paper",
+        certified=True,
+        vehicle_hash=coefficient_hash(auvcas.paper_vehicle()),
+    )
 
 
 @pytest.fixture(scope="module")
