@@ -168,6 +168,7 @@ def test_fin_travel_threshold_without_saturation():
         (s,) = mission_metrics_arrays(t, z, z, delta, ONE, stern_limit=limit).steps
         assert s.dwell_saturated_s == 0.0
         assert s.dwell_total_variation / (limit * s.dwell_s) == pytest.approx(
-            4 * amp * 5.0, rel=1e-3  # sampled sine: 200 samples per period
+            4 * amp * 5.0,
+            rel=1e-3,  # sampled sine: 200 samples per period
         )
         assert bool(s.limit_cycle) is cycling
