@@ -64,14 +64,14 @@ def add_design_point_argument(parser: argparse.ArgumentParser) -> None:
             "where the H-inf design plant and law are taken: 'origin' (the paper's law), "
             "'trim' (the vehicle's level-flight trim at the design speed, so that a buoyant "
             "or bottom-heavy vehicle such as remus100 can hold depth; docs/paper-reading.md "
-            "section 3), or 'auto' (default): origin for the paper preset, trim otherwise"
+            "section 3), or 'auto' (default): origin for the paper vehicle (by its coefficients), "
+            "trim otherwise"
         ),
     )
 
 
 def design_point_from_args(args: argparse.Namespace, vehicle: Vehicle) -> str | None:
     """``Scenario.design_point`` of ``--design-point`` for ``vehicle`` (None: the origin)."""
-    choice = getattr(args, "design_point", "auto")
-    if choice == "auto":
-        choice = "origin" if vehicle.name == "paper" else "trim"
-    return None if choice == "origin" else "trim"
+    from auvcas.sim.scenarios import resolve_design_point
+
+    return resolve_design_point(getattr(args, "design_point", "auto"), vehicle)

@@ -27,7 +27,7 @@ from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
 from auvcas.model.dynamics import DivingPlaneModel, LinearPlant
 from auvcas.model.speed import SpeedProfile
 from auvcas.model.trim import Trim, trim
-from auvcas.model.vehicle import Vehicle, paper_vehicle
+from auvcas.model.vehicle import Vehicle, coefficient_hash, paper_vehicle
 
 __all__ = [
     "SCENARIO_NAMES",
@@ -280,7 +280,8 @@ def _gain_key(sc: Scenario) -> tuple:
     unc = None
     if sc.uncertainty is not None:
         unc = (sc.uncertainty.M.tobytes(), sc.uncertainty.N.tobytes())
-    return (sc.name, sc.surge, sc.disturbance, unc, plant.A.tobytes(), plant.B.tobytes())
+    g = (sc.guidance.theta_I, sc.guidance.K_z)
+    return (sc.name, sc.surge, sc.disturbance, unc, plant.A.tobytes(), plant.B.tobytes(), g)
 
 
 def resolve_gain(sc: Scenario) -> np.ndarray:
@@ -307,9 +308,34 @@ def _design_gain(sc: Scenario) -> np.ndarray:
         kwargs["disturbance"] = sc.disturbance
     if sc.uncertainty is not None:
         kwargs["uncertainty"] = sc.uncertainty
-    K = np.asarray(design(sc.name, sc.plant, **kwargs).K, dtype=float).reshape(3)
+    # the running loop is checked with the guidance the run flies
+    K = np.asarray(
+        design(sc.name, sc.plant, guidance_law=sc.guidance, **kwargs).K, dtype=float
+    ).reshape(3)
     K.setflags(write=False)
     return K
+
+
+#: Design-point choices of :func:`scenario` and of every command's ``--design-point``.
+DESIGN_POINTS: tuple[str, ...] = ("auto", "origin", "trim")
+
+
+def resolve_design_point(choice: str | None, vehicle: Vehicle) -> str | None:
+    """``Scenario.design_point`` (None: the origin, or ``"trim"``) of a design-point choice.
+
+    ``"auto"`` (the default everywhere): the origin for the paper's own vehicle (its
+    coefficients, :func:`~auvcas.model.vehicle.coefficient_hash`, not its name: the paper's
+    law regulates about the origin), the level-flight trim for any other vehicle (whose
+    origin is in general no equilibrium).  ``"origin"`` or None: the origin; ``"trim"``: the
+    trim.
+    """
+    if choice is None or choice == "origin":
+        return None
+    if choice == "trim":
+        return "trim"
+    if choice != "auto":
+        raise ValueError(f"design_point must be one of {list(DESIGN_POINTS)}, got {choice!r}")
+    return None if coefficient_hash(vehicle) == coefficient_hash(paper_vehicle()) else "trim"
 
 
 def scenario(name: str, **overrides: Any) -> Scenario:
@@ -322,7 +348,9 @@ def scenario(name: str, **overrides: Any) -> Scenario:
         :class:`~auvcas.model.disturbance.DisturbanceModel`.  ``uncertain``: + ``D_i omega(t)`` +
         ``M Delta(t) N x`` with the default :class:`~auvcas.model.disturbance.UncertaintyModel`.
     **overrides
-        Any :class:`Scenario` field (e.g. ``surge=1.5``, ``gain=(...)``).
+        Any :class:`Scenario` field (e.g. ``surge=1.5``, ``gain=(...)``).  ``design_point``
+        also takes ``"auto"`` (the default, as on the command line) and ``"origin"``
+        (:func:`resolve_design_point`).
 
     Raises
     ------
@@ -355,6 +383,8 @@ def scenario(name: str, **overrides: Any) -> Scenario:
     if bad:
         raise ValueError(f"unknown Scenario field(s) {bad}; valid: {sorted(valid)}")
     base.update(overrides)
+    vehicle = base.get("design_vehicle") or base.get("vehicle") or paper_vehicle()
+    base["design_point"] = resolve_design_point(base.get("design_point", "auto"), vehicle)
     return Scenario(**base)
 
 

@@ -122,3 +122,20 @@ def test_gain_from_lmi_layer_or_clear_error():
     assert resolve_gain(sc) is K  # cached, not re-solved
     assert resolve_gain(auvcas.scenario("perturbed")) is K  # keyed on values, not identity
     assert not hasattr(auvcas.scenario("perturbed"), "K")  # no SDP behind an attribute
+
+
+def test_library_design_point_default_is_the_cli_default():
+    # one rule, "auto": the origin for the paper's own coefficients, the trim otherwise
+    import argparse
+    import dataclasses
+
+    from auvcas.cli._vehicle_arg import design_point_from_args
+    from auvcas.model.presets import remus100
+    from auvcas.model.vehicle import paper_vehicle
+    from auvcas.sim.scenarios import scenario
+
+    renamed = dataclasses.replace(paper_vehicle(), name="my-paper")
+    for v, want in ((paper_vehicle(), None), (renamed, None), (remus100(), "trim")):
+        cli = design_point_from_args(argparse.Namespace(design_point="auto"), v)
+        assert scenario("perturbed", vehicle=v).design_point == cli == want
+    assert scenario("perturbed", vehicle=remus100(), design_point="origin").design_point is None
