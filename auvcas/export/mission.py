@@ -26,6 +26,7 @@ from auvcas.core._validate import positive_float
 from auvcas.core.errors import CodegenError
 from auvcas.core.names import DEFAULT_DT
 from auvcas.model.dynamics import model_family
+from auvcas.sim.metrics import MAX_DEPTH_ERROR_M, MAX_PITCH_RAD
 from auvcas.sim.scenarios import Scenario
 from auvcas.sim.scenarios import scenario as make_scenario
 from auvcas.sim.simulation import (
@@ -72,7 +73,10 @@ def _mission_main(cl: ClosedLoop, dt: float, n: int) -> str:
     return f"""\
 /* mission.c: the {sc.name} mission of auvcas as a standalone program (generated).
  * {n} RK4 steps of dt = {dt!r} s from x0 = {list(sc.x0)!r}; prints the final state
- * "w q theta z" (m/s, rad/s, rad, m) on its last line. */
+ * "w q theta z" (m/s, rad/s, rad, m) on its last line.  Exit status 0; 3 when the run
+ * diverged or left the envelope |theta| <= {MAX_PITCH_RAD!r} rad, |z - z_ref| <=
+ * {MAX_DEPTH_ERROR_M!r} m (auvcas's "unbounded", said on stderr); 1 or 2 on a failure. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -82,6 +86,8 @@ def _mission_main(cl: ClosedLoop, dt: float, n: int) -> str:
 #define N_SEG {len(sc.depth_steps.times)}
 #define N_KNOTS {len(sc.profile.knots)}
 #define SNAP 1e-06
+#define MAX_PITCH_RAD {MAX_PITCH_RAD!r}
+#define MAX_DEPTH_ERROR_M {MAX_DEPTH_ERROR_M!r}
 static const double DT = {dt!r};
 {_c_array("X0", cl.X0)}
 {_c_array("PC", cl.pc)}
@@ -120,7 +126,7 @@ int main(void) {{
   double *theta_d = malloc(sizeof(double) * (size_t)(N_STEPS + 1));
   double t_end = (double)N_STEPS * DT;
   long long bad;
-  int rc;
+  int rc, status = 0;
   if (!t || !dt || !zs || !U || !X || !delta || !theta_d) return 2;
   for (k = 0; k < N_STEPS; ++k) {{
     t[k] = (double)k * DT;
@@ -132,9 +138,30 @@ int main(void) {{
   U[2 * N_STEPS] = speed_at(t_end);
   rc = auvcas_mission(X0, t, dt, zs, U, t_end, depth_at(t_end + SNAP * DT), N_STEPS, PC, PP, X,
                       delta, theta_d, &bad);
+  if (rc == 3) {{
+    fprintf(stderr, "auvcas mission: diverged at t = %.6g s (sample %lld)\\n",
+            (double)bad * DT, bad);
+    return 3;
+  }}
   if (rc) {{
     fprintf(stderr, "mission failed (%d, sample %lld)\\n", rc, bad);
     return 1;
+  }}
+  for (k = 0; k <= N_STEPS; ++k) {{
+    double tk = k < N_STEPS ? t[k] : t_end;
+    double zr = k < N_STEPS ? zs[k] : depth_at(t_end + SNAP * DT);
+    if (fabs(X[k * nx + 2]) > MAX_PITCH_RAD) {{
+      fprintf(stderr, "auvcas mission: unbounded: pitch exceeds 90 deg in magnitude at "
+              "t = %.2f s\\n", tk);
+      status = 3;
+      break;
+    }}
+    if (fabs(X[k * nx + 3] - zr) > MAX_DEPTH_ERROR_M) {{
+      fprintf(stderr, "auvcas mission: unbounded: depth error exceeds %g m at t = %.2f s\\n",
+              MAX_DEPTH_ERROR_M, tk);
+      status = 3;
+      break;
+    }}
   }}
   printf("auvcas {sc.name} mission: %lld steps, t_end = %.17g s, final delta = %.17g rad\\n",
          N_STEPS, t_end, delta[N_STEPS]);
@@ -148,7 +175,7 @@ int main(void) {{
   free(X);
   free(delta);
   free(theta_d);
-  return 0;
+  return status;
 }}
 """
 

@@ -187,3 +187,20 @@ def test_plots_return_figures(sweep):
         plotting.plot_depth_stern_pitch({})
     for f in figs:
         plt.close(f)
+
+
+@pytest.mark.skipif(
+    find_compiler() is None or shutil.which("make") is None, reason="no C toolchain"
+)
+def test_standalone_mission_says_when_it_is_unbounded(tmp_path):
+    # a sign-flipped gain: the Python run of the same scenario (auvcas.sim.metrics.run_status)
+    # leaves the envelope; the C program must say so on stderr and exit non-zero
+    from auvcas.sim.metrics import run_status
+    from auvcas.sim.simulation import build_closed_loop, simulate
+
+    K = -auvcas.core.paper.paper_gain("perturbed")
+    sc = auvcas.scenario("nominal", gain=K, duration=30.0)
+    status, why, _ = run_status(simulate(sc, build_closed_loop(sc).controller, backend="rk4"))
+    assert str(status) in ("unbounded", "diverged"), why
+    with pytest.raises(CodegenError, match=r"\((3)\).*(unbounded|diverged)"):
+        mission_project.build_standalone_mission(tmp_path / "c", sc)
