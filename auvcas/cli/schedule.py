@@ -37,8 +37,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_scenario_argument(p, required=True)
-    p.add_argument("--surge-min", type=positive, default=0.5, metavar="U", help="[m/s] (0.5)")
-    p.add_argument("--surge-max", type=positive, default=3.0, metavar="U", help="[m/s] (3)")
+    p.add_argument(
+        "--surge-min",
+        type=positive,
+        default=None,
+        metavar="U",
+        help="[m/s] (default 0.5, or the vehicle's lowest speed if higher)",
+    )
+    p.add_argument("--surge-max", type=positive, default=None, metavar="U",
+                   help="[m/s] (default 3, or the vehicle's highest speed if lower)")  # fmt: skip
     p.add_argument("--points", type=_points, default=26, metavar="N", help="grid points (26)")
     p.add_argument("--method", choices=("grid", "polytopic"), default="grid", help="(grid)")
     add_vehicle_argument(p)
@@ -52,10 +59,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+#: Default design range [m/s], cut to the vehicle's ``speed_range``.
+DEFAULT_RANGE = (0.5, 3.0)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas schedule``."""
     import numpy as np
 
+    vehicle = vehicle_from_args(args)
+    # defaults: 0.5-3 m/s, cut to the vehicle's envelope (remus100: 0.5-2.5 m/s)
+    lo, hi = (
+        max(DEFAULT_RANGE[0], vehicle.speed_range[0]),
+        min(DEFAULT_RANGE[1], vehicle.speed_range[1]),
+    )
+    args.surge_min = lo if args.surge_min is None else args.surge_min
+    args.surge_max = hi if args.surge_max is None else args.surge_max
     if not args.surge_min < args.surge_max:
         raise ValueError(
             f"--surge-min ({args.surge_min:g}) must be below --surge-max ({args.surge_max:g})"
@@ -66,9 +85,7 @@ def run(args: argparse.Namespace) -> int:
     if args.decay_rate is not None:
         options["decay_rate"] = args.decay_rate
     grid = np.linspace(args.surge_min, args.surge_max, args.points)
-    sched = design_schedule(
-        args.scenario, grid, vehicle=vehicle_from_args(args), method=args.method, **options
-    )
+    sched = design_schedule(args.scenario, grid, vehicle=vehicle, method=args.method, **options)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         sched.save(args.out / "schedule.json")

@@ -148,3 +148,16 @@ def test_schedule_ramp_script(tmp_path):
     np.testing.assert_array_equal(data["fixed"]["final_state"], ref.fixed.result.x[-1])
     np.testing.assert_array_equal(data["scheduled"]["final_state"], ref.scheduled.result.x[-1])
     assert "saturated" in run.stdout
+
+
+def test_default_range_stays_inside_the_vehicle_envelope(capsys):
+    # truth: remus100's speed_range (0.5, 2.5) m/s; the default grid ends at 2.5, not 3.
+    # (--surge-min 1: at 0.5 m/s remus100's running loop about the origin is unstable,
+    # +0.0054 1/s, and the schedule is refused; the trim design point is not scheduled yet)
+    from auvcas.model.presets import remus100
+
+    argv = ["schedule", "--scenario", "nominal", "--vehicle", "remus100", "--points", "2",
+            "--surge-min", "1", "--json"]  # fmt: skip
+    rc = main(argv)
+    data = json.loads(capsys.readouterr().out)
+    assert rc == 0 and data["grid"][-1] == remus100().speed_range[1] == 2.5
