@@ -64,13 +64,14 @@ DELTA_FREQ_RANGE = (0.1, 3.0)
 #: theta [rad], z [m].
 X0_BOX = (0.05, 0.05, 0.05, 0.5)
 
-#: Columns of a campaign's draws, in the order they are drawn.
+#: Columns of a campaign's draws, in the order they are drawn (``dx0_*``: offsets of the
+#: initial state from the base x0, not the initial state itself).
 DRAW_NAMES: tuple[str, ...] = (
     *(f"k_{f}" for f in DRAWN_FIELDS),
     "omega_amplitude", "omega_phase",
     "delta_freq_1", "delta_freq_2", "delta_freq_3",
     "delta_phase_1", "delta_phase_2", "delta_phase_3",
-    "x0_w", "x0_q", "x0_theta", "x0_z",
+    "dx0_w", "dx0_q", "dx0_theta", "dx0_z",
 )  # fmt: skip
 
 
@@ -103,7 +104,7 @@ class DrawLaw:
         for i in (1, 2, 3):
             out[f"delta_phase_{i}"] = (0.0, 2 * math.pi)
         for name, b in zip(("w", "q", "theta", "z"), X0_BOX, strict=True):
-            out[f"x0_{name}"] = (-b, b)
+            out[f"dx0_{name}"] = (-b, b)
         return out
 
     def draw(self, rng: np.random.Generator) -> np.ndarray:
@@ -175,7 +176,7 @@ def drawn_scenario(base: Scenario, values: Mapping[str, float]) -> Scenario:
     changes["buoyancy"] = v.buoyancy * factor
     vehicle = dataclasses.replace(v, **changes)
     x0 = tuple(
-        float(a) + values[f"x0_{k}"] for a, k in zip(base.x0, ("w", "q", "theta", "z"), strict=True)
+        float(a) + values[f"dx0_{k}"] for a, k in zip(base.x0, ("w", "q", "theta", "z"), strict=True)
     )
     dist, unc = base.disturbance, base.uncertainty
     if dist is not None:
