@@ -176,7 +176,8 @@ def drawn_scenario(base: Scenario, values: Mapping[str, float]) -> Scenario:
     changes["buoyancy"] = v.buoyancy * factor
     vehicle = dataclasses.replace(v, **changes)
     x0 = tuple(
-        float(a) + values[f"dx0_{k}"] for a, k in zip(base.x0, ("w", "q", "theta", "z"), strict=True)
+        float(a) + values[f"dx0_{k}"]
+        for a, k in zip(base.x0, ("w", "q", "theta", "z"), strict=True)
     )
     dist, unc = base.disturbance, base.uncertainty
     if dist is not None:

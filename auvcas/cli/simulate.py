@@ -119,7 +119,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         metavar="t:delta,...",
         help="open-loop stern angle: knots t [s]:delta [rad], held from each knot "
-        "(with --controller open-loop)",
+        "(with --controller open-loop).  An open-loop run starts from rest, "
+        "x0 = (0, 0, 0, z0) at the mission's initial depth, not from the closed-loop "
+        "scenarios' perturbed (0.1, 0.1, 0.1, 0); a --mission file's x0 is kept",
     )
     p.add_argument(
         "--mission",
@@ -189,6 +191,8 @@ def run(args: argparse.Namespace) -> int:
     if args.gain is not None:
         overrides["gain"] = args.gain
     overrides["design_point"] = design_point_from_args(args, sc.vehicle)
+    if args.controller == ControllerName.OPEN_LOOP and args.mission is None:
+        overrides["x0"] = (0.0, 0.0, 0.0, float(sc.schedule.z0))  # rest (help text)
     sc = dataclasses.replace(sc, **overrides)
     dt = args.dt if args.dt is not None else dt
     if dt > sc.duration:

@@ -201,3 +201,21 @@ def test_design_point_auto_is_the_trim_for_real_vehicles_and_the_origin_for_the_
     np.testing.assert_array_equal(
         json.loads(out)["final_state"], simulate(scenario("perturbed", duration=250.0)).x[-1]
     )
+
+
+def test_open_loop_starts_from_rest(tmp_path):
+    # truth: the help text's x0 = (0, 0, 0, z0) with z0 = 0 for the paper missions; the
+    # first row of the written trajectory is the initial state
+    import csv
+
+    from auvcas.cli import main as cli_main
+
+    out = tmp_path / "o"
+    rc = cli_main(["simulate", "--controller", "open-loop", "--stern-profile", "0:0.05",
+                   "--duration", "5", "--backend", "rk4", "--out", str(out)])  # fmt: skip
+    assert rc == 0
+    with open(out / "trajectory.csv", newline="") as fh:
+        rows = csv.reader(fh)
+        head = next(rows)
+        first = dict(zip(head, (float(v) for v in next(rows)), strict=True))
+    assert [first[k] for k in ("w", "q", "theta", "z")] == [0.0] * 4
