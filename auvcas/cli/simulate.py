@@ -192,7 +192,7 @@ def run(args: argparse.Namespace) -> int:
         overrides["gain"] = args.gain
     overrides["design_point"] = design_point_from_args(args, sc.vehicle)
     if args.controller == ControllerName.OPEN_LOOP and args.mission is None:
-        overrides["x0"] = (0.0, 0.0, 0.0, float(sc.schedule.z0))  # rest (help text)
+        overrides["x0"] = (0.0, 0.0, 0.0, float(sc.depth_steps.z0))  # rest (help text)
     sc = dataclasses.replace(sc, **overrides)
     dt = args.dt if args.dt is not None else dt
     if dt > sc.duration:
