@@ -228,6 +228,15 @@ def run(args: argparse.Namespace) -> int:
         eig = ", ".join(f"{e.real:.4g}{e.imag:+.4g}j" for e in chk.eigenvalues)
         print(f"eigenvalues of {name}: {eig}")
     print(f"min LMI margin: {cert.lmi_margin:.3e}")
+    sdm = res.extras.get("sampled_data_margin")
+    if sdm is not None and sdm["min_stable_rate_hz"] is not None:
+        servo = sdm["min_stable_rate_with_servo_hz"]
+        print(
+            f"sampled-data margin (ZOH, linearised running loop): stable above "
+            f"{sdm['min_stable_rate_hz']:.3g} Hz, above "
+            + ("none" if servo is None else f"{servo:.3g} Hz")
+            + f" with a {sdm['servo_tau_s']:g}-s servo"
+        )
     if cert.sampled_delta_worst_hinf is not None:
         print(
             f"worst H-inf norm over {cert.sampled_delta_count} sampled Delta: "

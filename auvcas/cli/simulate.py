@@ -203,6 +203,8 @@ def run(args: argparse.Namespace) -> int:
         name, options = ControllerName.HINF_SCHEDULED, _schedule_options(args, sc)
     controller = make_controller(name, sc, gain=args.gain, **options)
     realism = realism_from_args(args)
+    if realism is not None and realism.control_rate is not None and name == ControllerName.HINF:
+        _warn_sampling_margin(sc, controller.K, realism)
     try:
         if realism is None:
             res = simulate(sc, controller, backend=args.backend, dt=dt)
@@ -276,6 +278,33 @@ def _diverged(args: argparse.Namespace, sc, exc: DivergenceError) -> int:
     else:
         print(f"status: {RunStatus.DIVERGED} at t = {exc.time:.6g} s")
     return EXIT_RUNAWAY
+
+
+#: Warn when the control rate is less than this factor above the slowest stable rate.
+SAMPLING_WARN_FACTOR = 1.25
+
+
+def _warn_sampling_margin(sc, K, realism) -> None:
+    """Warn on stderr when ``--control-rate`` is within 25 % of the slowest stable rate.
+
+    The rate is that of :func:`auvcas.design.running_loop.max_stable_period` on the design
+    plant, with the servo's time constant when a servo is in the loop.
+    """
+    from auvcas.design.running_loop import max_stable_period
+
+    tau = None if realism.actuator is None else realism.actuator.tau
+    T = max_stable_period(sc.plant, K, sc.guidance, servo_tau=tau)
+    if T <= 0:
+        return
+    slowest = 1.0 / T
+    if realism.control_rate < SAMPLING_WARN_FACTOR * slowest:
+        servo = "" if tau is None else f" with the servo (tau {tau:g} s)"
+        print(
+            f"warning: control rate {realism.control_rate:g} Hz is within "
+            f"{100 * (SAMPLING_WARN_FACTOR - 1):.0f} % of the slowest rate at which the "
+            f"linearised sampled loop{servo} is stable, {slowest:.3g} Hz",
+            file=sys.stderr,
+        )
 
 
 def _schedule_options(args: argparse.Namespace, sc) -> dict:

@@ -50,9 +50,11 @@ from auvcas.design.lmi import SynthesisResult
 from auvcas.design.running_loop import (
     UNSTABLE_RUNNING_LOOP,
     RunningLoopGuidance,
+    max_stable_period,
     running_loop_check,
     running_loop_system,
 )
+from auvcas.model.actuator import DEFAULT_TAU
 from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
 
 __all__ = [
@@ -269,8 +271,19 @@ def _with_running_loop(
             theorem=res.theorem,
         )
     res = dataclasses.replace(res, certificate=cert)
+    T_ideal = max_stable_period(plant, res.K, guidance_law)
+    T_servo = max_stable_period(plant, res.K, guidance_law, servo_tau=DEFAULT_TAU)
     res.extras.update(
-        running_loop_guidance={"theta_I": guidance_law.theta_I, "K_z": guidance_law.K_z}
+        running_loop_guidance={"theta_I": guidance_law.theta_I, "K_z": guidance_law.K_z},
+        sampled_data_margin={
+            "max_stable_period_s": T_ideal,
+            "min_stable_rate_hz": 1.0 / T_ideal if T_ideal > 0 else None,
+            "servo_tau_s": DEFAULT_TAU,
+            "max_stable_period_with_servo_s": T_servo,
+            "min_stable_rate_with_servo_hz": 1.0 / T_servo if T_servo > 0 else None,
+            "rule": "zero-order hold of delta = K E x_k on the linearised running loop, no "
+            "computation delay; stable while the discrete loop's spectral radius < 1",
+        },
     )
     return res
 

@@ -40,6 +40,7 @@ __all__ = [
     "UNSTABLE_RUNNING_LOOP",
     "RunningLoopGuidance",
     "error_jacobian",
+    "max_stable_period",
     "running_loop_check",
     "running_loop_matrix",
     "running_loop_system",
@@ -192,3 +193,63 @@ def running_loop_check(system: ClosedLoopSystem) -> LoopCheck:
         eigenvalues=np.linalg.eigvals(system.A_cl).astype(complex),
         hinf=hinf_norm(system.A_cl, system.B_w, system.C_z, system.D_zw),
     )
+
+
+def _sampled_spectral_radius(A: np.ndarray, B: np.ndarray, F: np.ndarray, period: float) -> float:
+    """``max |eig(Phi + Gamma F)|`` under ``u_k = F x_k`` held for ``period`` [s]."""
+    from scipy.linalg import expm
+
+    n, m = A.shape[0], B.shape[1]
+    M = expm(np.block([[A, B], [np.zeros((m, n + m))]]) * period)
+    return float(np.max(np.abs(np.linalg.eigvals(M[:n, :n] + M[:n, n:] @ F))))
+
+
+def max_stable_period(
+    plant: Any,
+    K: Any,
+    guidance: Any = None,
+    *,
+    servo_tau: float | None = None,
+    longest: float = 10.0,
+    rtol: float = 1e-6,
+) -> float:
+    """Largest sample period [s] up to which the sampled running loop stays stable.
+
+    The law samples ``(w, q, theta, z)`` every ``T`` seconds and holds ``delta = K E x_k``
+    (zero-order hold, no computation delay) on the running loop of
+    :func:`running_loop_matrix`; with ``servo_tau`` the held command drives a first-order
+    servo ``delta' = (delta_cmd - delta) / tau`` (its rate limit, a nonlinearity, is left
+    out).  The discrete loop ``Phi(T) + Gamma(T) F`` is stable while its spectral radius is
+    below 1; the period is found by a logarithmic scan from 1 ms, then bisection on the
+    first crossing (to ``rtol`` relative).  The faster the rate above ``1 / T``, the more
+    of the continuous design's margin is left.
+
+    Returns
+    -------
+    float
+        The period [s] (``longest`` when no crossing is found up to it; 0 when the
+        continuous-time running loop itself is unstable).
+    """
+    g = RunningLoopGuidance.of(guidance)
+    A4, B4, point = _open_loop(plant)
+    F = np.asarray(K, dtype=float).reshape(1, 3) @ error_jacobian(plant.surge, point, g)
+    if servo_tau is not None:
+        tau = float(servo_tau)
+        A = np.block([[A4, B4], [np.zeros((1, 4)), -np.eye(1) / tau]])
+        B = np.vstack([np.zeros((4, 1)), [[1.0 / tau]]])
+        F = np.hstack([F, [[0.0]]])
+    else:
+        A, B = A4, B4
+    if np.max(np.linalg.eigvals(A + B @ F).real) >= 0:
+        return 0.0
+    periods = np.geomspace(1e-3, longest, 200)
+    prev = 0.0
+    for T in periods:
+        if _sampled_spectral_radius(A, B, F, float(T)) >= 1.0:
+            lo, hi = prev, float(T)
+            while hi - lo > rtol * hi:
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if _sampled_spectral_radius(A, B, F, mid) < 1.0 else (lo, mid)
+            return lo
+        prev = float(T)
+    return float(longest)

@@ -151,3 +151,41 @@ def test_dense_check_refuses_an_unstable_running_loop():
     truth = float(np.max(np.linalg.eigvals(np.asarray(rhs.jacobian(np.zeros(4)))).real))
     assert dc.running_max_real[i] == pytest.approx(truth, abs=1e-10)  # eig of equal matrices
     assert truth > 0 and np.all(dc.max_real < -0.05)
+
+
+def _late_fin(rate_hz, dt):
+    # the nonlinear sampled-data loop that flies (auvcas.sim.sampled, ZOH at rate_hz, no
+    # servo), holding depth 0 from a small pitch offset: (fraction of t > 30 s with the fin
+    # at its limit, max |delta| / limit there).  A linearly unstable sampled loop cannot
+    # grow past the stern limit: it bangs between the limits instead.
+    from auvcas.core.paper import paper_gain
+    from auvcas.sim.sampled import Realism, simulate_realistic
+    from auvcas.sim.scenarios import DepthCommand, scenario
+
+    sc = scenario("nominal", gain=paper_gain("perturbed"), x0=(0.0, 0.0, 0.01, 0.0),
+                  depth_steps=DepthCommand(times=(0.0,), depths=(0.0,)), duration=40.0)  # fmt: skip
+    res = simulate_realistic(sc, realism=Realism(control_rate=rate_hz), dt=dt)
+    limit = sc.vehicle.stern_limit
+    late = np.abs(res.delta[res.t > 30.0])
+    return float(np.mean(late >= limit * (1 - 1e-12))), float(np.max(late) / limit)
+
+
+@pytest.mark.slow
+def test_max_stable_period_matches_the_sampled_loop_that_flies():
+    from auvcas.core.paper import paper_gain
+    from auvcas.design.running_loop import max_stable_period
+
+    plant = DivingPlaneModel(paper_vehicle()).linearize(surge=2.0)
+    T = max_stable_period(plant, paper_gain("perturbed"))
+    # the external check's measurement of the case-2 gain: 8.66 Hz (3 digits given)
+    assert 1.0 / T == pytest.approx(8.66, abs=0.005)
+    # truth: the nonlinear sampled simulation, 8 % on either side of 1 / T
+    sat, _ = _late_fin(8.0, 0.005)  # 0.125 s > T: the fin bangs between its limits
+    assert sat > 0.25  # measured 0.5; a calm fin: 0 (below)
+    sat, peak = _late_fin(10.0, 0.01)  # 0.1 s < T: the fin comes to rest
+    assert sat == 0.0 and peak < 0.05
+    # the default nominal design: 1.68 Hz in the external check
+    res = design("nominal", plant)
+    sdm = res.extras["sampled_data_margin"]
+    assert sdm["min_stable_rate_hz"] == pytest.approx(1.68, abs=0.005)
+    assert sdm["min_stable_rate_with_servo_hz"] < sdm["min_stable_rate_hz"]
