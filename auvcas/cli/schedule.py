@@ -121,6 +121,14 @@ def run(args: argparse.Namespace) -> int:
         f"at U = {dc.worst_eigenvalue_surge:g} m/s (margin {dc.margin:g}); running loop worst "
         f"max Re(eig) {dc.worst_running_max_real_eigenvalue:.4g} 1/s (must be < 0)"
     )
+    if dc.local_bounds is not None:
+        ratio = float(np.max(dc.norms / dc.local_bounds))
+        print(
+            "dense-check bound: local, alpha interpolated between the two neighbouring grid "
+            f"points (worst norm / local bound = {ratio:.3g})"
+        )
+    else:
+        print(f"dense-check bound: the schedule's bound {sched.bound:.6g} (global)")
     if sched.polytopic is not None:
         cons = sched.polytopic["conservatism"]
         if cons.get("grid_bound") is not None:

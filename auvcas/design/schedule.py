@@ -11,8 +11,11 @@ the system it certifies: ``A_cl = A(U) + B(U) K T(U)`` (the loop the controller 
 with ``e = T(U) x``, ``T = [[1,0,0],[0,1,0],[-1/U,0,1]]``), ``B_w``, ``C_z``, ``D_zw``,
 alpha, the closed-loop eigenvalues and the independent H-infinity norm.  Between grid points
 a :class:`DenseCheck` freezes U on a grid :data:`DEFAULT_DENSITY` times denser and checks
-that the interpolated gain's loop is Hurwitz with :data:`DEFAULT_STABILITY_MARGIN` and that
-its H-infinity norm stays at or below the schedule's stated ``bound``; failing intervals are
+that the interpolated gain's loop is Hurwitz with :data:`DEFAULT_STABILITY_MARGIN`, that the
+running loop ``(w, q, theta, z)`` with the guidance closed is Hurwitz, and that its
+H-infinity norm stays at or below a bound: for the grid method the *local* one, alpha
+interpolated between the two neighbouring grid points; for the polytopic method its
+certified alpha (the schedule's ``bound``); failing intervals are
 refined (midpoints added) up to a limit, and a schedule that still fails is not returned:
 :class:`ScheduleError` names the interval.  The LMI layer is reached through one adapter,
 :func:`_lmi_design`.
@@ -384,6 +387,10 @@ class DenseCheck:
         the guidance closed, :func:`auvcas.design.running_loop.running_loop_matrix`) at each
         point; it must be < 0 (Hurwitz; its slow depth mode, about ``-theta_I K_z U``, is
         set by the guidance, not by the gain, so the inner loop's margin does not apply).
+    local_bounds : numpy.ndarray or None
+        The bound each point was held to when the check is local (grid method: alpha
+        interpolated between the neighbouring grid points); None: the global ``bound``
+        (polytopic method: its certified alpha).
     """
 
     surges: np.ndarray
@@ -394,6 +401,7 @@ class DenseCheck:
     density: int
     failed_intervals: tuple[tuple[float, float], ...] = ()
     running_max_real: np.ndarray | None = None
+    local_bounds: np.ndarray | None = None
 
     @property
     def passed(self) -> bool:
@@ -438,6 +446,12 @@ class DenseCheck:
             "worst_eigenvalue_surge": self.worst_eigenvalue_surge,
             "worst_max_real_eigenvalue": self.worst_max_real_eigenvalue,
             "worst_running_max_real_eigenvalue": self.worst_running_max_real_eigenvalue,
+            "bound_rule": "global: the schedule's bound"
+            if self.local_bounds is None
+            else "local: alpha interpolated between the two neighbouring grid points",
+            "worst_ratio_to_local_bound": None
+            if self.local_bounds is None
+            else float(np.max(self.norms / self.local_bounds)),
             "passed": self.passed,
             "failed_intervals": [list(iv) for iv in self.failed_intervals],
         }
@@ -470,6 +484,7 @@ def dense_check(
     density: int = DEFAULT_DENSITY,
     margin: float = DEFAULT_STABILITY_MARGIN,
     guidance_law: RunningLoopGuidance | None = None,
+    local_alpha: Any = None,
 ) -> DenseCheck:
     """Check the interpolated gain at frozen U between the grid points.
 
@@ -478,7 +493,7 @@ def dense_check(
     grid, K : array_like
         The schedule (:func:`interpolate_gain`).
     bound : float
-        Stated bound: the norm must be ``<= bound (1 + HINF_RTOL)``.
+        Stated bound: the norm must be ``<= bound (1 + HINF_RTOL)`` (unless ``local_alpha``).
     channel_at : callable
         ``channel_at(plant, K, U) -> PerformanceChannel`` (the effort row depends on K).
     plant_at : callable
@@ -490,6 +505,11 @@ def dense_check(
     guidance_law : RunningLoopGuidance, optional
         Guidance of the running loop, which must be Hurwitz at every point (default the
         simulation's).
+    local_alpha : array_like, shape (n,), optional
+        The grid points' certified alphas: each in-between point is then held to the
+        *local* bound, alpha interpolated piecewise-linearly between its two neighbouring
+        grid points (the way K is), instead of the one global ``bound`` (which can be many
+        times the local alpha where alpha varies along the range).
 
     Returns
     -------
@@ -517,7 +537,10 @@ def dense_check(
         )
         ch = channel_at(plant, k, float(u))
         norms[i] = hinf_norm(A_cl, ch.B_w, ch.C_z, ch.D_zw) if max_re[i] < 0 else math.inf
-    bad = (norms > bound * (1 + HINF_RTOL)) | (max_re > -margin) | (run_re >= 0)
+    limits = np.full(us.size, float(bound))
+    if local_alpha is not None:
+        limits = np.interp(us, g, np.asarray(local_alpha, dtype=float).reshape(g.size))
+    bad = (norms > limits * (1 + HINF_RTOL)) | (max_re > -margin) | (run_re >= 0)
     failed: list[tuple[float, float]] = []
     for u in us[bad]:
         j = int(np.clip(np.searchsorted(g, u, side="left") - 1, 0, max(g.size - 2, 0)))
@@ -527,6 +550,7 @@ def dense_check(
     return DenseCheck(
         surges=us, norms=norms, max_real=max_re, bound=float(bound), margin=float(margin),
         density=int(density), failed_intervals=tuple(failed), running_max_real=run_re,
+        local_bounds=None if local_alpha is None else limits,
     )  # fmt: skip
 
 
@@ -1096,8 +1120,9 @@ def verify_schedule(
             raise UntrustedScheduleError(
                 f"{at}: H-inf norm {pc.hinf:.6g} exceeds the stored alpha {alpha:.6g}"
             )
+    local = sched.alpha if sched.method == "grid" else None  # as design_schedule checked it
     dc = dense_check(sched.grid, sched.K, bound, channel_at, plant_at, density=density,
-                     margin=margin, guidance_law=gl)  # fmt: skip
+                     margin=margin, guidance_law=gl, local_alpha=local)  # fmt: skip
     if not dc.passed:
         a, b = dc.failed_intervals[0]
         raise UntrustedScheduleError(
@@ -1312,7 +1337,7 @@ def design_schedule(
         bound = float(max(c.alpha for c in certs))
         K = np.array([c.K for c in certs])
         dc = dense_check(g, K, bound, channel_at, plant_at, density=density, margin=margin,
-                         guidance_law=gl)  # fmt: skip
+                         guidance_law=gl, local_alpha=[c.alpha for c in certs])  # fmt: skip
         if dc.passed:
             return assemble(g, certs, bound, dc, None, "grid")
         mids = [0.5 * (a + b) for a, b in dc.failed_intervals]

@@ -189,3 +189,35 @@ def test_max_stable_period_matches_the_sampled_loop_that_flies():
     sdm = res.extras["sampled_data_margin"]
     assert sdm["min_stable_rate_hz"] == pytest.approx(1.68, abs=0.005)
     assert sdm["min_stable_rate_with_servo_hz"] < sdm["min_stable_rate_hz"]
+
+
+def test_dense_check_holds_each_point_to_its_local_alpha():
+    # Two grid points whose alphas differ by 10x: with the global bound (the larger) the
+    # in-between norms pass; held to the alpha interpolated between the neighbours they do
+    # not.  Truth: the norms of the interpolated gain's loop, recomputed here directly.
+    from auvcas.design.certificate import hinf_norm
+    from auvcas.design.schedule import closed_loop
+
+    model = DivingPlaneModel(paper_vehicle())
+    res = design("perturbed", model.linearize(surge=2.0))
+    K = res.K.ravel()
+
+    def plant_at(U):
+        return model.linearize(surge=U)
+
+    def channel_at(plant, k, U):
+        return performance_channel("perturbed", plant, DisturbanceModel())
+
+    norms = []
+    for U in (1.8, 2.2):
+        p = plant_at(U)
+        ch = channel_at(p, K, U)
+        norms.append(hinf_norm(closed_loop(p.A, p.B, K, U), ch.B_w, ch.C_z, ch.D_zw))
+    big = 10 * max(norms)
+    glob = dense_check([1.8, 2.2], [K, K], big, channel_at, plant_at)
+    assert glob.passed and glob.local_bounds is None
+    # local alphas: 0.5 x the true norm at 1.8 m/s, 10 x max at 2.2 m/s
+    loc = dense_check([1.8, 2.2], [K, K], big, channel_at, plant_at,
+                      local_alpha=[0.5 * norms[0], big])  # fmt: skip
+    assert not loc.passed and loc.failed_intervals == ((1.8, 2.2),)
+    assert loc.local_bounds[0] == pytest.approx(0.5 * norms[0], rel=1e-12)
