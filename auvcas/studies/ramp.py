@@ -23,6 +23,7 @@ from auvcas.control.scheduled_hinf import ScheduledHinf
 from auvcas.core._deprecate import renamed_keyword
 from auvcas.core.names import DEFAULT_DT, DEFAULT_SURGE, ScenarioName
 from auvcas.design.certificate import hinf_norm
+from auvcas.design.policy import SCENARIO_DEFAULTS
 from auvcas.design.schedule import GainSchedule, closed_loop, design_schedule, performance_channel
 from auvcas.model.disturbance import DisturbanceModel
 from auvcas.model.speed import SpeedProfile
@@ -84,7 +85,11 @@ class FrozenSpeedLoop:
     fixed_eigenvalues, scheduled_eigenvalues : numpy.ndarray, shape (n, 3), complex
         Closed-loop eigenvalues [1/s].
     fixed_hinf, scheduled_hinf : numpy.ndarray
-        H-infinity norms of the scenario's performance channel.
+        H-infinity norms of the certified output: the scenario's disturbance to pitch and
+        ``effort_weight`` times the stern angle (``z = [theta; rho delta]``), the output
+        the LMIs bound.
+    effort_weight : float
+        rho of that output.
     """
 
     surges: np.ndarray
@@ -92,6 +97,7 @@ class FrozenSpeedLoop:
     scheduled_eigenvalues: np.ndarray
     fixed_hinf: np.ndarray
     scheduled_hinf: np.ndarray
+    effort_weight: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (eigenvalues as ``[re, im]``)."""
@@ -169,7 +175,8 @@ class RampComparison:
         lines.append(
             f"frozen U in [{f.surges[0]:g}, {f.surges[-1]:g}] m/s: fixed gain max Re(eig) "
             f"{fr.max():.4g} 1/s at U = {f.surges[i]:g} m/s (scheduled {sr.max():.4g}); "
-            f"fixed H-inf norm up to {f.fixed_hinf.max():.4g} at U = {f.surges[j]:g} m/s "
+            f"fixed H-inf norm (certified output: pitch and {f.effort_weight:g} x stern "
+            f"effort) up to {f.fixed_hinf.max():.4g} at U = {f.surges[j]:g} m/s "
             f"(scheduled up to {f.scheduled_hinf.max():.4g})"
         )
         return "\n".join(lines)
@@ -235,19 +242,22 @@ def compare_on_ramp(
         res = simulate(sc, ctrl, backend=backend, dt=dt)
         runs.append(RampRun(label, res, mission_metrics(res), _saturated_time(res, limit)))
     model = model_of(sc.controller_vehicle)
+    rho = float(SCENARIO_DEFAULTS[case]["effort_weight"])
     lo, hi = speed.range
     us = np.linspace(lo, hi, frozen_points)
     eig_f, eig_s, h_f, h_s = [], [], [], []
     for u in us:
         plant = model.linearize(surge=float(u))
-        ch = performance_channel(case, plant, sc.disturbance or _default_disturbance())
         for Kx, E, H in ((K, eig_f, h_f), (schedule.gain(float(u)), eig_s, h_s)):
+            # the certified output: pitch and rho * stern effort (rho of the design)
+            ch = performance_channel(case, plant, sc.disturbance or _default_disturbance(),
+                                     K=Kx, surge=float(u), rho=rho)  # fmt: skip
             A_cl = closed_loop(plant.A, plant.B, Kx, float(u))
             E.append(np.sort_complex(np.linalg.eigvals(A_cl)))
             H.append(hinf_norm(A_cl, ch.B_w, ch.C_z, ch.D_zw))
     frozen = FrozenSpeedLoop(
         surges=us, fixed_eigenvalues=np.array(eig_f), scheduled_eigenvalues=np.array(eig_s),
-        fixed_hinf=np.array(h_f), scheduled_hinf=np.array(h_s),
+        fixed_hinf=np.array(h_f), scheduled_hinf=np.array(h_s), effort_weight=rho,
     )  # fmt: skip
     return RampComparison(
         scheduled=runs[0], fixed=runs[1], frozen=frozen, fixed_gain=K, fixed_surge=fixed_surge,

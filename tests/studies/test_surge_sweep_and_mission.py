@@ -204,3 +204,30 @@ def test_standalone_mission_says_when_it_is_unbounded(tmp_path):
     assert str(status) in ("unbounded", "diverged"), why
     with pytest.raises(CodegenError, match=r"\((3)\).*(unbounded|diverged)"):
         mission_project.build_standalone_mission(tmp_path / "c", sc)
+
+
+def test_ramp_comparison_uses_the_certified_output():
+    # truth: the H-inf norm of z = [theta; rho delta] (rho = 1, the design's effort weight),
+    # its output matrix written out here as [C; rho K T(U)]
+    from auvcas.design.certificate import hinf_norm as norm
+    from auvcas.design.policy import guidance_transform
+    from auvcas.design.schedule import GainSchedule, closed_loop
+    from auvcas.model.disturbance import DisturbanceModel
+    from auvcas.model.speed import SpeedProfile
+    from auvcas.studies.ramp import compare_on_ramp
+
+    K = np.array([5.0, 2.0, 4.0])
+    sched = GainSchedule(grid=[1.5, 2.5], K=[K, 1.2 * K], alpha=[1.0, 1.0], bound=1.0)
+    cmp = compare_on_ramp("perturbed", speed=SpeedProfile(((0.0, 1.5), (5.0, 2.5))),
+                          schedule=sched, backend="rk4", duration=5.0, frozen_points=2)  # fmt: skip
+    f = cmp.frozen
+    assert f.effort_weight == 1.0
+    model = auvcas.DivingPlaneModel(auvcas.paper_vehicle())
+    d = DisturbanceModel()
+    for i, U in enumerate(f.surges):
+        p = model.linearize(surge=float(U))
+        Kf = cmp.fixed_gain.reshape(1, 3)
+        Cz = np.vstack([p.C, Kf @ guidance_transform(3, float(U))])
+        Dz = np.vstack([d.Do, np.zeros((1, d.Do.shape[1]))])
+        want = norm(closed_loop(p.A, p.B, Kf, float(U)), d.Di, Cz, Dz)
+        assert f.fixed_hinf[i] == pytest.approx(want, rel=1e-9)  # same norm routine
