@@ -31,14 +31,20 @@ Defaults (auvcas.design.policy.SCENARIO_DEFAULTS): --max-gain 20 (an LMI constra
 above its minimum and the gain from a central feasible point there (the minimiser itself
 rides the gain bound), and the design is made in the guidance-error coordinates
 e = (w, q, theta - w/U), because theta_D contains atan(w/U), so that the certificate is
-about the loop the controller closes (A + B K T). On (A, B) alone it is the minimiser at
-the gain bound that fails in that loop (it chatters and does not settle); a feasibility
-solve of the printed LMI (--feasibility-alpha) and the paper's own case-2 and case-3
-gains are stable in A + B K T and settle.
+about the loop the controller closes (A + B K T); every certificate also checks the loop
+that runs, (w, q, theta, z) with the guidance's depth term closed. On (A, B) alone it is
+the minimiser at the gain bound that fails in that loop (it chatters and does not settle);
+a feasibility solve of the printed Theorem 3 (--feasibility-alpha 1.7463) and the paper's
+own case-2 and case-3 gains are stable in A + B K T and in the running loop, and settle;
+the printed Theorem 4 at alpha = 167.8 is refused (its running loop is unstable).
 
 Paper mode: --feasibility-alpha A solves the LMI at the given alpha with no objective, as
-the paper did with YALMIP, in the paper's form (on (A, B) as printed, z = C x, no gain
-bound, no decay rate, unless given); the running loop A + B K T must still be Hurwitz.
+the paper did with YALMIP, in the paper's form (the LMI on (A, B) in x-coordinates, z = C x,
+no gain bound, no decay rate, unless given).  (A, B) is the Jacobian at the origin, like
+every design here, not the paper's printed A (which is not that Jacobian,
+docs/paper-reading.md section 2).  A + B K T and the running loop (w, q, theta, z) with the
+guidance closed must still be Hurwitz: otherwise the gain is refused with status
+unstable-running-loop (exit 1).
 
 --sweep effort-weight=LO:HI:N runs the trade-off study over N effort weights from LO to HI
 for all three scenarios (add --simulate for the mission columns: peak stern angle,
