@@ -27,7 +27,7 @@ from auvcas.control.guidance import Guidance
 from auvcas.control.hinf import HinfController
 from auvcas.control.hinf import HinfController as _H
 from auvcas.core import _io
-from auvcas.core.errors import SimulationError
+from auvcas.core.errors import SimulationError, SynthesisError
 from auvcas.core.names import DEFAULT_DT, SCENARIO_NAMES
 from auvcas.core.paper import load_paper_values, paper_gain
 from auvcas.design.policy import design, guidance_transform
@@ -132,6 +132,7 @@ class Reproduction:
     sensitivity: list[Any] = field(default_factory=list)
     started: float = 0.0  # time.perf_counter() at the start of the study
     ramp: Any = None  # schedule_study.RampComparison
+    refused: dict[str, str] = field(default_factory=dict)  # case -> why its gain was refused
 
     @property
     def backends_used(self) -> list[str]:
@@ -197,14 +198,20 @@ def run_reproduction(
 
     # The paper's way: the printed LMI (x coordinates, Eq. 21 / 24 form) as a feasibility
     # problem at the printed alpha (cases 2 and 3; case 1's printed alpha is negative).
-    paper_way = {}
+    # A gain whose running loop is not Hurwitz is refused by the design (not flown): it is
+    # reported as refused, with the design's reason (Theorem 4 at alpha = 167.8).
+    paper_way, refused = {}, {}
     for name in SCENARIOS:
         alpha_printed = paper["lmi_results"][name].get("alpha")
         if alpha_printed is not None and alpha_printed > 0:
-            paper_way[name] = design(
-                name, scenarios[name].plant, coordinates="x", objective="feasibility",
-                alpha=alpha_printed, max_gain=None, decay_rate=None, effort_weight=0.0,
-            )  # fmt: skip
+            try:
+                paper_way[name] = design(
+                    name, scenarios[name].plant, coordinates="x", objective="feasibility",
+                    alpha=alpha_printed, max_gain=None, decay_rate=None, effort_weight=0.0,
+                )  # fmt: skip
+            except SynthesisError as exc:
+                refused[name] = f"{exc.status}: {exc}"
+                say(f"refused {name:9s} {PAPER_WAY}: {exc.status}")
 
     plan: list[tuple[str, str, str, Any]] = []
     for name in SCENARIOS:
@@ -252,6 +259,7 @@ def run_reproduction(
     ramp = compare_on_ramp("perturbed", backend=opts.backend)
     say("flew the gain schedule and the fixed gain on a speed ramp")
     return Reproduction(
+        refused=refused,
         ramp=ramp,
         started=t_start,
         sensitivity=sensitivity,
@@ -526,6 +534,8 @@ def _discussion(rep: Reproduction, rows: list[dict[str, Any]]) -> str:
         )
     for r in lost:
         out.append(f"- **{r.scenario} / {r.label}: {r.status}** — {r.message}.")
+    for case, why in rep.refused.items():
+        out.append(f"- **{case} / {PAPER_WAY}: refused, not flown** — {why}.")
     out.append(
         "- **What the certificates do not cover:** saturation. Every run saturates the stern "
         "plane right after the start (the initial state has 0.1 rad/s of pitch rate); the "

@@ -61,8 +61,8 @@ def test_writes_every_file(reproduced):
 
 def test_progress_is_reported_per_run(reproduced):
     _, _, proc = reproduced
-    lines = [ln for ln in proc.stderr.splitlines() if "/15]" in ln]
-    assert len(lines) == 15, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if "/14]" in ln]
+    assert len(lines) == 14, proc.stderr
 
 
 def test_table_rows_and_paper_columns(reproduced, paper_values):
@@ -70,11 +70,12 @@ def test_table_rows_and_paper_columns(reproduced, paper_values):
     with open(out / "table2.csv", newline="", encoding="utf-8") as fh:
         rows = list(csv.DictReader(fh))
     # 3 scenarios x {paper, ours, LMI as printed, FOFTSMC} + the nominal sign-flipped paper
-    # gain + the feasibility solves at the printed alpha of cases 2 and 3.
-    assert len(rows) == 15
-    assert {(s, "hinf", "feasibility at printed alpha") for s in ("perturbed", "uncertain")} <= {
-        (r["scenario"], r["controller"], r["gain_source"]) for r in rows
-    }
+    # gain + the feasibility solve at the printed alpha of case 2; case 3's (Theorem 4 at
+    # alpha = 167.8) is refused by the design (running loop +0.0069 +- 2.0j 1/s): not flown.
+    assert len(rows) == 14
+    feasible = {(r["scenario"], r["gain_source"]) for r in rows}
+    assert ("perturbed", "feasibility at printed alpha") in feasible
+    assert ("uncertain", "feasibility at printed alpha") not in feasible
     feas = next(r for r in rows if r["gain_source"] == "feasibility at printed alpha"
                 and r["scenario"] == "perturbed")  # fmt: skip
     # measured once and recorded in docs/paper-reading.md (63.0 s)
@@ -103,12 +104,14 @@ def test_table_rows_and_paper_columns(reproduced, paper_values):
             assert (r["status"] == "settled") == (r["settling_time_s"] != "")
     md = (out / "table2.md").read_text(encoding="utf-8")
     body = [ln for ln in md.splitlines() if ln.startswith("| ")]
-    assert len(body) == 15 + 1  # header + one line per row (the separator starts with "|-")
+    assert len(body) == 14 + 1  # header + one line per row (the separator starts with "|-")
 
 
 def test_report_names_case1_findings(reproduced):
     out, _, _ = reproduced
     report = (out / "report.md").read_text(encoding="utf-8")
+    assert "uncertain / feasibility at printed alpha: refused, not flown" in report
+    assert "unstable-running-loop" in report
     assert "-0.5454" in report and "violates alpha > 0" in report
     assert "not positive definite" in report and "-0.0234" in report
     assert "A + B K is unstable" in report and "4.881" in report
