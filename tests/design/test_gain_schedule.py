@@ -158,14 +158,16 @@ def test_dense_check_is_ten_times_denser_and_its_worst_values_recompute(grid_sch
 
 
 def test_failing_interval_is_named_then_refined():
-    # Measured: a 2-point nominal schedule on [0.3, 3] peaks at ~0.12 near 0.84 m/s, above
-    # its stated bound max(alpha) ~ 0.10.
-    with pytest.raises(ScheduleError, match=r"interval \[0.3, 3\] m/s") as info:
-        design_schedule("nominal", [0.3, 3.0], max_refinements=0)
-    assert info.value.interval == (0.3, 3.0)
+    # A 2-point nominal schedule on [0.5, 3] fails its dense check (the in-between norms
+    # exceed the alpha interpolated between the two points); refining certifies it.
+    # (On [0.3, 3] it is refused for good: the running loop (w, q, theta, z) at 0.3-0.47
+    # m/s is unstable, +2.3e-5 1/s, whatever the refinement.)
+    with pytest.raises(ScheduleError, match=r"interval \[0.5, 3\] m/s") as info:
+        design_schedule("nominal", [0.5, 3.0], max_refinements=0)
+    assert info.value.interval == (0.5, 3.0)
     assert info.value.schedule is not None and not info.value.schedule.certified
-    s = design_schedule("nominal", [0.3, 3.0])
-    assert s.certified and s.grid.size > 2 and s.grid[0] == 0.3 and s.grid[-1] == 3.0
+    s = design_schedule("nominal", [0.5, 3.0])
+    assert s.certified and s.grid.size > 2 and s.grid[0] == 0.5 and s.grid[-1] == 3.0
 
 
 def test_dense_check_flags_a_bad_table(model):
