@@ -1,0 +1,1 @@
+"""System identification: a vehicle's coefficients from its own logs (multiple shooting + IPOPT)."""
