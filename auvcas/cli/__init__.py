@@ -31,6 +31,8 @@ COMMANDS: tuple[str, ...] = (
     "bench",
     "vehicles",
     "montecarlo",
+    "log",
+    "identify",
 )
 
 
