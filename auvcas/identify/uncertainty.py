@@ -29,6 +29,8 @@ __all__ = ["Direction", "Sensitivity", "sensitivity", "direction_report"]
 
 #: Singular values below this fraction of the largest are treated as zero (rank deficiency).
 RANK_TOL = 1e-10
+#: Component of a parameter in a zero-information direction above which it takes part in it.
+NULL_WEIGHT = 1e-6
 
 
 @dataclass(frozen=True)
@@ -76,8 +78,9 @@ class Sensitivity:
     V : numpy.ndarray, shape (n, n)
         Right singular vectors (columns).
     covariance_relative : numpy.ndarray
-        ``(S^T S)^-1`` in relative units (directions below :data:`RANK_TOL` get an
-        infinite variance: reported as such, never hidden by a pseudo-inverse).
+        ``(S^T S)^-1`` in relative units.  A direction below :data:`RANK_TOL` makes the
+        variance of each unknown in it infinite (and its covariances NaN): reported as such,
+        never hidden by a pseudo-inverse.
     """
 
     names: tuple[str, ...]
@@ -189,13 +192,14 @@ def sensitivity(p: Problem, r: np.ndarray, X: np.ndarray) -> Sensitivity:
     S = np.vstack(blocks)
     _, sv, Vt = np.linalg.svd(S, full_matrices=False)
     V = Vt.T
-    inv = np.where(sv > RANK_TOL * sv[0], 1.0 / np.maximum(sv, 1e-300) ** 2, np.inf)
-    with np.errstate(invalid="ignore"):
-        C = (V * inv) @ V.T
-    # an infinite direction makes every variance it touches infinite, never NaN
-    touched = np.any(np.isinf(inv)[None, :] & (np.abs(V) > 1e-12), axis=1)
-    for i in np.flatnonzero(touched):
-        C[i, i] = np.inf
+    ok = sv > RANK_TOL * sv[0]
+    C = (V[:, ok] / sv[ok] ** 2) @ V[:, ok].T
+    # a direction without information makes the variance of every unknown that takes part
+    # in it (a component above NULL_WEIGHT) infinite; the rest keep their finite variance
+    touched = np.any((~ok)[None, :] & (np.abs(V) > NULL_WEIGHT), axis=1)
+    C[touched, :] = np.nan
+    C[:, touched] = np.nan
+    C[touched, touched] = np.inf
     return Sensitivity(names, scales, S, sv, V, C)
 
 
