@@ -122,7 +122,7 @@ class Sensitivity:
 
 
 def _jacobian_function(p: Problem) -> ca.Function:
-    """``J(x, delta, U0, U1, h, r) -> (dx+/dx [4x4], dx+/dr [4 x n_r])`` of the fit's interval map."""
+    """``J(x, delta, U0, U1, h, r) -> (dx+/dx [4x4], dx+/dr [4 x n_r])`` of the interval map."""
     x = ca.SX.sym("x", 4)
     d = ca.SX.sym("delta")
     U0 = ca.SX.sym("U0")

@@ -14,6 +14,7 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
+from _identify_logs import FACTORS, log, trajectory, truth
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -23,8 +24,6 @@ from auvcas.identify.parameters import IDENTIFIABLE_FIELDS, coefficient_graph, f
 from auvcas.identify.uncertainty import _jacobian_function
 from auvcas.model.presets import remus100
 from auvcas.model.vehicle import vehicle_coefficients
-
-from _identify_logs import FACTORS, log, trajectory, truth
 
 FREE = tuple(FACTORS)
 
@@ -46,7 +45,10 @@ def fit(columns):
 )
 def test_coefficient_graph_is_vehicle_coefficients(names, factors):
     v = remus100()
-    vals = {n: getattr(v, n) * f if getattr(v, n) else f - 1.0 for n, f in zip(names, factors)}
+    vals = {
+        n: getattr(v, n) * f if getattr(v, n) else f - 1.0
+        for n, f in zip(names, factors[: len(names)], strict=True)
+    }
     try:
         v2 = dataclasses.replace(v, **vals)
     except ValueError:
