@@ -81,6 +81,9 @@ class FitOptions:
     substeps : int
         RK4 steps per sample interval (default 2: at 10 Hz a step of 0.05 s, |lambda h| ~ 0.1
         for REMUS's fastest mode, truncation ~ (lambda h)^5 / 120 ~ 1e-7 per step).
+    samples_per_node : int
+        Log samples per shooting interval of the NLP (default 10: a node every second at
+        10 Hz; the states at the samples in between are integrated, not unknowns).
     biases : tuple of str
         Measured channels whose constant sensor bias is estimated too (shared by all logs).
     start : dict of str to float, optional
@@ -100,6 +103,7 @@ class FitOptions:
 
     segment: float | None = 10.0
     substeps: int = 2
+    samples_per_node: int = 10
     biases: tuple[str, ...] = ()
     start: dict[str, float] | None = None
     max_iter: int = 200
@@ -110,6 +114,10 @@ class FitOptions:
     def __post_init__(self) -> None:
         if self.segment is not None and not (math.isfinite(self.segment) and self.segment > 0):
             raise ValueError(f"segment must be > 0 s or None, got {self.segment!r}")
+        if not (isinstance(self.samples_per_node, int) and self.samples_per_node >= 1):
+            raise ValueError(
+                f"samples_per_node must be a whole number >= 1, got {self.samples_per_node!r}"
+            )
         if not (isinstance(self.substeps, int) and self.substeps >= 1):
             raise ValueError(f"substeps must be a whole number >= 1, got {self.substeps!r}")
         bad = [c for c in self.biases if c not in OUTPUTS]
@@ -397,8 +405,58 @@ class RawSolution:
     max_defect: float
 
 
+@functools.cache
+def _chunk_function(samples: int, substeps: int) -> ca.Function:
+    """``G(x0, delta[M], U0[M], U1[M], h[M], v) -> X[4 x M]``: ``M = samples`` intervals in a row.
+
+    Column ``i`` is the state after interval ``i``; an interval with ``h = 0`` (padding)
+    leaves the state exactly unchanged.
+    """
+    step = _step_function(substeps)
+    x0 = ca.SX.sym("x0", 4)
+    d, u0, u1, h = (ca.SX.sym(n, samples) for n in ("delta", "U0", "U1", "h"))
+    v = ca.SX.sym("v", VEHICLE_LAYOUT.size)
+    cols, x = [], x0
+    for i in range(samples):
+        x = step(x, d[i], u0[i], u1[i], h[i], v)
+        cols.append(x)
+    return ca.Function(
+        f"chunk_{samples}", [x0, d, u0, u1, h, v], [ca.horzcat(*cols)],
+        ["x0", "delta", "U0", "U1", "h", "v"], ["X"],
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class _Chunks:
+    """Shooting intervals of ``M`` samples: first sample and number of real intervals."""
+
+    first: np.ndarray  # first sample (global) of each chunk
+    count: np.ndarray  # real intervals (<= M; the rest is padding)
+    seg_first: np.ndarray  # chunks that start a segment
+    pairs: np.ndarray  # (c, c + 1) joined by continuity
+
+
+def _chunks(p: Problem, M: int) -> _Chunks:
+    first, count, seg_first, pairs = [], [], [], []
+    for a, b in zip(p.layout.seg_start, p.layout.seg_end, strict=True):
+        seg_first.append(len(first))
+        i = int(a)
+        while i < b - 1:
+            n = min(M, int(b) - 1 - i)
+            if i > a:
+                pairs.append(len(first) - 1)
+            first.append(i)
+            count.append(n)
+            i += n
+    return _Chunks(np.array(first), np.array(count), np.array(seg_first), np.array(pairs, int))
+
+
 def solve(p: Problem) -> RawSolution:
     """Solve the multiple-shooting problem ``p`` with IPOPT (exact Hessian).
+
+    The nodes of the NLP are every ``options.samples_per_node``-th sample of a segment;
+    the states at the samples in between are the integrated chunk (exactly the same
+    trajectory as a node at every sample, with fewer unknowns).
 
     Raises
     ------
@@ -406,25 +464,40 @@ def solve(p: Problem) -> RawSolution:
         IPOPT ended with a status not in :data:`ACCEPTED_STATUSES`, or with non-finite values.
     """
     t0 = time.perf_counter()
+    M = p.options.samples_per_node
+    ch = _chunks(p, M)
+    C = ch.first.size
     nr, nb, N = len(p.free), len(p.options.biases), p.n_nodes
+    D, U0, U1, H = (np.zeros((M, C)) for _ in range(4))
+    Yc, Wc = np.zeros((4, M * C)), np.zeros((4, M * C))
+    for c, (s, n) in enumerate(zip(ch.first, ch.count, strict=True)):
+        D[:, c] = p.delta[s + n - 1]
+        U0[:, c] = U1[:, c] = p.U[s + n]
+        D[:n, c] = p.delta[s : s + n]
+        U0[:n, c] = p.U[s : s + n]
+        U1[:n, c] = p.U[s + 1 : s + n + 1]
+        H[:n, c] = p.h[s : s + n]
+        Yc[:, c * M : c * M + n] = p.Y[:, s + 1 : s + n + 1]
+        Wc[:, c * M : c * M + n] = p.Wt[:, s + 1 : s + n + 1]
     r = ca.MX.sym("r", nr)
     b = ca.MX.sym("b", nb)
-    X = ca.MX.sym("X", 4, N)
+    Z = ca.MX.sym("Z", 4, C)
     v = coefficient_graph(p.base, p.free, r)
-    k = p.layout.k_from
-    step_map = p.step.map(k.size)
-    x_next = step_map(
-        X[:, k.tolist()], p.delta[k][None, :], p.U[k][None, :], p.U[k + 1][None, :],
-        p.h[k][None, :], v,
-    )  # fmt: skip
-    g = ca.vec(x_next - X[:, (k + 1).tolist()])
-    bias_full = ca.MX.zeros(4, 1)
+    Xc = _chunk_function(M, p.options.substeps).map(C)(Z, D, U0, U1, H, v)  # 4 x (M C)
+    bias = ca.MX.zeros(4, 1)
     for i, c in enumerate(p.options.biases):
-        bias_full[OUTPUTS.index(c)] = p.bias_scales[i] * b[i]
-    pred = X + ca.repmat(bias_full, 1, N)
-    res = (ca.DM(p.Y) - pred) * ca.DM(p.Wt)
-    f = 0.5 * ca.sumsqr(res)
-    z = ca.vertcat(r, b, ca.vec(X))
+        bias[OUTPUTS.index(c)] = p.bias_scales[i] * b[i]
+    res_in = (ca.DM(Yc) - Xc - ca.repmat(bias, 1, M * C)) * ca.DM(Wc)
+    sf = ch.first[ch.seg_first]
+    Z0 = Z[:, ch.seg_first.tolist()]
+    res_0 = (ca.DM(p.Y[:, sf]) - Z0 - ca.repmat(bias, 1, sf.size)) * ca.DM(p.Wt[:, sf])
+    f = 0.5 * (ca.sumsqr(res_in) + ca.sumsqr(res_0))
+    if ch.pairs.size:
+        ends = Xc[:, (ch.pairs * M + M - 1).tolist()]
+        g = ca.vec(ends - Z[:, (ch.pairs + 1).tolist()])
+    else:
+        g = ca.MX(0, 1)
+    z = ca.vertcat(r, b, ca.vec(Z))
     opts = {
         "ipopt.print_level": p.options.print_level,
         "print_time": False,
@@ -433,7 +506,8 @@ def solve(p: Problem) -> RawSolution:
         "ipopt.sb": "yes",
     }
     solver = ca.nlpsol("identify", "ipopt", {"x": z, "f": f, "g": g}, opts)
-    z0 = np.concatenate([p.r0, np.zeros(nb), _initial_nodes(p).ravel(order="F")])
+    X_init = _initial_nodes(p)
+    z0 = np.concatenate([p.r0, np.zeros(nb), X_init[:, ch.first].ravel(order="F")])
     t1 = time.perf_counter()
     sol = solver(x0=z0, lbg=0.0, ubg=0.0)
     t2 = time.perf_counter()
@@ -449,10 +523,17 @@ def solve(p: Problem) -> RawSolution:
             status=status,
             iterations=iters,
         )
+    rs, Zs = zs[:nr], zs[nr + nb :].reshape((4, C), order="F")
+    vs = np.array(ca.Function("v", [r], [v])(rs)).ravel()
+    Xs = np.array(_chunk_function(M, p.options.substeps).map(C)(Zs, D, U0, U1, H, vs))
+    X = np.zeros((4, N))
+    for c, (s, n) in enumerate(zip(ch.first, ch.count, strict=True)):
+        X[:, s] = Zs[:, c]
+        X[:, s + 1 : s + n + 1] = Xs[:, c * M : c * M + n]
     return RawSolution(
-        r=zs[:nr],
+        r=rs,
         bias=zs[nr : nr + nb],
-        X=zs[nr + nb :].reshape((4, N), order="F"),
+        X=X,
         cost=float(sol["f"]),
         status=status,
         iterations=iters,

@@ -101,6 +101,7 @@ def test_residuals_at_the_noise_floor(fit, columns):
         assert 0.85 < fit.rms_residual[c] / lg.sigma[c] < 1.15, c
 
 
+@pytest.mark.slow
 def test_held_out_log_within_1p5_noise_floor(fit):
     held = log(trajectory(truth(), duration=30.0, period=15.0, depths=(3.0, 1.0)), seed=7)
     pred = predict(fit.vehicle(), held)
@@ -110,6 +111,7 @@ def test_held_out_log_within_1p5_noise_floor(fit):
         assert base.rms[c] > pred.rms[c], c  # the start vehicle predicts worse
 
 
+@pytest.mark.slow
 def test_converges_from_starts_50_percent_away(columns):
     t = truth()
     lg = log(columns, seed=1)
