@@ -15,7 +15,7 @@ from auvcas.identify.synthetic import log_from_arrays
 from auvcas.model.presets import remus100
 from auvcas.sim.controllers import make_controller
 from auvcas.sim.sampled import Realism, simulate_realistic
-from auvcas.sim.scenarios import DepthSchedule, scenario
+from auvcas.sim.scenarios import DepthCommand, scenario
 
 #: Factors applied to the preset: the truth of the round trip.
 FACTORS = {"Z_uw": 1.3, "M_uw": 0.7, "M_uq": 1.3, "M_uuds": 0.7}
@@ -35,7 +35,7 @@ def trajectory(vehicle, duration=40.0, period=10.0, depths=(2.0, 4.0), speed=Non
     zs = tuple(depths[i % len(depths)] for i in range(n))
     sc = scenario(
         "nominal", vehicle=vehicle, surge=1.5, duration=duration, x0=(0.0, 0.0, 0.0, 0.0),
-        schedule=DepthSchedule(times=times, depths=zs, z0=0.0), design_vehicle=remus100(),
+        depth_steps=DepthCommand(times=times, depths=zs, z0=0.0), design_vehicle=remus100(),
     )  # fmt: skip
     if speed is not None:
         sc = dataclasses.replace(sc, speed=speed)

@@ -127,7 +127,8 @@ def run(args: argparse.Namespace) -> int:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         files = list(write_identification(fit, args.out, name=args.name, extra=extra))
         if val is not None:
-            files.append(plot_validation(val, held, args.out.parent / "validation.png"))
+            plot_validation(val, held, args.out.parent / "validation.png")
+            files.append(args.out.parent / "validation.png")
     if args.json:
         info = fit.to_dict()
         info.update(extra, vehicle=vehicle.name)

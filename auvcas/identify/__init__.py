@@ -14,7 +14,7 @@ from auvcas.identify.identification import Identification, identify
 from auvcas.identify.log import CHANNELS, OUTPUTS, FlightLog, dumps_log, load_log, parse_log
 from auvcas.identify.output import dumps_identified_vehicle, write_identification
 from auvcas.identify.parameters import IDENTIFIABLE_FIELDS, parse_free
-from auvcas.identify.synthetic import log_from_arrays, log_from_trajectory
+from auvcas.identify.synthetic import log_from_arrays, log_from_result, log_from_trajectory
 from auvcas.identify.uncertainty import Direction
 from auvcas.identify.validation import Validation, plot_validation, predict, validate
 
@@ -34,6 +34,7 @@ __all__ = [
     "identify",
     "load_log",
     "log_from_arrays",
+    "log_from_result",
     "log_from_trajectory",
     "parse_free",
     "parse_log",

@@ -19,7 +19,7 @@ import numpy as np
 from auvcas.identify.log import OUTPUTS, FlightLog, default_sigma
 from auvcas.sim.sampled import Sensors
 
-__all__ = ["log_from_arrays", "log_from_trajectory", "read_trajectory"]
+__all__ = ["log_from_arrays", "log_from_result", "log_from_trajectory", "read_trajectory"]
 
 _TRAJECTORY_COLUMNS = ("t", "w", "q", "theta", "z", "delta", "z_ref", "theta_d", "U")
 
@@ -125,3 +125,11 @@ def log_from_arrays(
 def log_from_trajectory(path: str | Path, **options) -> FlightLog:
     """:func:`log_from_arrays` of the trajectory at ``path`` (a file or ``DIR``)."""
     return log_from_arrays(read_trajectory(path), name=str(path), **options)
+
+
+def log_from_result(result, **options) -> FlightLog:
+    """:func:`log_from_arrays` of a :class:`auvcas.sim.simulation.SimulationResult`."""
+    x = np.asarray(result.x)
+    columns = {"t": result.t, "w": x[:, 0], "q": x[:, 1], "theta": x[:, 2], "z": x[:, 3],
+               "delta": result.delta, "U": result.U}  # fmt: skip
+    return log_from_arrays(columns, **options)

@@ -108,11 +108,12 @@ def validate(
     return Validation(log.name, a, b, dict(log.sigma), seg)
 
 
-def plot_validation(val: Validation, log: FlightLog, path: str | Path) -> Path:
-    """Figure of logged vs predicted (identified and base) per channel, written to ``path``."""
-    import matplotlib
+def plot_validation(val: Validation, log: FlightLog, path: str | Path | None = None):
+    """Figure of logged vs predicted (identified and base) per channel.
 
-    matplotlib.use("Agg", force=False)
+    Returns the matplotlib figure; with ``path`` it is also written there (atomically) and
+    closed.
+    """
     import matplotlib.pyplot as plt
 
     from auvcas.core._io import atomic_write
@@ -134,7 +135,9 @@ def plot_validation(val: Validation, log: FlightLog, path: str | Path) -> Path:
     horizon = "whole log" if val.segment is None else f"{val.segment:g}-s segments"
     fig.suptitle(f"held-out log {Path(val.log).name}: logged vs predicted ({horizon})", fontsize=9)
     fig.tight_layout()
+    if path is None:
+        return fig
     path = Path(path)
     atomic_write(path, lambda p: fig.savefig(p, dpi=110, format=path.suffix.lstrip(".") or "png"))
     plt.close(fig)
-    return path
+    return fig

@@ -12,7 +12,11 @@ nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")
 
 NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
-NAMES = ["01_linearise_and_design.ipynb", "02_generated_c_simulation.ipynb"]
+NAMES = [
+    "01_linearise_and_design.ipynb",
+    "02_generated_c_simulation.ipynb",
+    "03_identify_your_vehicle.ipynb",
+]
 
 
 def _read(name: str):
@@ -110,3 +114,14 @@ def test_02_backends_agree_and_c_mission_matches(executed):
     for f in ("mission.c", "auvcas_cl.c", "Makefile", "mission"):
         assert (cwd / "codegen-out" / f).exists()
     assert not (NOTEBOOKS / "codegen-out").exists()
+
+
+def test_03_identification_recovers_the_truth(executed):
+    text = _text(executed[NAMES[2]][0])
+    assert "IPOPT Solve_Succeeded" in text
+    # each coefficient within 3 standard errors of the known truth (Prestero x factors)
+    zs = re.findall(r"^(Z_uw|M_uw|M_uq|M_uuds)\s+\S+\s+\S+\s+\S+\s+\S+\s+(\S+)$", text, re.M)
+    assert len(zs) == 4 and all(abs(float(z)) < 3 for _, z in zs)
+    # held-out prediction error within 1.5 x the sensor sigma on every channel
+    ratios = re.findall(r"\(ratio ([\d.]+)\)", text)
+    assert len(ratios) == 4 and all(float(r) <= 1.5 for r in ratios)
