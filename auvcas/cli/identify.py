@@ -54,7 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog="Rehearse on synthetic data: auvcas simulate --out DIR, then auvcas log.",
     )
     p.add_argument(
-        "--log", type=Path, action="append", required=True, metavar="FILE.csv",
+        "--log", type=Path, action="append", default=None, metavar="FILE.csv",
         help="a log to fit (repeat for several manoeuvres, fitted together)",
     )  # fmt: skip
     add_vehicle_argument(p, default="remus100")
@@ -90,6 +90,22 @@ def register(sub: argparse._SubParsersAction) -> None:
         "and the start vehicle and write validation.png beside --out",
     )  # fmt: skip
     p.add_argument("--json", action="store_true", help="print identification.json's content")
+    p.add_argument(
+        "--suggest-manoeuvre", action="store_true",
+        help="instead of fitting: propose an open-loop stern profile (steps, doublets, "
+        "3-2-1-1 within the stern limit, flown from the level trim) that best determines "
+        "--free on the --vehicle, from the Fisher information (E-optimal); prints the "
+        "--stern-profile and, with --out FILE.toml, writes a mission file to fly it with "
+        "'auvcas simulate --controller open-loop --stern-profile ... --mission FILE.toml'",
+    )  # fmt: skip
+    p.add_argument(
+        "--surge", type=positive, default=None, metavar="U",
+        help="with --suggest-manoeuvre: surge speed [m/s] (default the vehicle's nominal)",
+    )  # fmt: skip
+    p.add_argument(
+        "--duration", type=positive, default=10.0, metavar="S",
+        help="with --suggest-manoeuvre: manoeuvre length [s] (default 10)",
+    )  # fmt: skip
     p.set_defaults(func=run)
 
 
@@ -105,8 +121,12 @@ def run(args: argparse.Namespace) -> int:
     )
 
     if args.out is not None and args.out.suffix.lower() != ".toml":
-        raise ValueError(f"--out must name a .toml vehicle file, got {str(args.out)!r}")
+        raise ValueError(f"--out must name a .toml file, got {str(args.out)!r}")
     base = vehicle_from_args(args)
+    if args.suggest_manoeuvre:
+        return _suggest(args, base)
+    if not args.log:
+        raise ValueError("give at least one --log FILE.csv (or --suggest-manoeuvre)")
     logs = [load_log(path) for path in args.log]
     held = load_log(args.validate) if args.validate is not None else None
     options = FitOptions(
@@ -167,4 +187,51 @@ def run(args: argparse.Namespace) -> int:
             )
     for f in files:
         print(f"wrote {f}")
+    return 0
+
+
+def _suggest(args: argparse.Namespace, base) -> int:
+    """``--suggest-manoeuvre``: print (and write) the best candidate stern profile."""
+    from auvcas.core._io import atomic_write_text
+    from auvcas.identify.fit import FitOptions
+    from auvcas.identify.manoeuvre import suggest_manoeuvre
+
+    m = suggest_manoeuvre(
+        base,
+        args.free,
+        surge=args.surge,
+        duration=args.duration,
+        options=FitOptions(segment=args.segment, substeps=args.substeps),
+    )
+    if args.json:
+        print_json(
+            {
+                "vehicle": base.name,
+                "surge": m.surge,
+                "duration": m.duration,
+                "kind": m.kind,
+                "stern_profile": m.profile(),
+                "x0": list(m.x0),
+                "min_singular_value": m.min_singular_value,
+                "relative_standard_errors": m.standard_errors,
+                "max_pitch_deviation_rad": m.max_pitch,
+                "candidates": m.candidates,
+                "flyable": m.flyable,
+            }
+        )
+    else:
+        print(
+            f"vehicle {base.name} at {m.surge:g} m/s, {m.duration:g} s from the level trim: "
+            f"best of {m.candidates} candidates ({m.flyable} keep the pitch within 30 deg "
+            f"of trim): {m.kind} (pitch within "
+            f"{m.max_pitch:.3g} rad of trim)"
+        )
+        print(f"--stern-profile {m.profile()}")
+        ses = ", ".join(f"{n} {100 * v:.2g} %" for n, v in m.standard_errors.items())
+        print(f"predicted relative standard errors (one log, cited noise): {ses}")
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(args.out, m.mission_toml())
+        if not args.json:
+            print(f"wrote {args.out}")
     return 0
