@@ -1,11 +1,13 @@
 """Multiple-shooting fit of vehicle coefficients to flight logs (CasADi + IPOPT, exact derivatives).
 
-Every sample of every log is a shooting node ``x_k = (w, q, theta, z)``: the unknowns are
-the free coefficients (relative units, :mod:`auvcas.identify.parameters`), the optional
-constant sensor biases and all nodes.  Between consecutive nodes of one segment the model
-(:class:`auvcas.model.dynamics.ModelFamily`, the coefficients a runtime input) is integrated
-by ``substeps`` classical RK4 steps with the logged stern angle held and the logged speed,
-and the end point must equal the next node (equality constraints).  The cost is
+Every ``samples_per_node``-th sample of a log segment is a shooting node ``x = (w, q,
+theta, z)``: the unknowns are the free coefficients (relative units,
+:mod:`auvcas.identify.parameters`), the optional constant sensor biases and all nodes.  From
+each node the model (:class:`auvcas.model.dynamics.ModelFamily`, the coefficients a runtime
+input) is integrated over the following samples by ``substeps`` classical RK4 steps per
+sample interval, with the logged stern angle held and the logged speed interpolated; the
+state at every sample enters the cost, and the end point must equal the next node
+(equality constraints).  The cost is
 ``1/2 sum ((y - x - b) / sigma)^2`` over every measured channel and sample: weights are the
 inverse sensor variances.  IPOPT solves it with the exact Hessian of the CasADi graph.
 
