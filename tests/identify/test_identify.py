@@ -153,3 +153,14 @@ def test_standard_errors_shrink_as_one_over_sqrt_n():
     for n in FREE:
         ratio = long.standard_errors[n] / short.standard_errors[n]
         assert abs(ratio - 1 / math.sqrt(2)) < 0.15 * (1 / math.sqrt(2)), (n, ratio)
+
+
+def test_log_shorter_than_the_slowest_time_constant_is_refused():
+    # REMUS 100 at 1.5 m/s: slowest mode 0.42 +- 0.21j 1/s (preset_summary), 1/0.42 = 2.4 s;
+    # a 2-s log cannot show it
+    cols = {k: np.zeros(21) for k in ("w", "q", "theta", "z", "delta")}
+    cols.update(t=np.linspace(0.0, 2.0, 21), U=np.full(21, 1.5))
+    short = log(cols, seed=0)
+    with pytest.raises(ValueError, match=r"row 21, column t: log spans 2 s, shorter than the "
+                       r"slowest time constant 2.39 s of vehicle remus100"):  # fmt: skip
+        build_problem([short], remus100(), FREE)
