@@ -21,6 +21,7 @@ from auvcas.core.errors import AuvcasError, CodegenError, SimulationError, Synth
 from auvcas.design import lmi
 from auvcas.design.certificate import Certificate, hinf_norm
 from auvcas.design.lmi import AnalysisResult, SynthesisResult, Theorem
+from auvcas.design.options import LMIOptions
 from auvcas.design.schedule import GainSchedule, design_schedule, load_schedule
 from auvcas.model.actuator import Actuator, Fault
 from auvcas.model.dynamics import STATE_LABELS, DivingPlaneModel, LinearPlant
@@ -51,6 +52,7 @@ __all__ = [
     "Certificate",
     "PaperAudit",
     "SynthesisResult",
+    "LMIOptions",
     "audit_paper_results",
     "hinf_norm",
     "lmi",

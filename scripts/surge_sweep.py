@@ -52,10 +52,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-gain", type=float, default=None, help="bound on ||K||_2")
     parser.add_argument("--decay-rate", type=float, default=None, help="decay rate [1/s]")
     args = parser.parse_args(argv)
+    changes = {k: v for k, v in (("max_gain", args.max_gain), ("decay_rate", args.decay_rate))
+               if v is not None}  # fmt: skip
     try:
-        sweep = surge_sweep.surge_sweep(
-            args.surges, args.scenario, max_gain=args.max_gain, decay_rate=args.decay_rate
-        )
+        options = auvcas.LMIOptions.for_scenario(args.scenario, **changes)
+        sweep = surge_sweep.surge_sweep(args.surges, args.scenario, options=options)
     except ValueError as exc:
         parser.error(str(exc))
     args.out.mkdir(parents=True, exist_ok=True)

@@ -132,3 +132,37 @@ def add_scenario_argument(
         help="paper case: nominal, perturbed (D_i omega(t)) or uncertain (+ M Delta(t) N x); "
         + rule,
     )
+
+
+#: The flag of each LMI option (:class:`auvcas.design.options.LMIOptions` field), for errors.
+LMI_FLAGS = {
+    "max_gain": "--max-gain",
+    "decay_rate": "--decay-rate",
+    "effort_weight": "--effort-weight",
+    "alpha_slack": "--alpha-slack",
+    "alpha": "--feasibility-alpha",
+    "solver": "--solver",
+}
+
+
+def number(text: str) -> float:
+    """argparse type of the LMI options: any float, nan and inf included.
+
+    Their ranges are checked by :class:`~auvcas.design.options.LMIOptions` (see
+    :func:`lmi_options`), which names the range in its one-line error.
+    """
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+
+
+def lmi_options(case: str, changes: dict[str, Any]):
+    """``LMIOptions.for_scenario(case, **changes)``; a bad value is a ValueError naming its flag."""
+    from auvcas.design.options import LMIOptionError, LMIOptions
+
+    try:
+        return LMIOptions.for_scenario(case, **changes)
+    except LMIOptionError as exc:
+        flag = LMI_FLAGS.get(exc.field)
+        raise ValueError(f"{flag}: {exc}" if flag else str(exc)) from None

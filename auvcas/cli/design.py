@@ -4,9 +4,17 @@ from __future__ import annotations
 
 import argparse
 
-from auvcas.cli._common import add_scenario_argument, finite, format_matrix, positive, print_json
+from auvcas.cli._common import (
+    add_scenario_argument,
+    format_matrix,
+    lmi_options,
+    number,
+    positive,
+    print_json,
+)
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
 from auvcas.design import policy as design
+from auvcas.design.options import OPTION_RANGES, LMIOptions
 from auvcas.model.dynamics import DivingPlaneModel
 from auvcas.studies.tradeoff import effort_sweep, parse_sweep
 
@@ -45,10 +53,15 @@ for all three scenarios (add --simulate for the mission columns: peak stern angl
 settling time, time at the stern limit; ~0.5 s per run) and prints a table; with --out DIR
 it writes DIR/tradeoff.json and DIR/tradeoff.png.
 
-An infeasible request (e.g. --max-gain 1e-9) exits 1 with 'error: ...' naming the solver
-status. How auvcas reads the paper (every choice, value and inconsistency):
-docs/paper-reading.md.
-"""
+Every LMI option is checked against its range before anything is solved (--max-gain in
+[{max_gain[0]:g}, {max_gain[1]:g}], --decay-rate in [{decay_rate[0]:g}, {decay_rate[1]:g}] 1/s,
+--effort-weight in [{effort_weight[0]:g}, {effort_weight[1]:g}], --alpha-slack 0 or in
+[{alpha_slack[0]:g}, {alpha_slack[1]:g}], --feasibility-alpha in [{alpha[0]:g}, {alpha[1]:g}]);
+a value outside exits 2. An infeasible request (e.g. --max-gain 1e-9) exits 1 with
+'error: ...' naming the solver status; a numerical failure (e.g. --max-gain 1e12) names
+the option that most likely caused it and the range that solves. How auvcas reads the
+paper (every choice, value and inconsistency): docs/paper-reading.md.
+""".format(**OPTION_RANGES)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -70,28 +83,28 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_vehicle_argument(p)
     p.add_argument(
         "--max-gain",
-        type=positive,
+        type=number,
         default=None,
         metavar="G",
         help="guaranteed bound on ||K||_2 (default 20)",
     )
     p.add_argument(
         "--decay-rate",
-        type=finite,
+        type=number,
         default=None,
         metavar="R",
         help="closed-loop poles left of -R [1/s], R >= 0 (default 0.1)",
     )
     p.add_argument(
         "--effort-weight",
-        type=finite,
+        type=number,
         default=None,
         metavar="RHO",
         help="rho of z = [C x; rho u], >= 0 (default 1; 0: the paper's z = C x)",
     )
     p.add_argument(
         "--alpha-slack",
-        type=finite,
+        type=number,
         default=None,
         metavar="S",
         help="take alpha (1 + S) x its minimum, gain from a central point (default 0.05; "
@@ -99,7 +112,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--feasibility-alpha",
-        type=positive,
+        type=number,
         default=None,
         metavar="A",
         help="paper mode: solve the printed LMI at alpha = A with no objective",
@@ -129,25 +142,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _lmi_options(args: argparse.Namespace) -> dict:
-    opts: dict = {"solver": args.solver}
+def _lmi_options(args: argparse.Namespace, case: str) -> LMIOptions:
+    """The validated LMI options of the command line (ValueError naming the flag: exit 2)."""
+    changes: dict = {"solver": args.solver}
     if args.max_gain is not None:
-        opts["max_gain"] = args.max_gain
+        changes["max_gain"] = args.max_gain
     if args.decay_rate is not None:
-        opts["decay_rate"] = args.decay_rate
+        changes["decay_rate"] = args.decay_rate
     if args.effort_weight is not None:
-        opts["effort_weight"] = args.effort_weight
+        changes["effort_weight"] = args.effort_weight
     if args.alpha_slack is not None:
-        if args.alpha_slack < 0:
-            raise ValueError(f"--alpha-slack must be >= 0, got {args.alpha_slack:g}")
-        opts["alpha_slack"] = args.alpha_slack or None
+        changes["alpha_slack"] = None if args.alpha_slack == 0 else args.alpha_slack
     if args.feasibility_alpha is not None:
         if args.alpha_slack is not None:
             raise ValueError("--alpha-slack goes with the minimisation, not --feasibility-alpha")
-        opts.update(objective="feasibility", alpha=args.feasibility_alpha)
+        changes.update(objective="feasibility", alpha=args.feasibility_alpha)
         for key, paper in (("max_gain", None), ("decay_rate", None), ("effort_weight", 0.0)):
-            opts.setdefault(key, paper)
-    return opts
+            changes.setdefault(key, paper)
+    return lmi_options(case, changes)
 
 
 def _sweep(args: argparse.Namespace) -> int:
@@ -160,8 +172,9 @@ def _sweep(args: argparse.Namespace) -> int:
         raise ValueError("--sweep cannot be combined with --effort-weight or --feasibility-alpha")
     if args.scenario is not None:
         raise ValueError("--sweep designs all three scenarios; drop --scenario")
-    opts = _lmi_options(args)
-    sw = effort_sweep(weights, surge=args.surge, simulate=args.simulate, **opts)
+    # The scenario defaults are the same for all three scenarios (SCENARIO_DEFAULTS).
+    opts = _lmi_options(args, design.SCENARIOS[0])
+    sw = effort_sweep(weights, surge=args.surge, simulate=args.simulate, options=opts)
     if args.out is not None:
         sw.write(args.out)
     if args.json:
@@ -187,17 +200,16 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("the following arguments are required: --scenario (or give --sweep)")
     if args.out is not None or args.simulate:
         raise ValueError("--out and --simulate go with --sweep")
-    if args.effort_weight is not None and args.effort_weight < 0:
-        raise ValueError(f"--effort-weight must be >= 0, got {args.effort_weight:g}")
+    options = _lmi_options(args, args.scenario)  # before any solve
 
     plant = DivingPlaneModel(vehicle).linearize(surge=args.surge)
     paper_mode = args.feasibility_alpha is not None
     res = design.design(
         args.scenario,
         plant,
+        options,
         guidance=not args.plain,
         coordinates="x" if paper_mode else "e",
-        **_lmi_options(args),
     )
     if args.json:
         out = res.to_dict()

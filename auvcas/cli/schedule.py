@@ -5,7 +5,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from auvcas.cli._common import add_scenario_argument, finite, positive, print_json, whole_number
+from auvcas.cli._common import (
+    add_scenario_argument,
+    lmi_options,
+    number,
+    positive,
+    print_json,
+    whole_number,
+)
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
 from auvcas.design.schedule import design_schedule
 from auvcas.sim import plotting
@@ -42,9 +49,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--points", type=_points, default=26, metavar="N", help="grid points (26)")
     p.add_argument("--method", choices=("grid", "polytopic"), default="grid", help="(grid)")
     add_vehicle_argument(p)
-    p.add_argument("--max-gain", type=positive, default=None, metavar="G",
+    p.add_argument("--max-gain", type=number, default=None, metavar="G",
                    help="bound on ||K||_2 (default: the scenario's, 20)")  # fmt: skip
-    p.add_argument("--decay-rate", type=finite, default=None, metavar="R",
+    p.add_argument("--decay-rate", type=number, default=None, metavar="R",
                    help="poles left of -R at the grid points [1/s] (default 0.1)")  # fmt: skip
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="write DIR/schedule.json and DIR/schedule.png")  # fmt: skip
@@ -60,14 +67,15 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(
             f"--surge-min ({args.surge_min:g}) must be below --surge-max ({args.surge_max:g})"
         )
-    options = {}
+    changes = {}
     if args.max_gain is not None:
-        options["max_gain"] = args.max_gain
+        changes["max_gain"] = args.max_gain
     if args.decay_rate is not None:
-        options["decay_rate"] = args.decay_rate
+        changes["decay_rate"] = args.decay_rate
+    options = lmi_options(args.scenario, changes)  # checked before any solve
     grid = np.linspace(args.surge_min, args.surge_max, args.points)
     sched = design_schedule(
-        args.scenario, grid, vehicle=vehicle_from_args(args), method=args.method, **options
+        args.scenario, grid, vehicle=vehicle_from_args(args), method=args.method, options=options
     )
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)

@@ -1,5 +1,6 @@
-"""Controller design: the paper's LMI theorems and their blocks, certificates re-checked
-outside the solver, the design policy, gain schedules over surge speed and the surge sweep.
+"""Controller design: the paper's LMI theorems, their options and blocks, certificates
+re-checked outside the solver, the design policy, gain schedules over surge speed and the
+surge sweep.
 """
 
 from __future__ import annotations
@@ -23,10 +24,7 @@ from auvcas.design.certificate import (
     uncontrollable_modes,
 )
 from auvcas.design.lmi import (
-    DEFAULT_EPS,
     AnalysisResult,
-    Objective,
-    Solver,
     SynthesisResult,
     Theorem,
     analyze_nominal,
@@ -35,10 +33,18 @@ from auvcas.design.lmi import (
     synthesize_perturbed,
     synthesize_uncertain,
 )
-from auvcas.design.policy import (
+from auvcas.design.options import (
     DEFAULT_ALPHA_SLACK,
     DEFAULT_EFFORT_WEIGHT,
+    DEFAULT_EPS,
+    OPTION_RANGES,
     SCENARIO_DEFAULTS,
+    LMIOptionError,
+    LMIOptions,
+    Objective,
+    Solver,
+)
+from auvcas.design.policy import (
     SCENARIOS,
     design,
     guidance_transform,
@@ -73,6 +79,9 @@ from auvcas.design.surge_sweep import (
 
 __all__ = [
     "DEFAULT_EPS",
+    "LMIOptionError",
+    "LMIOptions",
+    "OPTION_RANGES",
     "AnalysisResult",
     "Objective",
     "Solver",

@@ -3,9 +3,17 @@
 :func:`analyze_nominal` is the bounded-real analysis of Theorem 2 (Eq. 18); the syntheses
 :func:`synthesize_nominal`, :func:`synthesize_perturbed` (Theorem 3, Eq. 21) and
 :func:`synthesize_uncertain` (Theorem 4, Eq. 24, last block ``-beta I``) return a
-state-feedback gain ``K = W X^-1``.  This module holds the theorems only: which disturbance
-a scenario uses, the default gain bound and effort weight, and the guidance coordinates are
-policy, in :mod:`auvcas.design.policy`.
+state-feedback gain ``K = W X^-1``.  Their options (gain bound, decay rate, margin, solver,
+objective, effort weight, centring) are one validated value,
+:class:`~auvcas.design.options.LMIOptions`.  This module holds the theorems only: which
+disturbance a scenario uses, the default gain bound and effort weight, and the guidance
+coordinates are policy, in :mod:`auvcas.design.policy`.
+
+A synthesis runs named steps: transform (:func:`_transform_problem`: PBH check,
+e-coordinates, performance output), scale (:func:`_scale`), solve with fallbacks
+(:func:`_solve_with_fallbacks`), centre (:func:`_centre`), unscale (:func:`_unscale`),
+re-check and certify (:func:`_blocks_at`, :func:`_certify`) and, on a failure, classify it
+(:func:`_classify_failure`).
 
 The LMI blocks are written once, in :mod:`auvcas.design.blocks`; the cvxpy problem and the
 numpy re-check of the certificate both call them.  Each problem is built once per shape and
@@ -24,7 +32,10 @@ uncertainties).  A result is never returned when its certificate fails.
 Failures are typed: :class:`~auvcas.core.errors.SynthesisError` carries ``status`` (e.g.
 ``"infeasible"``, ``"solver_error"``, ``"uncontrollable"``, ``"unstabilisable"`` (PBH test
 before any solve), ``"certificate_failed"``, ``"running_loop_unstable"``) and ``theorem``
-(a :class:`Theorem`).
+(a :class:`Theorem`).  A numerical failure (``"solver_error"`` or an ``*_inaccurate``
+status) keeps the solver's status and names the option that most likely caused it with the
+range that solves (``max_gain s``, ``effort_weight / s`` or ``alpha_slack`` outside the
+ranges in which every paper scenario solved), or says that none is badly scaled.
 
 Coordinates (``T``).  A gain may act on ``e = T x`` instead of x (the guidance error of
 :mod:`auvcas.design.policy`); the loop it closes is then ``A + B K T``.  With ``T`` given the LMIs
@@ -40,7 +51,7 @@ keeps it an LMI.  ``effort_weight = 0`` (the default here) is the paper's Eq. 21
 
 Gain bound (``max_gain``).  Minimising alpha without a bound on the gain drives ``||K||``
 to very large values with the paper's output (the infimum sits at ``alpha -> ||D_o||``), so
-the syntheses accept ``max_gain``: with a scalar ``lam > 0``, ``X >= lam I`` and
+the syntheses accept ``LMIOptions.max_gain``: with a scalar ``lam > 0``, ``X >= lam I`` and
 ``[[max_gain^2 lam I, W], [W^T, X]] >= 0`` give ``||K||_2 <= max_gain``.
 
 Centring (``alpha_slack``).  The minimum of alpha is degenerate: near it, alpha improves
@@ -74,11 +85,10 @@ import time
 import warnings
 import weakref
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from auvcas.core._validate import finite_float, positive_float
 from auvcas.core.errors import SynthesisError
 from auvcas.design import blocks as lmi_blocks
 from auvcas.design.certificate import (
@@ -89,6 +99,7 @@ from auvcas.design.certificate import (
     sample_deltas,
     uncontrollable_modes,
 )
+from auvcas.design.options import DEFAULT_EPS, LMIOptions, Objective, Solver
 
 if TYPE_CHECKING:  # cvxpy is imported on first use: it costs ~1.4 s at import time
     import cvxpy as cp
@@ -106,9 +117,6 @@ __all__ = [
     "synthesize_perturbed",
     "synthesize_uncertain",
 ]
-
-Solver = Literal["CLARABEL", "SCS"]
-Objective = Literal["min_alpha", "feasibility"]
 
 
 class Theorem(enum.StrEnum):
@@ -129,12 +137,6 @@ class Theorem(enum.StrEnum):
         return self.value.split(", ")[1][:6]
 
 
-# Old names (kept: they are plain strings equal to the enum members).
-THEOREM_2 = Theorem.ANALYSIS
-THEOREM_3 = Theorem.PERTURBED
-THEOREM_3_NOMINAL = Theorem.NOMINAL
-THEOREM_4 = Theorem.UNCERTAIN
-
 #: Solver settings: Clarabel's defaults (feasibility/gap tolerances ~1e-8; tightening
 #: ``tol_feas`` to 1e-9 turned 6 of 40 random Theorem-3 problems 'optimal_inaccurate'); SCS, a
 #: first-order method, is asked for tighter residuals than its 1e-4 default.  SCS is a
@@ -147,9 +149,6 @@ SOLVER_OPTIONS: dict[str, dict[str, float]] = {
 
 #: ``||B||_2`` below which a failure message explains the low stern authority (B ~ U^2).
 LOW_AUTHORITY = 0.1
-
-#: Default margin for strict inequalities: ``X >= eps I``, ``LMI <= -eps I``, ``alpha >= eps``.
-DEFAULT_EPS = 1e-7
 
 
 # --------------------------------------------------------------------------- results
@@ -248,6 +247,8 @@ class SynthesisResult:
         ``(1 + alpha_slack) alpha_min``).
     alpha_slack : float or None
         The centring slack used (None: alpha is the minimum itself).
+    options : LMIOptions or None
+        All options of the solve (``dataclasses.replace(res.options, ...)`` for a variant).
     extras : dict
         Additional JSON fields set by the caller (e.g. :mod:`auvcas.design.policy`).
     """
@@ -271,6 +272,7 @@ class SynthesisResult:
     transform_plant: bool = True
     alpha_min: float | None = None
     alpha_slack: float | None = None
+    options: LMIOptions | None = None
     extras: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -347,57 +349,7 @@ def _plant(plant: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return A, B, C
 
 
-@dataclass(frozen=True)
-class _Options:
-    max_gain: float | None
-    decay_rate: float | None
-    eps: float
-    solver: str
-    objective: str
-    alpha: float | None
-    effort_weight: float
-    alpha_slack: float | None = None
-
-
-def _options(
-    max_gain: float | None,
-    decay_rate: float | None,
-    eps: float,
-    solver: str,
-    objective: str,
-    alpha: float | None,
-    effort_weight: float = 0.0,
-    alpha_slack: float | None = None,
-) -> _Options:
-    mg = None if max_gain is None else positive_float("max_gain", max_gain)
-    dr = None if decay_rate is None else finite_float("decay_rate", decay_rate)
-    if dr is not None and dr < 0:
-        raise ValueError(f"decay_rate must be >= 0, got {decay_rate!r}")
-    e = positive_float("eps", eps)
-    s = str(solver).upper()
-    if s not in ("CLARABEL", "SCS"):
-        raise ValueError(f"solver must be 'CLARABEL' or 'SCS', got {solver!r}")
-    if objective not in ("min_alpha", "feasibility"):
-        raise ValueError(f"objective must be 'min_alpha' or 'feasibility', got {objective!r}")
-    a = None
-    if objective == "feasibility":
-        if alpha is None:
-            raise ValueError("alpha must be given when objective='feasibility'")
-        a = positive_float("alpha", alpha)
-    elif alpha is not None:
-        raise ValueError("alpha is only used with objective='feasibility'")
-    rho = finite_float("effort_weight", effort_weight)
-    if rho < 0:
-        raise ValueError(f"effort_weight must be >= 0, got {effort_weight!r}")
-    sl = None
-    if alpha_slack is not None:
-        sl = positive_float("alpha_slack", alpha_slack)
-        if objective != "min_alpha":
-            raise ValueError("alpha_slack is only used with objective='min_alpha'")
-    return _Options(mg, dr, e, s, objective, a, rho, sl)
-
-
-def _transform(T: Any, n: int) -> np.ndarray | None:
+def _check_T(T: Any, n: int) -> np.ndarray | None:
     if T is None:
         return None
     T = _matrix("T", T, (n, n))
@@ -604,9 +556,11 @@ def _solve(built: _Built, solver: str, theorem: Theorem, hint: str = "") -> tupl
         with warnings.catch_warnings():  # an inaccurate status is reported by the raise below
             warnings.simplefilter("ignore", UserWarning)
             built.problem.solve(solver=solver, warm_start=False, **SOLVER_OPTIONS[solver])
-    except cp.SolverError as exc:
+    except cp.SolverError:
+        # cvxpy's own text ("Try another solver, or solve with verbose=True") is about its
+        # Python API; the synthesis adds what to change (_classify_failure).
         raise SynthesisError(
-            f"{theorem}: solver {solver} failed (status 'solver_error'): {exc}{hint}",
+            f"{theorem}: solver {solver} stopped without a solution (status 'solver_error'){hint}",
             status="solver_error",
             theorem=theorem,
         ) from None
@@ -652,9 +606,7 @@ def _value(var: cp.Expression, theorem: Theorem) -> np.ndarray:
 # ------------------------------------------------------------------ Theorem 2
 
 
-def analyze_nominal(
-    plant: Any, *, eps: float = DEFAULT_EPS, solver: Solver = "CLARABEL"
-) -> AnalysisResult:
+def analyze_nominal(plant: Any, options: LMIOptions | None = None) -> AnalysisResult:
     """Theorem 2 (Eq. 18): minimise alpha s.t. the bounded-real LMI holds for some P > 0.
 
     ``[[A^T P + P A, P B, C^T], [B^T P, -alpha I, 0], [C, 0, -alpha I]] < 0``, ``P > 0``.
@@ -665,10 +617,9 @@ def analyze_nominal(
     ----------
     plant : LinearPlant or object with ``A (n, n)``, ``B (n, m)``, ``C (p, n)``
         Plant of Eq. 12.
-    eps : float
-        Margin of the strict inequalities (``P >= eps I``, ``LMI <= -eps I``).
-    solver : {"CLARABEL", "SCS"}
-        cvxpy solver.
+    options : LMIOptions, optional
+        Only ``eps`` (margin: ``P >= eps I``, ``LMI <= -eps I``) and ``solver`` apply to the
+        analysis; default ``LMIOptions()``.
 
     Returns
     -------
@@ -685,7 +636,7 @@ def analyze_nominal(
         Bad shapes, non-finite matrices or options.
     """
     A, B, C = _plant(plant)
-    o = _options(None, None, eps, solver, "min_alpha", None)
+    o = _resolve(options)
     theorem = Theorem.ANALYSIS
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
     worst = float(np.max(np.linalg.eigvals(A).real))
@@ -777,7 +728,7 @@ def _state_scaling(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return np.diag(1.0 / scale), np.diag(scale)
 
 
-def _low_authority_hint(B: np.ndarray, o: _Options) -> str:
+def _low_authority_hint(B: np.ndarray, o: LMIOptions) -> str:
     """Explanation appended to a failed solve when the input authority is small.
 
     ``B`` is the input matrix of the coordinates the LMI is solved in (``T B`` with ``T``).
@@ -795,31 +746,23 @@ def _low_authority_hint(B: np.ndarray, o: _Options) -> str:
     return "".join(parts)
 
 
-def _diagnose(
-    exc: SynthesisError,
-    d: dict[str, Any],
-    theorem: Theorem,
-    o: _Options,
-    n: int,
-    m: int,
-    nq: int,
-    r: float,
-    hint: str,
-) -> None:
+def _diagnose(exc: SynthesisError, pb: _Problem, o: LMIOptions, d: _Scaled) -> None:
     """Raise a named SynthesisError for a failed minimisation (``_build_diagnosis``).
 
     ``status="infeasible"`` when the alpha -> infinity limit has no strictly feasible point
     (the decay rate, gain bound or robustness cannot be met by any gain this LMI admits);
     otherwise the solver's own status, with the note that the limit is feasible.
     """
+    theorem, r, hint = pb.theorem, pb.rate, pb.hint
+    n, m, _, _, nq = pb.shape
     bound = o.max_gain is not None
     diag = _get(("diag", n, m, nq, bound), _build_diagnosis, n, m, nq, bound)
     dp = diag.params
-    dp["A"].value, dp["B"].value, dp["rate"].value = d["A"], d["B"] / d["s"], r
+    dp["A"].value, dp["B"].value, dp["rate"].value = d.A, d.B / d.s, r
     if nq:
-        dp["MMt"].value, dp["N"].value = d["MMt"], d["N"]
+        dp["MMt"].value, dp["N"].value = d.MMt, d.N
     if bound:
-        dp["kappa_sq"].value, dp["SSt"].value = (o.max_gain * d["s"]) ** 2, d["S"] @ d["S"].T
+        dp["kappa_sq"].value, dp["SSt"].value = (o.max_gain * d.s) ** 2, d.S @ d.S.T
     try:
         _solve(diag, o.solver, theorem)
     except SynthesisError:
@@ -846,7 +789,43 @@ def _diagnose(
     ) from None
 
 
-def _synthesize(
+@dataclass(frozen=True)
+class _Problem:
+    """Step 1 (transform): the LMI data in the coordinates the LMI is solved in.
+
+    ``A, B, C, Di, Do, M, N`` are the plant as given (x-coordinates, original units); ``Ad,
+    Bd, Did, Md, Nd`` and ``Cz`` the same in e-coordinates when ``T`` is given with
+    ``transform_plant`` (else the originals), with the performance output
+    ``z = [C x; rho u]`` (``Cz, Dzu, Dzw``) of the effort channel.
+    """
+
+    theorem: Theorem
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    Di: np.ndarray
+    Do: np.ndarray
+    M: np.ndarray | None
+    N: np.ndarray | None
+    Ad: np.ndarray
+    Bd: np.ndarray
+    Did: np.ndarray
+    Md: np.ndarray | None
+    Nd: np.ndarray | None
+    Cz: np.ndarray
+    Dzu: np.ndarray | None
+    Dzw: np.ndarray
+    rate: float
+    hint: str
+
+    @property
+    def shape(self) -> tuple[int, int, int, int, int]:
+        """``(n, m, p, nw, nq)``: states, inputs, outputs, disturbances, uncertainty rows."""
+        nq = 0 if self.N is None else self.N.shape[0]
+        return self.A.shape[0], self.B.shape[1], self.C.shape[0], self.Di.shape[1], nq
+
+
+def _transform_problem(
     theorem: Theorem,
     A: np.ndarray,
     B: np.ndarray,
@@ -855,15 +834,18 @@ def _synthesize(
     Do: np.ndarray,
     M: np.ndarray | None,
     N: np.ndarray | None,
-    o: _Options,
-    *,
-    n_delta: int,
+    o: LMIOptions,
     T: np.ndarray | None,
     transform_plant: bool,
-) -> SynthesisResult:
+) -> _Problem:
+    """Step 1: refuse an unreachable mode, then the plant in e-coordinates and ``z``.
+
+    With ``T`` and ``transform_plant`` the plant becomes ``T A T^-1, T B, C T^-1, T D_i,
+    T M, N T^-1`` (module docstring, "Coordinates"); the effort channel appends ``rho u`` to
+    the performance output (``C_z = [C; 0]``, ``D_zu = [0; rho I]``, ``D_zw = [D_o; 0]``).
+    """
     r = 0.0 if o.decay_rate is None else o.decay_rate
     _check_controllable(A, B, r, theorem)
-    # The plant the LMI is solved for (e-coordinates when T is given and transform_plant).
     Ad, Bd, Cd, Did, Md, Nd = A, B, C, Di, M, N
     if T is not None and transform_plant:
         Ti = np.linalg.inv(T)
@@ -871,91 +853,175 @@ def _synthesize(
         if M is not None:
             Md, Nd = T @ M, N @ Ti
     n, m, p, nw = A.shape[0], B.shape[1], C.shape[0], Di.shape[1]
-    nq = 0 if N is None else N.shape[0]
     effort = o.effort_weight > 0
     Cz = np.vstack([Cd, np.zeros((m, n))]) if effort else Cd
     Dzu = np.vstack([np.zeros((p, m)), o.effort_weight * np.eye(m)]) if effort else None
     Dzw = np.vstack([Do, np.zeros((m, nw))]) if effort else Do
+    return _Problem(
+        theorem, A, B, C, Di, Do, M, N, Ad, Bd, Did, Md, Nd, Cz, Dzu, Dzw, r,
+        hint=_low_authority_hint(Bd, o),
+    )  # fmt: skip
 
-    hint = _low_authority_hint(Bd, o)
-    bound = o.max_gain is not None
 
-    def scaled(balance: bool) -> dict[str, Any]:
-        """Problem data for input u = s u~ and state e~ = S e (Scaling, module docstring)."""
-        S, Si = _state_scaling(Ad, Bd) if balance else (np.eye(n), np.eye(n))
-        d = {"S": S, "Si": Si, "A": S @ Ad @ Si, "B": S @ Bd, "Di": S @ Did, "Cz": Cz @ Si}
-        d["s"] = _power_of_two(float(np.linalg.norm(d["B"], 2)))
-        if nq:
-            d["MMt"], d["N"] = (S @ Md) @ (S @ Md).T, Nd @ Si
-        return d
+@dataclass(frozen=True)
+class _Scaled:
+    """Step 2 (scale): problem data for the input ``u = s u~`` and state ``e~ = S e``."""
 
-    def solve(d: dict[str, Any], objective: str, alpha_fixed: float | None):
-        key = ("synth", n, m, p, nw, nq, bound, objective, effort)
-        built = _get(key, _build_synthesis, n, m, p, nw, nq, bound, objective, effort)
-        pr, sc, SSt = built.params, d["s"], d["S"] @ d["S"].T
-        pr["A"].value, pr["B"].value, pr["Cz"].value = d["A"], d["B"] / sc, d["Cz"]
-        pr["Di"].value, pr["Dzw"].value = d["Di"], Dzw
-        pr["eps"].value = o.eps
-        pr["epsX"].value = o.eps * SSt
-        pr["epsL"].value = o.eps * _blockdiag(SSt, np.eye(pr["epsL"].shape[0] - n))
-        pr["rate"].value = r
-        if effort:
-            pr["Dzu"].value = Dzu / sc
-        if nq:
-            pr["MMt"].value, pr["N"].value = d["MMt"], d["N"]
-        if bound:
-            pr["kappa_sq"].value = (o.max_gain * sc) ** 2
-            pr["SSt"].value = SSt
-            pr["epsG"].value = o.eps * _blockdiag(np.eye(m), SSt)
-        if alpha_fixed is not None:
-            pr["alpha"].value = alpha_fixed
-        status, elapsed = _solve(built, o.solver, theorem, hint)
-        return built, status, elapsed
+    S: np.ndarray
+    Si: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    Di: np.ndarray
+    Cz: np.ndarray
+    s: float
+    MMt: np.ndarray | None
+    N: np.ndarray | None
 
-    # First as given (only the exact power-of-two input scaling); on a failure, once more
-    # with the state balanced; then, if that fails too, name the failure (diagnosis).
-    d = scaled(balance=False)
-    estimate = None  # alpha of a minimisation that ended 'optimal_inaccurate'
+
+def _scale(pb: _Problem, balance: bool) -> _Scaled:
+    """Step 2: ``s`` the power of two nearest ``||S B||_2``; ``S`` balancing or identity.
+
+    Both scalings are exact or congruences (module docstring, "Scaling and failures"), so
+    the feasible set in the original coordinates is unchanged.
+    """
+    n = pb.A.shape[0]
+    S, Si = _state_scaling(pb.Ad, pb.Bd) if balance else (np.eye(n), np.eye(n))
+    B = S @ pb.Bd
+    s = _power_of_two(float(np.linalg.norm(B, 2)))
+    MMt = N = None
+    if pb.Md is not None:
+        MMt, N = (S @ pb.Md) @ (S @ pb.Md).T, pb.Nd @ Si
+    return _Scaled(S, Si, S @ pb.Ad @ Si, B, S @ pb.Did, pb.Cz @ Si, s, MMt, N)
+
+
+def _synthesis_key(pb: _Problem, o: LMIOptions, objective: str) -> tuple:
+    n, m, p, nw, nq = pb.shape
+    return ("synth", n, m, p, nw, nq, o.max_gain is not None, objective, o.effort_weight > 0)
+
+
+def _solve_scaled(
+    pb: _Problem, o: LMIOptions, d: _Scaled, objective: str, alpha_fixed: float | None
+) -> tuple[_Built, str, float]:
+    """Fill the cached problem of this shape with the scaled data and solve it once."""
+    n, m = pb.shape[:2]
+    key = _synthesis_key(pb, o, objective)
+    built = _get(key, _build_synthesis, *key[1:])
+    pr, sc, SSt = built.params, d.s, d.S @ d.S.T
+    pr["A"].value, pr["B"].value, pr["Cz"].value = d.A, d.B / sc, d.Cz
+    pr["Di"].value, pr["Dzw"].value = d.Di, pb.Dzw
+    pr["eps"].value = o.eps
+    pr["epsX"].value = o.eps * SSt
+    pr["epsL"].value = o.eps * _blockdiag(SSt, np.eye(pr["epsL"].shape[0] - n))
+    pr["rate"].value = pb.rate
+    if pb.Dzu is not None:
+        pr["Dzu"].value = pb.Dzu / sc
+    if d.MMt is not None:
+        pr["MMt"].value, pr["N"].value = d.MMt, d.N
+    if o.max_gain is not None:
+        pr["kappa_sq"].value = (o.max_gain * sc) ** 2
+        pr["SSt"].value = SSt
+        pr["epsG"].value = o.eps * _blockdiag(np.eye(m), SSt)
+    if alpha_fixed is not None:
+        pr["alpha"].value = alpha_fixed
+    status, elapsed = _solve(built, o.solver, pb.theorem, pb.hint)
+    return built, status, elapsed
+
+
+@dataclass
+class _Solved:
+    """Steps 3-4: the solved problem, its scaling and what the solves said."""
+
+    built: _Built
+    scaled: _Scaled
+    status: str
+    elapsed: float
+    #: alpha of a minimisation that ended 'optimal_inaccurate' (centring follows), else None.
+    estimate: float | None = None
+    alpha_min: float | None = None
+
+
+def _solve_with_fallbacks(pb: _Problem, o: LMIOptions) -> _Solved:
+    """Step 3: solve as given; on a failure once more with the state balanced; then name it.
+
+    First only the exact power-of-two input scaling; then with the state balanced as well;
+    if that fails too, a minimisation followed by centring may go on from an inaccurate
+    alpha (:func:`_inaccurate_alpha`), and any other failure is named by
+    :func:`_classify_failure`.
+    """
+    d = _scale(pb, balance=False)
     try:
-        built, status, elapsed = solve(d, o.objective, o.alpha)
+        built, status, elapsed = _solve_scaled(pb, o, d, o.objective, o.alpha)
+        return _Solved(built, d, status, elapsed)
     except SynthesisError as first:
-        d = scaled(balance=True)
+        d = _scale(pb, balance=True)
         try:
-            built, status, elapsed = solve(d, o.objective, o.alpha)
+            built, status, elapsed = _solve_scaled(pb, o, d, o.objective, o.alpha)
+            return _Solved(built, d, status, elapsed)
         except SynthesisError as second:
             if o.objective != "min_alpha":
-                raise first from None
-            estimate = _inaccurate_alpha(second, o, (n, m, p, nw, nq, bound, effort))
+                _classify_failure(first, pb, o, d, diagnose=False)
+            n, m, p, nw, nq = pb.shape
+            shape = (n, m, p, nw, nq, o.max_gain is not None, o.effort_weight > 0)
+            estimate = _inaccurate_alpha(second, o, shape)
             if estimate is None:
-                _diagnose(first, d, theorem, o, n, m, nq, r, hint)
-                raise  # pragma: no cover - _diagnose always raises
-            elapsed = 0.0
-    alpha_min = None
-    if o.alpha_slack is not None:
-        # Centring (module docstring): a feasibility solve at alpha = (1 + slack) alpha_min.
-        # After an inaccurate minimisation its alpha is only an estimate: the feasibility
-        # solve (which must end 'optimal') is tried at 1, 2 and 4 slacks above it, and the
-        # independent certificate below checks the result either way.
-        alpha_min = float(_value(built.vars["alpha"], theorem)) if estimate is None else estimate
-        for k in (1.0, 2.0, 4.0) if estimate is not None else (1.0,):
-            try:
-                built, status, elapsed2 = solve(
-                    d, "feasibility", (1.0 + k * o.alpha_slack) * alpha_min
-                )
-                break
-            except SynthesisError:
-                if k == 4.0 or estimate is None:
-                    raise
-        elapsed += elapsed2
+                _classify_failure(first, pb, o, d, diagnose=True)
+            key = _synthesis_key(pb, o, "min_alpha")
+            built = _get(key, _build_synthesis, *key[1:])
+            return _Solved(built, d, second.status, 0.0, estimate=estimate)
 
-    Si, s = d["Si"], d["s"]
+
+def _centre(pb: _Problem, o: LMIOptions, sol: _Solved) -> _Solved:
+    """Step 4: with ``alpha_slack``, a feasibility solve at ``(1 + slack) alpha_min``.
+
+    Module docstring, "Centring".  After an inaccurate minimisation its alpha is only an
+    estimate: the feasibility solve (which must end 'optimal') is tried at 1, 2 and 4 slacks
+    above it, and the independent certificate checks the result either way.
+    """
+    if o.alpha_slack is None:
+        return sol
+    estimate = sol.estimate
+    if estimate is None:
+        alpha_min = float(_value(sol.built.vars["alpha"], pb.theorem))
+    else:
+        alpha_min = estimate
+    for k in (1.0, 2.0, 4.0) if estimate is not None else (1.0,):
+        try:
+            built, status, elapsed2 = _solve_scaled(
+                pb, o, sol.scaled, "feasibility", (1.0 + k * o.alpha_slack) * alpha_min
+            )
+            break
+        except SynthesisError as exc:
+            if k == 4.0 or estimate is None:
+                _classify_failure(exc, pb, o, sol.scaled, diagnose=False)
+    return _Solved(
+        built, sol.scaled, status, sol.elapsed + elapsed2, estimate=estimate, alpha_min=alpha_min
+    )
+
+
+@dataclass(frozen=True)
+class _Point:
+    """Step 5 (unscale): the solver's point in the design coordinates and original units."""
+
+    X: np.ndarray
+    W: np.ndarray
+    K: np.ndarray
+    alpha: float
+    beta: float | None
+    lam: float | None
+
+
+def _unscale(pb: _Problem, o: LMIOptions, sol: _Solved) -> _Point:
+    """Step 5: ``X = S^-1 X~ S^-T``, ``W = W~ S^-T / s``, ``K = W X^-1`` and alpha, beta."""
+    theorem, built = pb.theorem, sol.built
+    n, m, _, _, nq = pb.shape
+    Si, s = sol.scaled.Si, sol.scaled.s
     Xs = _value(built.vars["X"], theorem)
     X = Si @ (0.5 * (Xs + Xs.T)) @ Si.T  # back to the design coordinates
     X = 0.5 * (X + X.T)
     W = _value(built.vars["W"], theorem).reshape(m, n) @ Si.T / s
     if o.alpha is not None:
         alpha_v = o.alpha
-    elif alpha_min is not None:
+    elif sol.alpha_min is not None:
         alpha_v = float(built.params["alpha"].value)
     else:
         alpha_v = float(_value(built.vars["alpha"], theorem))
@@ -966,43 +1032,78 @@ def _synthesize(
         raise SynthesisError(
             f"{theorem}: returned X is singular", status="certificate_failed", theorem=theorem
         ) from None
-
-    # Numpy re-evaluation of the same LMI blocks (lmi_blocks) at the returned variables,
-    # in the original input units.
-    if nq:
-        L = lmi_blocks.eq24(Ad, Bd, Cz, Dzu, Did, Dzw, Md @ Md.T, Nd, X, W, alpha_v, beta_v, rate=r)
-    else:
-        L = lmi_blocks.eq21(Ad, Bd, Cz, Dzu, Did, Dzw, X, W, alpha_v, rate=r)
-    blocks: dict[str, tuple[np.ndarray, float]] = {
-        "X > 0": (X, 1.0),
-        f"{theorem.equation} < 0": (L, -1.0),
-    }
-    if nq:
-        blocks["beta > 0"] = (np.array([[beta_v]]), 1.0)
+    lam = None
     if o.max_gain is not None:
         lam = float(_value(built.vars["lam"], theorem))  # unchanged by the input scaling
-        blocks["gain bound: X - lam I >= 0"] = (X - lam * np.eye(n), 1.0)
+    return _Point(X, W, K, alpha_v, beta_v, lam)
+
+
+def _blocks_at(pb: _Problem, o: LMIOptions, pt: _Point) -> dict[str, tuple[np.ndarray, float]]:
+    """Step 6a: the LMI blocks (:mod:`auvcas.design.blocks`) re-evaluated in numpy.
+
+    At the returned variables, in the design coordinates and the original input units; each
+    entry is ``(matrix, sign)`` with ``sign * matrix`` required positive definite.
+    """
+    n, _, _, _, nq = pb.shape
+    X, W = pt.X, pt.W
+    if nq:
+        L = lmi_blocks.eq24(
+            pb.Ad, pb.Bd, pb.Cz, pb.Dzu, pb.Did, pb.Dzw, pb.Md @ pb.Md.T, pb.Nd, X, W,
+            pt.alpha, pt.beta, rate=pb.rate,
+        )  # fmt: skip
+    else:
+        L = lmi_blocks.eq21(
+            pb.Ad, pb.Bd, pb.Cz, pb.Dzu, pb.Did, pb.Dzw, X, W, pt.alpha, rate=pb.rate
+        )
+    blocks: dict[str, tuple[np.ndarray, float]] = {
+        "X > 0": (X, 1.0),
+        f"{pb.theorem.equation} < 0": (L, -1.0),
+    }
+    if nq:
+        blocks["beta > 0"] = (np.array([[pt.beta]]), 1.0)
+    if o.max_gain is not None:
+        blocks["gain bound: X - lam I >= 0"] = (X - pt.lam * np.eye(n), 1.0)
         blocks["gain bound: [[max_gain^2 lam I, W], [W^T, X]] >= 0"] = (
-            lmi_blocks.gain_bound(W, X, lam, o.max_gain**2),
+            lmi_blocks.gain_bound(W, X, pt.lam, o.max_gain**2),
             1.0,
         )
-    # The certified system, in x-coordinates: the loop the LMI was solved for.
+    return blocks
+
+
+def _certify(
+    pb: _Problem,
+    o: LMIOptions,
+    pt: _Point,
+    status: str,
+    T: np.ndarray | None,
+    transform_plant: bool,
+) -> Certificate:
+    """Step 6b: certify the blocks and the loops in numpy; raise when the certificate fails.
+
+    The certified system is the loop the LMI was solved for, in x-coordinates.  A failed
+    certificate is ``"running_loop_unstable"`` when the loop the gain closes is not Hurwitz,
+    else ``"certificate_failed"``.
+    """
+    theorem, r = pb.theorem, pb.rate
+    nq = pb.shape[4]
+    A, B, C, Di, Do, M, N, K = pb.A, pb.B, pb.C, pb.Di, pb.Do, pb.M, pb.N, pt.K
     T_cert = T if (T is not None and transform_plant) else None
-    system = closed_loop_system(A, B, C, K, Di, Do, T=T_cert, effort_weight=o.effort_weight)
-    loops = [closed_loop_system(A, B, C, K, Di, Do, effort_weight=o.effort_weight)]
+    rho = o.effort_weight
+    system = closed_loop_system(A, B, C, K, Di, Do, T=T_cert, effort_weight=rho)
+    loops = [closed_loop_system(A, B, C, K, Di, Do, effort_weight=rho)]
     if T is not None:
-        loops.append(closed_loop_system(A, B, C, K, Di, Do, T=T, effort_weight=o.effort_weight))
+        loops.append(closed_loop_system(A, B, C, K, Di, Do, T=T, effort_weight=rho))
     cert = build_certificate(
         system=system,
-        lmi_blocks=blocks,
-        alpha=alpha_v,
+        lmi_blocks=_blocks_at(pb, o, pt),
+        alpha=pt.alpha,
         loops=loops,
         gain_norm=float(np.linalg.norm(K, 2)),
         max_gain=o.max_gain,
         deltas=(
             None
             if not nq
-            else (M, N, [np.zeros((M.shape[1], nq))] + sample_deltas(M.shape[1], nq, n_delta))
+            else (M, N, [np.zeros((M.shape[1], nq))] + sample_deltas(M.shape[1], nq, o.n_delta))
         ),
         plant=(A, B),
         decay_rate=r,
@@ -1017,15 +1118,122 @@ def _synthesize(
             status=code,
             theorem=theorem,
         )
+    return cert
+
+
+#: Statuses of a numerical failure (not a verdict on feasibility).
+_NUMERICAL = ("solver_error", "optimal_inaccurate", "infeasible_inaccurate", "unbounded_inaccurate")
+
+#: Largest ``max_gain s`` (gain bound in the scaled input units) with which every paper
+#: scenario solved with Clarabel at U = 2 m/s (1e4 solved, 1e5 failed for "uncertain"):
+#: the gain-bound block then holds ``(max_gain s)^2 <= 1e8`` next to ``X ~ 1``.
+_WELL_SCALED_GAIN = 1e4
+#: Largest ``effort_weight / s`` that solved in every scenario (10 solved, 100 failed).
+_WELL_SCALED_EFFORT = 10.0
+#: Smallest centring slack that solved in every scenario (1e-6 solved, 1e-9 failed).
+_WELL_SCALED_SLACK = 1e-6
+
+
+def _numerical_advice(pb: _Problem, o: LMIOptions, d: _Scaled) -> str:
+    """What to change after a numerical failure: the option that most likely caused it.
+
+    Compares the options as they enter the scaled problem (input scaled by ``s``) with the
+    ranges in which all three paper scenarios solved (the ``_WELL_SCALED_*`` constants); the
+    worst offender (ratio to its range) is named with the range that solves.
+    """
+    s = d.s
+    suspects: list[tuple[float, str]] = []
+    if o.max_gain is not None and o.max_gain * s > _WELL_SCALED_GAIN:
+        limit = _WELL_SCALED_GAIN / s
+        suspects.append(
+            (
+                o.max_gain * s / _WELL_SCALED_GAIN,
+                f"max_gain = {o.max_gain:g} puts (max_gain s)^2 = {(o.max_gain * s) ** 2:.3g} "
+                f"into the gain-bound block next to X ~ 1 (input scale s = {s:g}); the paper's "
+                f"designs solve for max_gain s <= {_WELL_SCALED_GAIN:g}, here max_gain <= "
+                f"{limit:.3g}",
+            )
+        )
+    if o.effort_weight / s > _WELL_SCALED_EFFORT:
+        limit = _WELL_SCALED_EFFORT * s
+        suspects.append(
+            (
+                o.effort_weight / s / _WELL_SCALED_EFFORT,
+                f"effort_weight = {o.effort_weight:g} puts rho / s = "
+                f"{o.effort_weight / s:.3g} into the performance row (input scale s = {s:g}); "
+                f"the paper's designs solve for rho / s <= {_WELL_SCALED_EFFORT:g}, here "
+                f"effort_weight <= {limit:.3g}",
+            )
+        )
+    if o.alpha_slack is not None and o.alpha_slack < _WELL_SCALED_SLACK:
+        suspects.append(
+            (
+                _WELL_SCALED_SLACK / o.alpha_slack,
+                f"alpha_slack = {o.alpha_slack:g} centres at the degenerate minimum of alpha; "
+                f"the paper's designs solve for alpha_slack >= {_WELL_SCALED_SLACK:g}",
+            )
+        )
+    if suspects:
+        return "; likely cause: " + max(suspects)[1]
+    return (
+        f"; no option is badly scaled (max_gain s = "
+        f"{'-' if o.max_gain is None else f'{o.max_gain * s:.3g}'}, effort_weight / s = "
+        f"{o.effort_weight / s:.3g}, eps = {o.eps:g}): try the other solver "
+        f"({'SCS with eps = 1e-6' if o.solver == 'CLARABEL' else 'CLARABEL'}) or a nearby "
+        "surge speed"
+    )
+
+
+def _classify_failure(
+    exc: SynthesisError, pb: _Problem, o: LMIOptions, d: _Scaled, *, diagnose: bool
+) -> None:
+    """Step 7: raise the named error of a failed solve (always raises).
+
+    For a minimisation (``diagnose``) the alpha -> infinity limit decides first
+    (:func:`_diagnose`: ``"infeasible"`` when no gain meets the rest).  A numerical failure
+    (:data:`_NUMERICAL`) keeps the solver's status and names the option that most likely
+    caused it, or the range that solves (:func:`_numerical_advice`).
+    """
+    if diagnose:
+        try:
+            _diagnose(exc, pb, o, d)
+        except SynthesisError as named:
+            exc = named
+    if exc.status not in _NUMERICAL:
+        raise exc from None
+    raise SynthesisError(
+        f"{exc}{_numerical_advice(pb, o, d)}", status=exc.status, theorem=pb.theorem
+    ) from None
+
+
+def _synthesize(
+    theorem: Theorem,
+    A: np.ndarray,
+    B: np.ndarray,
+    C: np.ndarray,
+    Di: np.ndarray,
+    Do: np.ndarray,
+    M: np.ndarray | None,
+    N: np.ndarray | None,
+    o: LMIOptions,
+    *,
+    T: np.ndarray | None,
+    transform_plant: bool,
+) -> SynthesisResult:
+    """Theorem 3 (``M = N = None``) or 4: the named steps, then the result."""
+    pb = _transform_problem(theorem, A, B, C, Di, Do, M, N, o, T, transform_plant)
+    sol = _centre(pb, o, _solve_with_fallbacks(pb, o))
+    pt = _unscale(pb, o, sol)
+    cert = _certify(pb, o, pt, sol.status, T, transform_plant)
     return SynthesisResult(
-        K=K,
-        X=X,
-        W=W,
-        alpha=alpha_v,
-        beta=beta_v,
+        K=pt.K,
+        X=pt.X,
+        W=pt.W,
+        alpha=pt.alpha,
+        beta=pt.beta,
         theorem=theorem,
-        status=status,
-        solve_time=elapsed,
+        status=sol.status,
+        solve_time=sol.elapsed,
         max_gain=o.max_gain,
         decay_rate=o.decay_rate,
         certificate=cert,
@@ -1035,53 +1243,25 @@ def _synthesize(
         effort_weight=o.effort_weight,
         T=T,
         transform_plant=transform_plant,
-        alpha_min=alpha_min,
+        alpha_min=sol.alpha_min,
         alpha_slack=o.alpha_slack,
+        options=o,
     )
 
 
-_COMMON_PARAMS = """max_gain : float, optional
-        Guaranteed bound on ``||K||_2`` (LMI constraint; module docstring).  None: no bound
-        (then alpha's minimisation drives ``||K||`` to very large values).
-    decay_rate : float, optional
-        r >= 0 [1/s]: adds ``2 r X`` to the (1, 1) block, so the certified loop's poles lie
-        left of ``-r``.
-    eps : float
-        Margin of the strict inequalities.
-    solver : {"CLARABEL", "SCS"}
-        cvxpy solver (Clarabel default; SCS is a first-order fallback, less accurate).
-    objective : {"min_alpha", "feasibility"}
-        Minimise alpha, or (as the paper did with YALMIP) find any feasible point at the
-        given ``alpha`` with no objective.
-    alpha : float, optional
-        Required with ``objective="feasibility"``.
-    effort_weight : float
-        rho >= 0: performance output ``z = [C x; rho u]`` (module docstring); 0 (default)
-        is the paper's ``z = C x``.
-    alpha_slack : float, optional
-        With ``objective="min_alpha"``: after minimising alpha (``alpha_min``), return the
-        central point of a feasibility solve at ``alpha = (1 + alpha_slack) alpha_min``
-        (module docstring, "Centring").  None (default): the minimiser itself.
-    T : array_like, shape (n, n), optional
-        The gain acts on ``e = T x``: ``u = K T x`` closes ``A + B K T`` (module
-        docstring).  None: ``u = K x``.
-    transform_plant : bool
-        With ``T``: solve the LMI for the plant in e-coordinates (default; the certified
-        system is ``A + B K T``), or for (A, B) as given (certified system ``A + B K``;
-        ``A + B K T`` must still be Hurwitz)."""
+def _resolve(options: LMIOptions | None) -> LMIOptions:
+    """``options`` or the defaults ``LMIOptions()`` (the LMI as printed)."""
+    if options is None:
+        return LMIOptions()
+    if not isinstance(options, LMIOptions):
+        raise TypeError(f"options must be an LMIOptions, got {type(options).__name__}")
+    return options
 
 
 def synthesize_nominal(
     plant: Any,
+    options: LMIOptions | None = None,
     *,
-    max_gain: float | None = None,
-    decay_rate: float | None = None,
-    eps: float = DEFAULT_EPS,
-    solver: Solver = "CLARABEL",
-    objective: Objective = "min_alpha",
-    alpha: float | None = None,
-    effort_weight: float = 0.0,
-    alpha_slack: float | None = None,
     T: Any = None,
     transform_plant: bool = True,
 ) -> SynthesisResult:
@@ -1096,7 +1276,17 @@ def synthesize_nominal(
     ----------
     plant : LinearPlant or object with ``A, B, C``
         Design plant of Eq. 12.
-    {common}
+    options : LMIOptions, optional
+        Gain bound, decay rate, margin, solver, objective, effort weight, centring
+        (:class:`~auvcas.design.options.LMIOptions`); default ``LMIOptions()``, Eq. 21 as
+        printed.
+    T : array_like, shape (n, n), optional
+        The gain acts on ``e = T x``: ``u = K T x`` closes ``A + B K T`` (module
+        docstring, "Coordinates").  None: ``u = K x``.
+    transform_plant : bool
+        With ``T``: solve the LMI for the plant in e-coordinates (default; the certified
+        system is ``A + B K T``), or for (A, B) as given (certified system ``A + B K``;
+        ``A + B K T`` must still be Hurwitz).
 
     Returns
     -------
@@ -1108,26 +1298,17 @@ def synthesize_nominal(
     SynthesisError
         Solver status not ``optimal`` (infeasible, inaccurate, solver_error), an
         uncontrollable / unstabilisable plant, or a failed certificate; ``.status`` and
-        ``.theorem`` say which (the message names both).
+        ``.theorem`` say which (the message names both, and for a numerical failure the
+        option that most likely caused it).
     ValueError
-        Bad shapes, non-finite matrices or options.
+        Bad shapes or non-finite matrices.
     """
     A, B, C = _plant(plant)
-    o = _options(max_gain, decay_rate, eps, solver, objective, alpha, effort_weight, alpha_slack)
+    o = _resolve(options)
     Do = np.zeros((C.shape[0], B.shape[1]))
+    T = _check_T(T, A.shape[0])
     return _synthesize(
-        Theorem.NOMINAL,
-        A,
-        B,
-        C,
-        B,
-        Do,
-        None,
-        None,
-        o,
-        n_delta=0,
-        T=_transform(T, A.shape[0]),
-        transform_plant=bool(transform_plant),
+        Theorem.NOMINAL, A, B, C, B, Do, None, None, o, T=T, transform_plant=bool(transform_plant)
     )
 
 
@@ -1135,15 +1316,8 @@ def synthesize_perturbed(
     plant: Any,
     Di: Any,
     Do: Any,
+    options: LMIOptions | None = None,
     *,
-    max_gain: float | None = None,
-    decay_rate: float | None = None,
-    eps: float = DEFAULT_EPS,
-    solver: Solver = "CLARABEL",
-    objective: Objective = "min_alpha",
-    alpha: float | None = None,
-    effort_weight: float = 0.0,
-    alpha_slack: float | None = None,
     T: Any = None,
     transform_plant: bool = True,
 ) -> SynthesisResult:
@@ -1163,7 +1337,10 @@ def synthesize_perturbed(
         Input disturbance matrix (e.g. ``DisturbanceModel().Di``).
     Do : array_like, shape (p, nw)
         Output disturbance matrix (e.g. ``DisturbanceModel().Do``; rank-deficient is fine).
-    {common}
+    options : LMIOptions, optional
+        As in :func:`synthesize_nominal`.
+    T, transform_plant
+        Coordinates of the gain, as in :func:`synthesize_nominal`.
 
     Returns
     -------
@@ -1175,13 +1352,14 @@ def synthesize_perturbed(
         Status not ``optimal``, uncontrollable plant or failed certificate (``.status``,
         ``.theorem``).
     ValueError
-        Bad shapes, non-finite matrices or options.
+        Bad shapes or non-finite matrices.
     """
     A, B, C = _plant(plant)
     n, p = A.shape[0], C.shape[0]
     Di = _matrix("Di", Di, (n, None))
     Do = _matrix("Do", Do, (p, Di.shape[1]))
-    o = _options(max_gain, decay_rate, eps, solver, objective, alpha, effort_weight, alpha_slack)
+    o = _resolve(options)
+    T = _check_T(T, n)
     return _synthesize(
         Theorem.PERTURBED,
         A,
@@ -1192,8 +1370,7 @@ def synthesize_perturbed(
         None,
         None,
         o,
-        n_delta=0,
-        T=_transform(T, n),
+        T=T,
         transform_plant=bool(transform_plant),
     )
 
@@ -1204,16 +1381,8 @@ def synthesize_uncertain(
     Do: Any,
     M: Any,
     N: Any,
+    options: LMIOptions | None = None,
     *,
-    max_gain: float | None = None,
-    decay_rate: float | None = None,
-    eps: float = DEFAULT_EPS,
-    solver: Solver = "CLARABEL",
-    objective: Objective = "min_alpha",
-    alpha: float | None = None,
-    effort_weight: float = 0.0,
-    alpha_slack: float | None = None,
-    n_delta: int = 24,
     T: Any = None,
     transform_plant: bool = True,
 ) -> SynthesisResult:
@@ -1224,8 +1393,8 @@ def synthesize_uncertain(
     [N X, 0, 0, -beta I]] < 0``.  The last block is ``-beta I`` as Young's inequality and
     the Schur complement give (Appendix C); the paper's Algorithm 3 / Eq. C.5 print
     ``-alpha I`` there (docs/paper-reading.md).  The certificate also checks the bound on the
-    ``2^q`` sign vertices of a diagonal Delta and ``n_delta`` random ``||Delta|| <= 1``
-    (for ``A_cl + M Delta N`` of the certified loop, in x-coordinates).
+    ``2^q`` sign vertices of a diagonal Delta and ``options.n_delta`` random
+    ``||Delta|| <= 1`` (for ``A_cl + M Delta N`` of the certified loop, in x-coordinates).
 
     Parameters
     ----------
@@ -1237,9 +1406,10 @@ def synthesize_uncertain(
         Uncertainty input matrix (``UncertaintyModel().M`` = I).
     N : array_like, shape (q, n)
         Uncertainty output matrix (``UncertaintyModel().N``, paper Case 3).
-    {common}
-    n_delta : int
-        Number of random Delta in the certificate (besides the vertices and Delta = 0).
+    options : LMIOptions, optional
+        As in :func:`synthesize_nominal` (``n_delta`` is used here).
+    T, transform_plant
+        Coordinates of the gain, as in :func:`synthesize_nominal`.
 
     Returns
     -------
@@ -1252,7 +1422,7 @@ def synthesize_uncertain(
         Status not ``optimal``, uncontrollable plant or failed certificate (``.status``,
         ``.theorem``).
     ValueError
-        Bad shapes, non-finite matrices or options.
+        Bad shapes or non-finite matrices.
     """
     A, B, C = _plant(plant)
     n, p = A.shape[0], C.shape[0]
@@ -1262,25 +1432,8 @@ def synthesize_uncertain(
     N = _matrix("N", N, (None, n))
     if N.shape[0] == 0 or M.shape[1] == 0:
         raise ValueError(f"M and N must be non-empty, got shapes {M.shape} and {N.shape}")
-    if not isinstance(n_delta, int) or n_delta < 0:
-        raise ValueError(f"n_delta must be an integer >= 0, got {n_delta!r}")
-    o = _options(max_gain, decay_rate, eps, solver, objective, alpha, effort_weight, alpha_slack)
+    o = _resolve(options)
+    T = _check_T(T, n)
     return _synthesize(
-        Theorem.UNCERTAIN,
-        A,
-        B,
-        C,
-        Di,
-        Do,
-        M,
-        N,
-        o,
-        n_delta=n_delta,
-        T=_transform(T, n),
-        transform_plant=bool(transform_plant),
+        Theorem.UNCERTAIN, A, B, C, Di, Do, M, N, o, T=T, transform_plant=bool(transform_plant)
     )
-
-
-for _f in (synthesize_nominal, synthesize_perturbed, synthesize_uncertain):
-    _f.__doc__ = _f.__doc__.replace("{common}", _COMMON_PARAMS)
-del _f

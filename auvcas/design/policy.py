@@ -2,7 +2,8 @@
 
 :mod:`auvcas.design.lmi` holds Theorems 2-4 and knows nothing of scenarios or guidance; this module
 chooses for each paper scenario (docs/paper-reading.md) the theorem and its data, and applies the
-documented defaults (:data:`SCENARIO_DEFAULTS`):
+documented defaults (:data:`~auvcas.design.options.SCENARIO_DEFAULTS`, as
+:class:`~auvcas.design.options.LMIOptions` from ``LMIOptions.for_scenario``):
 
 - ``"nominal"``: Theorem 3 (Eq. 21) with ``D_i = B``, ``D_o = 0``;
   ``"perturbed"``: Theorem 3 with :class:`~auvcas.model.disturbance.DisturbanceModel` ``D_i, D_o``;
@@ -20,8 +21,9 @@ documented defaults (:data:`SCENARIO_DEFAULTS`):
   bound whatever rho.
 - rho = 1 is the smallest round value for which the trade-off study
   (:func:`auvcas.studies.tradeoff.effort_sweep`) finds the gain bound inactive in all
-  three scenarios, with little cost in settling time.  ``effort_weight=0,
-  alpha_slack=None`` restores the paper's Eq. 21 / 24 minimiser.
+  three scenarios, with little cost in settling time.
+  ``LMIOptions.for_scenario(case, effort_weight=0, alpha_slack=None)`` restores the
+  paper's Eq. 21 / 24 minimiser.
 - The measurements behind these choices are in docs/design-notes.md.
 - Guidance-error coordinates (``guidance=True``): the controller (Eqs. 9-10) feeds back
   ``e = (w, q, theta - theta_D)`` and ``theta_D`` contains ``atan(w / U)`` (Theorem 1), so
@@ -45,14 +47,20 @@ from auvcas.core._validate import positive_float
 from auvcas.core.names import SCENARIO_NAMES, ScenarioName
 from auvcas.design import lmi
 from auvcas.design.lmi import SynthesisResult
+from auvcas.design.options import (
+    DEFAULT_ALPHA_SLACK,
+    DEFAULT_EFFORT_WEIGHT,
+    SCENARIO_DEFAULTS,
+    LMIOptions,
+)
 from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
 
 __all__ = [
     "DEFAULT_ALPHA_SLACK",
+    "LMIOptions",
     "DEFAULT_EFFORT_WEIGHT",
     "SCENARIOS",
     "SCENARIO_DEFAULTS",
-    "clear_caches",
     "design",
     "guidance_transform",
     "scenario_data",
@@ -60,23 +68,6 @@ __all__ = [
 
 #: Scenario names accepted by :func:`design`.
 SCENARIOS: tuple[str, ...] = SCENARIO_NAMES
-
-#: Default effort weight rho of ``z = [C x; rho u]`` (module docstring, trade-off study).
-DEFAULT_EFFORT_WEIGHT = 1.0
-
-#: Default centring slack (:mod:`auvcas.design.lmi`, "Centring"): alpha within 5 % of its minimum.
-DEFAULT_ALPHA_SLACK = 0.05
-
-#: Defaults :func:`design` applies per scenario (module docstring gives the reasons).
-SCENARIO_DEFAULTS: dict[str, dict[str, float]] = {
-    name: {
-        "max_gain": 20.0,
-        "decay_rate": 0.1,
-        "effort_weight": DEFAULT_EFFORT_WEIGHT,
-        "alpha_slack": DEFAULT_ALPHA_SLACK,
-    }
-    for name in SCENARIOS
-}
 
 
 def guidance_transform(n: int, surge: float) -> np.ndarray:
@@ -139,12 +130,12 @@ def _check_scenario(case: ScenarioName | str) -> None:
 def design(
     case: ScenarioName | str,
     plant: Any,
+    options: LMIOptions | None = None,
     *,
     disturbance: Any = None,
     uncertainty: Any = None,
     guidance: bool = True,
     coordinates: Literal["e", "x"] = "e",
-    **lmi_options: Any,
 ) -> SynthesisResult:
     """Certified gain of a paper scenario with the documented defaults (module docstring).
 
@@ -155,6 +146,11 @@ def design(
     plant : LinearPlant
         Design plant (e.g. ``model.linearize(surge=2.0)``); ``plant.surge`` is needed when
         ``guidance=True``.
+    options : LMIOptions, optional
+        The LMI options; default ``LMIOptions.for_scenario(case)`` (module
+        docstring).  Variants: ``LMIOptions.for_scenario(name, max_gain=40.0)`` or
+        :func:`dataclasses.replace`; paper mode: ``LMIOptions(objective="feasibility",
+        alpha=...)`` with ``coordinates="x"``.
     disturbance : DisturbanceModel, optional
         Disturbance data (default ``DisturbanceModel()``).
     uncertainty : UncertaintyModel, optional
@@ -168,11 +164,6 @@ def design(
         system is ``A + B K T``) or on (A, B) as printed (certified system ``A + B K``,
         and ``A + B K T`` must be Hurwitz or the design is rejected with status
         ``"running_loop_unstable"``).
-    **lmi_options
-        ``max_gain``, ``decay_rate``, ``effort_weight`` (default :data:`SCENARIO_DEFAULTS`;
-        pass ``None`` for ``max_gain`` / ``decay_rate`` to drop the constraint), ``eps``,
-        ``solver``, ``objective``, ``alpha`` (paper mode: ``objective="feasibility",
-        alpha=...``), ``n_delta``.
 
     Returns
     -------
@@ -184,31 +175,35 @@ def design(
     Raises
     ------
     ValueError
-        Unknown scenario or bad options.
+        Unknown scenario or coordinates (bad option values are refused by
+        :class:`~auvcas.design.options.LMIOptions` itself).
     SynthesisError
         Infeasible / not optimal / uncontrollable / failed certificate (``.status``).
     """
     _check_scenario(case)
     if coordinates not in ("e", "x"):
         raise ValueError(f"coordinates must be 'e' or 'x', got {coordinates!r}")
-    opts = dict(SCENARIO_DEFAULTS[case])
-    if lmi_options.get("objective", "min_alpha") != "min_alpha":
-        opts.pop("alpha_slack")  # centring belongs to the minimisation
-    opts.update(lmi_options)
+    if options is None:
+        options = LMIOptions.for_scenario(case)
+    elif not isinstance(options, LMIOptions):
+        raise TypeError(f"options must be an LMIOptions, got {type(options).__name__}")
+    coords: dict[str, Any] = {}
     data = scenario_data(case, plant, disturbance=disturbance, uncertainty=uncertainty)
     surge = None
     if guidance:
         surge = getattr(plant, "surge", None)
         if surge is None:
             raise ValueError("design(guidance=True) needs plant.surge (a LinearPlant)")
-        opts["T"] = guidance_transform(np.asarray(plant.A).shape[0], surge)
-        opts["transform_plant"] = coordinates == "e"
+        coords["T"] = guidance_transform(np.asarray(plant.A).shape[0], surge)
+        coords["transform_plant"] = coordinates == "e"
     if case == "nominal":
-        res = lmi.synthesize_nominal(plant, **opts)
+        res = lmi.synthesize_nominal(plant, options, **coords)
     elif case == "perturbed":
-        res = lmi.synthesize_perturbed(plant, data["Di"], data["Do"], **opts)
+        res = lmi.synthesize_perturbed(plant, data["Di"], data["Do"], options, **coords)
     else:
-        res = lmi.synthesize_uncertain(plant, data["Di"], data["Do"], data["M"], data["N"], **opts)
+        res = lmi.synthesize_uncertain(
+            plant, data["Di"], data["Do"], data["M"], data["N"], options, **coords
+        )
     if not guidance:
         label = "x = (w, q, theta), u = K x"
     elif coordinates == "e":
@@ -217,8 +212,3 @@ def design(
         label = f"u = K e, e = (w, q, theta - w/U), U = {surge:g} m/s (LMI solved in x, as printed)"
     res.extras.update(scenario=case, coordinates=label, guidance_surge=surge)
     return res
-
-
-def clear_caches() -> None:
-    """Forget the built LMI problems (:func:`auvcas.design.lmi.clear_caches`)."""
-    lmi.clear_caches()

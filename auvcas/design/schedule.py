@@ -20,6 +20,7 @@ refined (midpoints added) up to a limit, and a schedule that still fails is not 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Sequence
@@ -34,7 +35,8 @@ from auvcas.core._validate import positive_float
 from auvcas.core.errors import SynthesisError
 from auvcas.core.names import ScenarioName
 from auvcas.design.certificate import HINF_RTOL, hinf_norm, lmi_margin
-from auvcas.design.policy import SCENARIO_DEFAULTS, SCENARIOS, design, guidance_transform
+from auvcas.design.options import LMIOptions
+from auvcas.design.policy import SCENARIOS, design, guidance_transform
 from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
 from auvcas.model.dynamics import DivingPlaneModel
 from auvcas.model.vehicle import Vehicle, paper_vehicle
@@ -182,29 +184,25 @@ def _lmi_design(
     plant: Any,
     disturbance: DisturbanceModel,
     uncertainty: UncertaintyModel,
-    options: dict[str, Any],
+    options: LMIOptions,
 ) -> tuple[np.ndarray, float, dict[str, Any], PerformanceChannel]:
     """The one adapter to the LMI layer: ``(K (3,), alpha, solver certificate, channel)``.
 
     Calls :func:`auvcas.design.policy.design` (its cached DPP problem is re-filled at each speed)
     and takes the channel from the system its certificate states.
     """
-    kwargs: dict[str, Any] = dict(options)
+    kwargs: dict[str, Any] = {}
     if case != "nominal":
         kwargs["disturbance"] = disturbance
     if case == "uncertain":
         kwargs["uncertainty"] = uncertainty
-    res = design(case, plant, **kwargs)
-    system = getattr(res.certificate, "system", None)
-    if system is not None:
-        get = system.get if isinstance(system, dict) else lambda k: getattr(system, k)
-        channel = PerformanceChannel(
-            B_w=np.asarray(get("B_w"), float),
-            C_z=np.asarray(get("C_z"), float),
-            D_zw=np.asarray(get("D_zw"), float),
-        )
-    else:
-        channel = performance_channel(case, plant, disturbance)
+    res = design(case, plant, options, **kwargs)
+    system = res.certificate.system  # the certified loop (always set)
+    channel = PerformanceChannel(
+        B_w=np.asarray(system.B_w, float),
+        C_z=np.asarray(system.C_z, float),
+        D_zw=np.asarray(system.D_zw, float),
+    )
     K = np.asarray(res.K, dtype=float).reshape(3)
     return K, float(res.alpha), res.certificate.to_dict(), channel
 
@@ -708,13 +706,13 @@ def polytopic_design(
     *,
     disturbance: DisturbanceModel | None = None,
     uncertainty: UncertaintyModel | None = None,
-    max_gain: float | None = None,
-    decay_rate: float | None = None,
-    eps: float = 1e-7,
+    options: LMIOptions | None = None,
 ) -> PolytopicDesign:
     """Solve the polytopic LMI (:class:`PolytopicDesign`) over ``interval`` = (a, b) [m/s].
 
-    ``max_gain`` and ``decay_rate`` default to the LMI layer's scenario defaults.
+    Of ``options`` (default ``LMIOptions.for_scenario(case)``) the vertex LMIs use
+    ``max_gain``, ``decay_rate`` and ``eps``; they are the paper's Eq. 21 / 24 form
+    (``z = C x``), solved with Clarabel.
 
     Raises
     ------
@@ -728,9 +726,8 @@ def polytopic_design(
     a, b = (positive_float("surge", v) for v in interval)
     if not a < b:
         raise ValueError(f"interval must have a < b, got ({a:g}, {b:g})")
-    defaults = SCENARIO_DEFAULTS[case]
-    mg = defaults["max_gain"] if max_gain is None else max_gain
-    dr = defaults["decay_rate"] if decay_rate is None else decay_rate
+    o = LMIOptions.for_scenario(case) if options is None else options
+    mg, dr, eps = o.max_gain, o.decay_rate, o.eps
     dist = disturbance or DisturbanceModel()
     A0, A1, B2 = _affine_plant(model)
     V = _triangle(a, b)
@@ -1017,7 +1014,7 @@ def design_schedule(
     max_points: int = DEFAULT_MAX_POINTS,
     disturbance: DisturbanceModel | None = None,
     uncertainty: UncertaintyModel | None = None,
-    **lmi_options: Any,
+    options: LMIOptions | None = None,
 ) -> GainSchedule:
     """Design and certify a surge-speed gain schedule (module docstring).
 
@@ -1044,8 +1041,11 @@ def design_schedule(
         Largest grid a refinement may reach.
     disturbance, uncertainty : optional
         Scenario data (defaults of the scenario).
-    **lmi_options
-        ``max_gain``, ``decay_rate`` and the LMI layer's options (``eps``, ``solver``, ...).
+    options : LMIOptions, optional
+        The LMI options of every grid point (default
+        ``LMIOptions.for_scenario(case)``); the polytopic method uses ``max_gain``,
+        ``decay_rate`` and ``eps`` of them, and designs its grid comparison with
+        ``effort_weight = 0`` (the vertex LMIs' form).
 
     Returns
     -------
@@ -1083,20 +1083,20 @@ def design_schedule(
             plants[U] = model.linearize(surge=U)
         return plants[U]
 
-    lmi_options = dict(lmi_options)
+    lmi_options = LMIOptions.for_scenario(case) if options is None else options
     if method == "polytopic":
         # the vertex LMIs are the paper's Eq. 21 form: compare with grid designs of that form
-        lmi_options["effort_weight"] = 0.0
-    rho = float(lmi_options.get("effort_weight", SCENARIO_DEFAULTS[case]["effort_weight"]))
+        lmi_options = dataclasses.replace(lmi_options, effort_weight=0.0)
+    rho = lmi_options.effort_weight
 
     def channel_at(plant: Any, k: Any = None, U: float | None = None) -> PerformanceChannel:
         return performance_channel(case, plant, dist, K=k, surge=U, rho=rho)
 
-    options = {
+    used = {
         "density": density,
         "stability_margin": margin,
         "max_refinements": max_refinements,
-        **{k: v for k, v in lmi_options.items()},
+        **lmi_options.to_dict(),
     }
     points: dict[float, PointCertificate] = {}
 
@@ -1123,7 +1123,7 @@ def design_schedule(
             grid=g, K=np.array([c.K for c in certs]), alpha=np.array([c.alpha for c in certs]),
             bound=bound, method=meth, scenario=case, vehicle=v.name, certificates=tuple(certs),
             dense_check=dc, certified=dc.passed and all(c.passed for c in certs),
-            options=options, polytopic=poly, design_time_s=time.perf_counter() - t0,
+            options=used, polytopic=poly, design_time_s=time.perf_counter() - t0,
         )  # fmt: skip
 
     if method == "polytopic":
@@ -1162,10 +1162,11 @@ def _polytopic_schedule(
 ) -> GainSchedule:  # fmt: skip
     if grid.size < 2:
         raise ValueError("the polytopic method needs at least 2 surge speeds (an interval)")
-    kw = {k: lmi_options[k] for k in ("max_gain", "decay_rate", "eps") if k in lmi_options}
 
     def solve(a: float, b: float) -> PolytopicDesign:
-        return polytopic_design(case, model, (a, b), disturbance=dist, uncertainty=unc, **kw)
+        return polytopic_design(
+            case, model, (a, b), disturbance=dist, uncertainty=unc, options=lmi_options
+        )
 
     lo, hi = float(grid[0]), float(grid[-1])
     try:

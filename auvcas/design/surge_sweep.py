@@ -12,6 +12,8 @@ that is independent of both the LMI solver and the Hamiltonian norm of the certi
 
 from __future__ import annotations
 
+import dataclasses
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -19,10 +21,11 @@ from typing import Any
 import numpy as np
 
 from auvcas.core._deprecate import renamed_keyword
-from auvcas.core._validate import finite_float, positive_float
+from auvcas.core._validate import positive_float
 from auvcas.core.errors import SynthesisError
 from auvcas.core.names import ScenarioName
 from auvcas.design import policy
+from auvcas.design.options import LMIOptions
 from auvcas.model.disturbance import DisturbanceModel
 from auvcas.model.dynamics import DivingPlaneModel, LinearizationMethod, LinearPlant
 from auvcas.model.vehicle import Vehicle, paper_vehicle
@@ -176,19 +179,22 @@ class SurgeSweep:
         ``"nominal"``, ``"perturbed"`` or ``"uncertain"``.
     rows : tuple of SpeedDesign
         One per surge speed, in the order given.
-    max_gain : float
+    max_gain : float or None
         Bound on ``||K||_2`` used by every design (the scenario default unless overridden).
-    decay_rate : float
+    decay_rate : float or None
         Imposed closed-loop decay rate [1/s] (the scenario default unless overridden).
     method : str
         Linearisation method.
+    options : LMIOptions or None
+        All LMI options of the designs.
     """
 
     scenario: str
     rows: tuple[SpeedDesign, ...]
-    max_gain: float
-    decay_rate: float
+    max_gain: float | None
+    decay_rate: float | None
     method: str = "jacobian"
+    options: LMIOptions | None = None
 
     @property
     def surges(self) -> np.ndarray:
@@ -304,23 +310,27 @@ def _design_data(case: ScenarioName | str, plant: LinearPlant) -> tuple[np.ndarr
     return np.array(dist.Di), np.array(dist.Do)
 
 
+_UNSET: Any = object()  # marks a deprecated keyword that was not passed
+
+
 @renamed_keyword("scenario", "case")
 def surge_sweep(
     surges: Sequence[float],
     case: ScenarioName | str = "perturbed",
     *,
     vehicle: Vehicle | None = None,
-    max_gain: float | None = None,
-    decay_rate: float | None = None,
+    options: LMIOptions | None = None,
     method: LinearizationMethod = "jacobian",
+    max_gain: Any = _UNSET,
+    decay_rate: Any = _UNSET,
 ) -> SurgeSweep:
     """Linearise (Eq. 12) and design the scenario's gain (Theorems 3-4) at each surge speed.
 
-    Each design is :func:`auvcas.design.policy.design` (guidance-error coordinates, scenario
-    defaults
-    ``max_gain = 20``, ``decay_rate = 0.1`` 1/s unless overridden) on the Jacobian at the
-    origin.  A design that raises :class:`~auvcas.core.errors.SynthesisError` becomes a row
-    with ``status`` (the error's ``.status`` field) and ``error`` (its message).
+    Each design is :func:`auvcas.design.policy.design` (guidance-error coordinates, the
+    scenario's defaults ``LMIOptions.for_scenario(case)`` unless ``options`` is given)
+    on the Jacobian at the origin.  A design that raises
+    :class:`~auvcas.core.errors.SynthesisError` becomes a row with ``status`` (the error's
+    ``.status`` field) and ``error`` (its message).
 
     Parameters
     ----------
@@ -330,10 +340,14 @@ def surge_sweep(
         Which LMI (docs/paper-reading.md) designs the gain.
     vehicle : Vehicle, optional
         Default :func:`auvcas.paper_vehicle`.
-    max_gain, decay_rate : float, optional
-        Override the scenario defaults of :func:`auvcas.design.policy.design`.
+    options : LMIOptions, optional
+        The LMI options of every design, e.g.
+        ``LMIOptions.for_scenario("perturbed", max_gain=1000.0)``.
     method : {"jacobian", "paper"}
         Linearisation method.
+    max_gain, decay_rate : float or None
+        Deprecated (a ``DeprecationWarning``): replace the scenario defaults' fields; pass
+        ``options`` instead.
 
     Returns
     -------
@@ -358,16 +372,26 @@ def surge_sweep(
     speeds = [positive_float("surge", U) for U in surges]
     if case not in policy.SCENARIOS:
         raise ValueError(f"scenario must be one of {list(policy.SCENARIOS)}, got {case!r}")
-    defaults = policy.SCENARIO_DEFAULTS[case]
-    mg = defaults["max_gain"] if max_gain is None else positive_float("max_gain", max_gain)
-    dr = defaults["decay_rate"] if decay_rate is None else finite_float("decay_rate", decay_rate)
+    opts = LMIOptions.for_scenario(case) if options is None else options
+    legacy = {
+        k: v for k, v in (("max_gain", max_gain), ("decay_rate", decay_rate)) if v is not _UNSET
+    }
+    if legacy:
+        warnings.warn(
+            f"surge_sweep({', '.join(f'{k}=...' for k in legacy)}) is deprecated; pass "
+            "options=LMIOptions.for_scenario(case, ...) instead",
+            DeprecationWarning,
+            stacklevel=3,  # the caller, past the renamed_keyword wrapper
+        )
+        # None kept its old meaning here: the scenario default.
+        opts = dataclasses.replace(opts, **{k: v for k, v in legacy.items() if v is not None})
     model = DivingPlaneModel(paper_vehicle() if vehicle is None else vehicle)
     rows = []
     for U in speeds:
         plant = model.linearize(surge=U, method=method)
         Di, Do = _design_data(case, plant)
         try:
-            res = policy.design(case, plant, max_gain=mg, decay_rate=dr)
+            res = policy.design(case, plant, opts)
             status, error = res.status, None
         except SynthesisError as exc:
             res, status, error = None, exc.status, str(exc)
@@ -386,9 +410,10 @@ def surge_sweep(
     return SurgeSweep(
         scenario=case,
         rows=tuple(rows),
-        max_gain=mg,
-        decay_rate=dr,
+        max_gain=opts.max_gain,
+        decay_rate=opts.decay_rate,
         method=method,
+        options=opts,
     )
 
 

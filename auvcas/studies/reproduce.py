@@ -30,6 +30,7 @@ from auvcas.core import _io
 from auvcas.core.errors import SimulationError
 from auvcas.core.names import DEFAULT_DT, SCENARIO_NAMES
 from auvcas.core.paper import load_paper_values, paper_gain
+from auvcas.design.options import LMIOptions
 from auvcas.design.policy import design, guidance_transform
 from auvcas.sim.metrics import MAX_DEPTH_ERROR_M, MAX_PITCH_RAD, run_status
 from auvcas.sim.plotting import plot_comparison, plot_side_by_side, save_figure
@@ -188,7 +189,10 @@ def run_reproduction(
         designs[name] = design(name, scenarios[name].plant)
         # The LMIs as printed: z = C x (effort_weight 0), the minimiser itself, u = K x.
         plain_designs[name] = design(
-            name, scenarios[name].plant, guidance=False, effort_weight=0.0, alpha_slack=None
+            name,
+            scenarios[name].plant,
+            LMIOptions.for_scenario(name, effort_weight=0.0, alpha_slack=None),
+            guidance=False,
         )
         say(
             f"designed {name:9s} gain K = {np.round(designs[name].K.ravel(), 4).tolist()} "
@@ -202,8 +206,8 @@ def run_reproduction(
         alpha_printed = paper["lmi_results"][name].get("alpha")
         if alpha_printed is not None and alpha_printed > 0:
             paper_way[name] = design(
-                name, scenarios[name].plant, coordinates="x", objective="feasibility",
-                alpha=alpha_printed, max_gain=None, decay_rate=None, effort_weight=0.0,
+                name, scenarios[name].plant,
+                LMIOptions(objective="feasibility", alpha=alpha_printed), coordinates="x",
             )  # fmt: skip
 
     plan: list[tuple[str, str, str, Any]] = []

@@ -7,12 +7,13 @@ part and the feedthrough floor, ``||K||_2`` against the bound and the gain-bound
 of its eigenvalues; gain and phase margin of the loop broken at the stern-plane input, by
 python-control) and, optionally, the nonlinear mission (``auvcas.sim.simulation``, rk4 backend):
 peak stern angle, worst 2 % settling time, time spent at the stern limit.  This is the study
-behind :data:`auvcas.design.policy.DEFAULT_EFFORT_WEIGHT`; ``auvcas design --sweep
+behind :data:`auvcas.design.options.DEFAULT_EFFORT_WEIGHT`; ``auvcas design --sweep
 effort-weight=LO:HI:N`` runs it from the command line.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -24,7 +25,8 @@ import numpy as np
 from auvcas.core import _io
 from auvcas.core.errors import SynthesisError
 from auvcas.core.names import DEFAULT_SURGE
-from auvcas.design.policy import DEFAULT_EFFORT_WEIGHT, SCENARIO_DEFAULTS, SCENARIOS, design
+from auvcas.design.options import DEFAULT_EFFORT_WEIGHT, LMIOptions
+from auvcas.design.policy import SCENARIOS, design
 from auvcas.model.dynamics import DivingPlaneModel
 from auvcas.model.vehicle import paper_vehicle
 from auvcas.sim.metrics import mission_metrics
@@ -246,7 +248,7 @@ def effort_sweep(
     surge: float = DEFAULT_SURGE,
     vehicle: Any = None,
     simulate: bool = False,
-    **lmi_options: Any,
+    options: LMIOptions | None = None,
 ) -> EffortSweep:
     """Design every scenario at every effort weight and collect the trade-off.
 
@@ -263,8 +265,9 @@ def effort_sweep(
     simulate : bool
         Also run each gain through the paper mission (rk4 backend, ~0.5 s per run) for the
         peak stern angle, settling time and saturated time.
-    **lmi_options
-        Passed to :func:`auvcas.design.policy.design` (e.g. ``max_gain``, ``alpha_slack``).
+    options : LMIOptions, optional
+        The LMI options of every design, with ``effort_weight`` replaced by each weight;
+        None: each scenario's defaults (``LMIOptions.for_scenario``).
 
     Returns
     -------
@@ -282,16 +285,20 @@ def effort_sweep(
     for w in ws:
         if not (math.isfinite(w) and w >= 0):
             raise ValueError(f"effort weights must be finite and >= 0, got {w!r}")
-    if "effort_weight" in lmi_options:
-        raise ValueError("effort_weight is swept; pass it in weights")
     if simulate and vehicle is not None:
         raise ValueError("simulate=True runs the paper scenarios, i.e. the paper vehicle")
     plant = DivingPlaneModel(paper_vehicle() if vehicle is None else vehicle).linearize(surge=surge)
+    if options is not None and not isinstance(options, LMIOptions):
+        raise TypeError(f"options must be an LMIOptions, got {type(options).__name__}")
+
+    def base(case: str) -> LMIOptions:
+        return LMIOptions.for_scenario(case) if options is None else options
+
     rows: list[EffortRow] = []
     for w in ws:
         for name in scenarios:
             try:
-                res = design(name, plant, effort_weight=w, **lmi_options)
+                res = design(name, plant, dataclasses.replace(base(name), effort_weight=w))
             except SynthesisError as exc:
                 rows.append(EffortRow(w, name, exc.status, error=str(exc)))
                 continue
@@ -324,8 +331,8 @@ def effort_sweep(
                     saturated_time_s=sat,
                 )
             )
-    opts = {k: SCENARIO_DEFAULTS[scenarios[0]].get(k) for k in ("max_gain", "decay_rate")}
-    opts.update({k: v for k, v in lmi_options.items() if isinstance(v, int | float | str)})
+    opts = base(scenarios[0]).to_dict()
+    opts.pop("effort_weight")  # swept
     return EffortSweep(surge=float(surge), weights=tuple(ws), rows=tuple(rows), options=opts)
 
 

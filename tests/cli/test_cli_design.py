@@ -1,18 +1,23 @@
 """`auvcas design` as a user runs it (subprocess): JSON keys, paper mode, sweep, failures.
 
 Truth sources: closed loops rebuilt here from the printed K alone (numpy + the independent
-auvcas.hinf_norm), the measured feasibility-solve numbers (docs/paper-reading.md), and
-the files the command writes.
+auvcas.hinf_norm), the measured feasibility-solve numbers (docs/paper-reading.md), the
+files the command writes, and the documented option ranges (out-of-range values run
+in-process, Hypothesis-drawn).
 """
 
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 
 import numpy as np
 import pytest
+from _cli import run_cli as run_in_process
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from auvcas import hinf_norm
 from auvcas.model.disturbance import DisturbanceModel
@@ -156,3 +161,60 @@ def test_bad_arguments_exit_2_with_one_line(args, fragment):
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1, out.stderr
     assert fragment in lines[0] and "Traceback" not in out.stderr
+
+
+# ------------------------------------------------- LMI option ranges, checked before solving
+
+#: Documented ranges of the flags (``auvcas design --help``; LMIOptions field docs).
+FLAG_RANGES = {
+    "--max-gain": (1e-12, 1e12),
+    "--decay-rate": (0.0, 1e3),
+    "--effort-weight": (0.0, 1e4),
+    "--alpha-slack": (1e-9, 10.0),  # 0 is accepted: the minimiser itself
+    "--feasibility-alpha": (1e-12, 1e12),
+}
+
+
+def _outside(lo: float, hi: float):
+    return (
+        st.floats(allow_nan=False, allow_infinity=True, max_value=lo, exclude_max=True)
+        | st.floats(allow_nan=False, allow_infinity=True, min_value=hi, exclude_min=True)
+        | st.just(math.nan)
+    )
+
+
+@pytest.mark.parametrize(
+    ("command", "flag"),
+    [("design", f) for f in sorted(FLAG_RANGES)]
+    + [("schedule", "--max-gain"), ("schedule", "--decay-rate")],
+)
+@settings(
+    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(data=st.data())
+def test_out_of_range_lmi_option_is_one_line_exit_2_before_any_solve(command, flag, data, capsys):
+    lo, hi = FLAG_RANGES[flag]
+    value = data.draw(_outside(lo, hi).filter(lambda v: not (flag == "--alpha-slack" and v == 0)))
+    args = [command, "--scenario", "perturbed", f"{flag}={value!r}"]
+    rc, out, err = run_in_process(args, capsys)
+    lines = err.strip().splitlines()
+    assert rc == 2 and len(lines) == 1 and out == "", err
+    assert flag in lines[0] and f"[{lo:g}, {hi:g}]" in lines[0] and "Traceback" not in err
+
+
+@pytest.mark.parametrize("command", ["design", "schedule"])
+def test_max_gain_1e200_is_refused_not_an_overflow(command, capsys):
+    # The first release: OverflowError in the solver set-up, (max_gain * s)^2.
+    rc, out, err = run_in_process([command, "--scenario", "nominal", "--max-gain", "1e200"], capsys)
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "OverflowError" not in err
+    assert "--max-gain" in err and "1e+200" in err
+
+
+def test_solver_failure_exits_1_saying_what_to_change(capsys):
+    # --max-gain 1e12 is inside the range but too badly conditioned to solve: exit 1, the
+    # solver status kept, the option and the range that solves named (no cvxpy API hint).
+    rc, out, err = run_in_process(["design", "--scenario", "nominal", "--max-gain", "1e12"], capsys)
+    lines = err.strip().splitlines()
+    assert rc == 1 and len(lines) == 1 and lines[0].startswith("error: ")
+    assert "status 'solver_error'" in lines[0] and "verbose=True" not in lines[0]
+    assert "max_gain = 1e+12" in lines[0] and "here max_gain <=" in lines[0]

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from auvcas import SynthesisError, hinf_norm
-from auvcas.design import lmi
+from auvcas.design import LMIOptions, lmi
 from auvcas.design.certificate import build_certificate, closed_loop_system, uncontrollable_modes
 from auvcas.design.lmi import Theorem
 from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
@@ -110,7 +110,7 @@ def test_theorem3_on_random_stabilisable_systems(seed):
     Do = np.zeros((p, nw))
     Do[0, 0] = 0.05
     max_gain = 40.0
-    res = lmi.synthesize_perturbed(sys_, Di, Do, max_gain=max_gain)
+    res = lmi.synthesize_perturbed(sys_, Di, Do, LMIOptions(max_gain=max_gain))
     assert not hurwitz(sys_.A)
     K = res.K
     assert K.shape == (m, n)
@@ -125,21 +125,21 @@ def test_theorem3_on_random_stabilisable_systems(seed):
 
 @pytest.mark.parametrize("max_gain", [5.0, 12.0, 30.0])
 def test_max_gain_is_honoured_on_paper_plant(plant2, max_gain):
-    res = lmi.synthesize_perturbed(plant2, DIST.Di, DIST.Do, max_gain=max_gain)
+    res = lmi.synthesize_perturbed(plant2, DIST.Di, DIST.Do, LMIOptions(max_gain=max_gain))
     assert np.linalg.norm(res.K, 2) <= max_gain * (1 + 1e-6)
     assert res.certificate.gain_norm == pytest.approx(np.linalg.norm(res.K, 2), rel=1e-12)
 
 
 def test_decay_rate_places_poles_left_of_minus_r(plant2):
     r = 0.8
-    res = lmi.synthesize_nominal(plant2, max_gain=25.0, decay_rate=r)
+    res = lmi.synthesize_nominal(plant2, LMIOptions(max_gain=25.0, decay_rate=r))
     assert np.max(np.linalg.eigvals(plant2.A + plant2.B @ res.K).real) < -r
     assert res.decay_rate == r
 
 
 def test_feasibility_objective_keeps_given_alpha(plant2):
     res = lmi.synthesize_perturbed(
-        plant2, DIST.Di, DIST.Do, max_gain=20.0, objective="feasibility", alpha=1.7463
+        plant2, DIST.Di, DIST.Do, LMIOptions(max_gain=20.0, objective="feasibility", alpha=1.7463)
     )
     assert res.alpha == 1.7463 and res.objective == "feasibility"
     Acl = plant2.A + plant2.B @ res.K
@@ -147,7 +147,9 @@ def test_feasibility_objective_keeps_given_alpha(plant2):
 
 
 def test_theorem4_bound_holds_on_fresh_deltas(plant2):
-    res = lmi.synthesize_uncertain(plant2, DIST.Di, DIST.Do, UNC.M, UNC.N, max_gain=20.0)
+    res = lmi.synthesize_uncertain(
+        plant2, DIST.Di, DIST.Do, UNC.M, UNC.N, LMIOptions(max_gain=20.0)
+    )
     cert = res.certificate
     assert res.beta is not None and res.beta > 0
     assert res.theorem is Theorem.UNCERTAIN
@@ -172,7 +174,9 @@ def test_theorem4_bound_holds_on_fresh_deltas(plant2):
 def test_effort_channel_bounds_the_stacked_output(plant2, rho):
     # z = [theta; rho u] with u = K x: the norm alpha bounds is that of the stacked output,
     # rebuilt here from K alone (the certificate's own system is not used).
-    res = lmi.synthesize_perturbed(plant2, DIST.Di, DIST.Do, max_gain=20.0, effort_weight=rho)
+    res = lmi.synthesize_perturbed(
+        plant2, DIST.Di, DIST.Do, LMIOptions(max_gain=20.0, effort_weight=rho)
+    )
     K = res.K
     Acl = plant2.A + plant2.B @ K
     Cz = np.vstack([plant2.C, rho * K])
@@ -192,7 +196,9 @@ def test_effort_channel_bounds_the_stacked_output(plant2, rho):
 def test_paper_form_alpha_is_almost_all_feedthrough(plant2):
     # paper-reading: with D_o = (0, W_u, 0) and z = C x, alpha is >= 99 % feedthrough and
     # min-alpha just saturates max_gain.
-    res = lmi.synthesize_perturbed(plant2, DIST.Di, DIST.Do, max_gain=20.0, effort_weight=0.0)
+    res = lmi.synthesize_perturbed(
+        plant2, DIST.Di, DIST.Do, LMIOptions(max_gain=20.0, effort_weight=0.0)
+    )
     cert = res.certificate
     assert cert.feedthrough_norm == pytest.approx(DIST.W_u, rel=1e-12)
     assert cert.feedthrough_norm / res.alpha >= 0.99
@@ -204,9 +210,12 @@ def test_paper_form_alpha_is_almost_all_feedthrough(plant2):
 def test_centring_returns_a_point_inside_the_gain_bound(plant2):
     # alpha_slack: alpha = (1 + slack) alpha_min, and the returned point is strictly inside
     # the gain bound (margins >> eps) although the minimiser itself rides it (margin ~eps).
-    kw = dict(max_gain=20.0, effort_weight=0.0, T=guidance_T(2.0))
-    ref = lmi.synthesize_uncertain(plant2, DIST.Di, DIST.Do, UNC.M, UNC.N, **kw)
-    res = lmi.synthesize_uncertain(plant2, DIST.Di, DIST.Do, UNC.M, UNC.N, alpha_slack=0.05, **kw)
+    opts = LMIOptions(max_gain=20.0, effort_weight=0.0)
+    kw = dict(T=guidance_T(2.0))
+    ref = lmi.synthesize_uncertain(plant2, DIST.Di, DIST.Do, UNC.M, UNC.N, opts, **kw)
+    res = lmi.synthesize_uncertain(
+        plant2, DIST.Di, DIST.Do, UNC.M, UNC.N, replace(opts, alpha_slack=0.05), **kw
+    )
     assert res.alpha_min == pytest.approx(ref.alpha, rel=1e-6)  # the same minimisation
     assert res.alpha == pytest.approx(1.05 * res.alpha_min, rel=1e-12)
     gb = lambda r: min(v for k, v in r.certificate.lmi_margins.items() if "gain" in k)  # noqa: E731
@@ -221,7 +230,7 @@ def test_centring_returns_a_point_inside_the_gain_bound(plant2):
 
 def test_coordinates_T_certify_the_loop_A_plus_BKT(plant2):
     T = guidance_T(2.0)
-    res = lmi.synthesize_perturbed(plant2, DIST.Di, DIST.Do, max_gain=20.0, T=T)
+    res = lmi.synthesize_perturbed(plant2, DIST.Di, DIST.Do, LMIOptions(max_gain=20.0), T=T)
     cert = res.certificate
     A_bkt = plant2.A + plant2.B @ res.K @ T
     A_bk = plant2.A + plant2.B @ res.K
@@ -245,12 +254,12 @@ def test_running_loop_is_checked_whatever_the_design_coordinates(plant2):
     # The printed LMI solved on (A, B) (transform_plant=False) at the gain bound gives a
     # certified A + B K, but A + B K T (the loop that runs with u = K e) is unstable.
     T = guidance_T(2.0)
-    plain = lmi.synthesize_perturbed(plant2, DIST.Di, DIST.Do, max_gain=20.0)
+    plain = lmi.synthesize_perturbed(plant2, DIST.Di, DIST.Do, LMIOptions(max_gain=20.0))
     assert hurwitz(plant2.A + plant2.B @ plain.K)
     assert not hurwitz(plant2.A + plant2.B @ plain.K @ T)  # independent reason for the raise
     with pytest.raises(SynthesisError, match="A \\+ B K T not Hurwitz") as info:
         lmi.synthesize_perturbed(
-            plant2, DIST.Di, DIST.Do, max_gain=20.0, T=T, transform_plant=False
+            plant2, DIST.Di, DIST.Do, LMIOptions(max_gain=20.0), T=T, transform_plant=False
         )
     assert info.value.status == "running_loop_unstable"
     assert info.value.theorem is Theorem.PERTURBED
@@ -262,7 +271,12 @@ def test_paper_feasibility_solve_gives_a_stable_running_loop(plant2):
     # (Clarabel; 3 decimals, as measured when this was first checked).
     T = guidance_T(2.0)
     res = lmi.synthesize_perturbed(
-        plant2, DIST.Di, DIST.Do, objective="feasibility", alpha=1.7463, T=T, transform_plant=False
+        plant2,
+        DIST.Di,
+        DIST.Do,
+        LMIOptions(objective="feasibility", alpha=1.7463),
+        T=T,
+        transform_plant=False,
     )
     np.testing.assert_allclose(res.K.ravel(), [2.204, -1.005, 4.287], atol=1.5e-3)
     eig_t = np.linalg.eigvals(plant2.A + plant2.B @ res.K @ T)
@@ -280,10 +294,10 @@ def test_unstabilisable_plant_raises_with_status():
         A=np.diag([1.0, -1.0, -2.0]), B=np.array([[0.0], [1.0], [1.0]]), C=np.array([[0, 0, 1.0]])
     )
     with pytest.raises(SynthesisError, match=r"Theorem 3.*status 'unstabilisable'") as info:
-        lmi.synthesize_nominal(bad, max_gain=20.0)
+        lmi.synthesize_nominal(bad, LMIOptions(max_gain=20.0))
     assert info.value.status == "unstabilisable" and info.value.theorem is Theorem.NOMINAL
     with pytest.raises(SynthesisError) as info:
-        lmi.synthesize_perturbed(bad, DIST.Di, DIST.Do, max_gain=20.0)
+        lmi.synthesize_perturbed(bad, DIST.Di, DIST.Do, LMIOptions(max_gain=20.0))
     assert info.value.status == "unstabilisable" and info.value.theorem is Theorem.PERTURBED
 
 
@@ -292,8 +306,8 @@ def test_no_stern_authority_is_not_a_certified_zero_gain(model, vehicle):
     plant = type(model)(replace(vehicle, Z_uuds=0.0, M_uuds=0.0)).linearize(surge=2.0)
     assert not np.any(plant.B)
     for call in (
-        lambda: lmi.synthesize_nominal(plant, max_gain=20.0),
-        lambda: lmi.synthesize_perturbed(plant, DIST.Di, DIST.Do, max_gain=20.0),
+        lambda: lmi.synthesize_nominal(plant, LMIOptions(max_gain=20.0)),
+        lambda: lmi.synthesize_perturbed(plant, DIST.Di, DIST.Do, LMIOptions(max_gain=20.0)),
         lambda: lmi.synthesize_uncertain(plant, DIST.Di, DIST.Do, UNC.M, UNC.N),
     ):
         with pytest.raises(SynthesisError, match="B = 0") as info:
@@ -325,7 +339,7 @@ def test_certificate_refuses_a_gain_that_does_nothing():
 
 def test_tiny_max_gain_never_returns_a_gain(plant2):
     with pytest.raises(SynthesisError, match=r"status '\w+'") as info:
-        lmi.synthesize_nominal(plant2, max_gain=1e-9, decay_rate=0.1)
+        lmi.synthesize_nominal(plant2, LMIOptions(max_gain=1e-9, decay_rate=0.1))
     assert info.value.status == "infeasible"
 
 
@@ -338,12 +352,12 @@ def test_low_speed_failure_is_named_infeasible_not_solver_error(model, surge):
     assert np.all(np.linalg.eigvals(plant.A).real > -0.1)
     with pytest.raises(SynthesisError, match="B grows with U\\^2") as info:
         lmi.synthesize_perturbed(
-            plant, DIST.Di, DIST.Do, max_gain=20.0, decay_rate=0.1, T=guidance_T(surge)
+            plant, DIST.Di, DIST.Do, LMIOptions(max_gain=20.0, decay_rate=0.1), T=guidance_T(surge)
         )
     assert info.value.status == "infeasible"
     # Without the decay rate the same speed has a certified gain (input/state scaling).
     res = lmi.synthesize_perturbed(
-        plant, DIST.Di, DIST.Do, max_gain=20.0, T=guidance_T(surge), effort_weight=1.0
+        plant, DIST.Di, DIST.Do, LMIOptions(max_gain=20.0, effort_weight=1.0), T=guidance_T(surge)
     )
     A_cl = plant.A + plant.B @ res.K @ guidance_T(surge)
     Cz = np.vstack([plant.C, res.K @ guidance_T(surge)])
@@ -359,10 +373,13 @@ def test_synthesis_error_pickles_with_its_fields():
 
 def test_scs_fallback(plant2):
     # SCS (first-order) with a larger margin; the same certificate decides.
-    kw = dict(max_gain=20.0, decay_rate=0.1, T=guidance_T(2.0))
-    res = lmi.synthesize_perturbed(plant2, DIST.Di, DIST.Do, solver="SCS", eps=1e-6, **kw)
+    opts = LMIOptions(max_gain=20.0, decay_rate=0.1)
+    kw = dict(T=guidance_T(2.0))
+    res = lmi.synthesize_perturbed(
+        plant2, DIST.Di, DIST.Do, replace(opts, solver="SCS", eps=1e-6), **kw
+    )
     assert res.solver == "SCS" and res.certificate.passed
-    ref = lmi.synthesize_perturbed(plant2, DIST.Di, DIST.Do, **kw)
+    ref = lmi.synthesize_perturbed(plant2, DIST.Di, DIST.Do, opts, **kw)
     # Both minimise alpha under the same constraints; SCS's 1e-6 residuals and the larger
     # margin leave the gain within ~1e-2 relative (measured 5e-3 of max |K|).
     np.testing.assert_allclose(res.K, ref.K, rtol=2e-2)
@@ -372,14 +389,17 @@ def test_scs_fallback(plant2):
 
 
 def test_problem_is_reused_across_speeds_and_deterministic(model, plant2):
-    kw = dict(max_gain=20.0, T=guidance_T(2.0))
-    first = lmi.synthesize_uncertain(plant2, DIST.Di, DIST.Do, UNC.M, UNC.N, **kw).K
+    kw = dict(T=guidance_T(2.0))
+    opts = LMIOptions(max_gain=20.0)
+    first = lmi.synthesize_uncertain(plant2, DIST.Di, DIST.Do, UNC.M, UNC.N, opts, **kw).K
     cache = lmi._cache()
     n_cached = len(cache)
     problems = {k: v.problem for k, v in cache.items()}
     p13 = model.linearize(surge=1.3)
-    lmi.synthesize_uncertain(p13, DIST.Di, DIST.Do, UNC.M, UNC.N, max_gain=20.0, T=guidance_T(1.3))
-    again = lmi.synthesize_uncertain(plant2, DIST.Di, DIST.Do, UNC.M, UNC.N, **kw).K
+    lmi.synthesize_uncertain(
+        p13, DIST.Di, DIST.Do, UNC.M, UNC.N, LMIOptions(max_gain=20.0), T=guidance_T(1.3)
+    )
+    again = lmi.synthesize_uncertain(plant2, DIST.Di, DIST.Do, UNC.M, UNC.N, opts, **kw).K
     np.testing.assert_array_equal(first, again)
     assert len(cache) == n_cached  # no new problem for another surge speed
     assert all(cache[k].problem is p for k, p in problems.items())
@@ -396,12 +416,15 @@ def test_concurrent_designs_match_sequential(model):
 
     def one(job):
         plant, theorem = plants[job[0]], job[1]
-        kw = dict(max_gain=20.0, decay_rate=0.1, T=guidance_T(plant.surge))
+        opts = LMIOptions(max_gain=20.0, decay_rate=0.1)
+        kw = dict(T=guidance_T(plant.surge))
         if theorem == 0:
-            return lmi.synthesize_nominal(plant, **kw).K
+            return lmi.synthesize_nominal(plant, opts, **kw).K
         if theorem == 1:
-            return lmi.synthesize_perturbed(plant, DIST.Di, DIST.Do, **kw).K
-        return lmi.synthesize_uncertain(plant, DIST.Di, DIST.Do, UNC.M, UNC.N, n_delta=2, **kw).K
+            return lmi.synthesize_perturbed(plant, DIST.Di, DIST.Do, opts, **kw).K
+        return lmi.synthesize_uncertain(
+            plant, DIST.Di, DIST.Do, UNC.M, UNC.N, replace(opts, n_delta=2), **kw
+        ).K
 
     sequential = {job: one(job) for job in set(jobs)}
     with ThreadPoolExecutor(max_workers=4) as pool:
@@ -425,7 +448,7 @@ def test_lmi_knows_nothing_of_guidance_or_scenarios():
     imported = set(re.findall(r"^(?:from|import) (auvcas[\w.]*)", src, flags=re.M))
     assert imported == {
         "auvcas.design",
-        "auvcas.core._validate",
+        "auvcas.design.options",
         "auvcas.design.certificate",
         "auvcas.core.errors",
     }
@@ -441,17 +464,19 @@ def test_bad_inputs_raise_value_error_naming_them(plant2):
     with pytest.raises(ValueError, match="Di"):
         lmi.synthesize_perturbed(plant2, np.full((3, 3), np.nan), DIST.Do)
     with pytest.raises(ValueError, match="max_gain"):
-        lmi.synthesize_nominal(plant2, max_gain=-1.0)
+        lmi.synthesize_nominal(plant2, LMIOptions(max_gain=-1.0))
     with pytest.raises(ValueError, match="decay_rate"):
-        lmi.synthesize_nominal(plant2, decay_rate=-0.1)
+        lmi.synthesize_nominal(plant2, LMIOptions(decay_rate=-0.1))
     with pytest.raises(ValueError, match="solver"):
-        lmi.synthesize_nominal(plant2, solver="MOSEK")
+        lmi.synthesize_nominal(plant2, LMIOptions(solver="MOSEK"))
     with pytest.raises(ValueError, match="alpha"):
-        lmi.synthesize_nominal(plant2, objective="feasibility")
+        lmi.synthesize_nominal(plant2, LMIOptions(objective="feasibility"))
     with pytest.raises(ValueError, match="effort_weight"):
-        lmi.synthesize_nominal(plant2, effort_weight=-1.0)
+        lmi.synthesize_nominal(plant2, LMIOptions(effort_weight=-1.0))
     with pytest.raises(ValueError, match="alpha_slack"):
-        lmi.synthesize_nominal(plant2, objective="feasibility", alpha=1.0, alpha_slack=0.1)
+        lmi.synthesize_nominal(
+            plant2, LMIOptions(objective="feasibility", alpha=1.0, alpha_slack=0.1)
+        )
     with pytest.raises(ValueError, match="T"):
         lmi.synthesize_nominal(plant2, T=np.zeros((3, 3)))
     with pytest.raises(ValueError, match="plant.A"):

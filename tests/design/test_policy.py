@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from auvcas import SynthesisError, hinf_norm
+from auvcas.design import LMIOptions
 from auvcas.design import policy as design
 from auvcas.design.lmi import Theorem
 from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
@@ -80,7 +81,11 @@ def test_default_effort_weight_leaves_the_gain_bound_inactive(defaults, scenario
 
 def test_paper_form_rides_the_bound(plant2):
     # Why the defaults changed: min-alpha with z = C x puts ||K|| on the bound (>= 95 %).
-    res = design.design("perturbed", plant2, effort_weight=0.0, alpha_slack=None)
+    res = design.design(
+        "perturbed",
+        plant2,
+        LMIOptions.for_scenario("perturbed", effort_weight=0.0, alpha_slack=None),
+    )
     assert np.linalg.norm(res.K, 2) >= 0.95 * 20.0
     assert res.certificate.feedthrough_norm / res.alpha >= 0.99  # paper-reading
 
@@ -88,9 +93,19 @@ def test_paper_form_rides_the_bound(plant2):
 def test_coordinates_x_rejects_an_unstable_running_loop(plant2):
     # The printed LMI's min-alpha gain at the bound: A + B K fine, A + B K T unstable.
     with pytest.raises(SynthesisError) as info:
-        design.design("perturbed", plant2, coordinates="x", effort_weight=0.0, alpha_slack=None)
+        design.design(
+            "perturbed",
+            plant2,
+            LMIOptions.for_scenario("perturbed", effort_weight=0.0, alpha_slack=None),
+            coordinates="x",
+        )
     assert info.value.status == "running_loop_unstable"
-    plain = design.design("perturbed", plant2, guidance=False, effort_weight=0.0, alpha_slack=None)
+    plain = design.design(
+        "perturbed",
+        plant2,
+        LMIOptions.for_scenario("perturbed", effort_weight=0.0, alpha_slack=None),
+        guidance=False,
+    )
     K = plain.K  # same LMI, but a gain for u = K x: not rejected, and its A + B K T is unstable
     assert np.max(np.linalg.eigvals(plant2.A + plant2.B @ K @ T_by_hand(2.0)).real) > 0
     assert plain.certificate.loop == "A + B K" and "A + B K T" not in plain.certificate.loops

@@ -127,8 +127,8 @@ def test_sweep_bad_input():
         surge_sweep.surge_sweep([1.0, -2.0])
     with pytest.raises(ValueError, match="scenario"):
         surge_sweep.surge_sweep([1.0], "bogus")
-    with pytest.raises(ValueError, match="max_gain"):
-        surge_sweep.surge_sweep([1.0], max_gain=0.0)
+    with pytest.warns(DeprecationWarning), pytest.raises(ValueError, match="max_gain"):
+        surge_sweep.surge_sweep([1.0], max_gain=0.0)  # the old keyword: still validated
     with pytest.raises(ValueError, match="omega"):
         surge_sweep.frequency_peak(None, omega=[-1.0, 1.0])
 

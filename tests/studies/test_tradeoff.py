@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pytest
 
+from auvcas.design import LMIOptions
 from auvcas.design import policy as design
 from auvcas.studies import tradeoff
 
@@ -29,7 +30,11 @@ def test_sweep_rows_match_direct_designs(model):
     assert [r.effort_weight for r in sw.rows] == [0.0, 1.0]
     plant = model.linearize(surge=2.0)
     for row in sw.rows:
-        direct = design.design("perturbed", plant, effort_weight=row.effort_weight)
+        direct = design.design(
+            "perturbed",
+            plant,
+            LMIOptions.for_scenario("perturbed", effort_weight=row.effort_weight),
+        )
         np.testing.assert_allclose(row.K, direct.K.ravel(), rtol=1e-12)  # deterministic
         assert row.gain_ratio == pytest.approx(np.linalg.norm(direct.K, 2) / 20.0, rel=1e-12)
         A_cl = plant.A + plant.B @ direct.K @ design.guidance_transform(3, 2.0)
