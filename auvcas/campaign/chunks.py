@@ -4,12 +4,17 @@
 (:mod:`auvcas.codegen.batch_lib`) and finishes their metrics (:mod:`auvcas.campaign.metrics`); it is
 what the thread pool's threads and the Dask workers execute (a module-level function, so
 Dask ships it by reference).  :class:`ChunkOutput` round-trips through ``.npz`` bytes for
-the chunk store.
+the chunk store, carrying the fingerprint of its campaign and runs
+(:func:`chunk_fingerprint`) and a hash of its numbers, so that a resumed campaign can
+tell its own chunks from copies, swaps and truncations.
 """
 
 from __future__ import annotations
 
+import hashlib
 import io
+import zipfile
+import zlib
 from dataclasses import dataclass
 from typing import Any
 
@@ -18,7 +23,7 @@ import numpy as np
 from auvcas.campaign.metrics import finish
 from auvcas.codegen.batch_lib import BatchOutput, Segments, compiled_batch
 
-__all__ = ["ChunkInput", "ChunkOutput", "SharedInput", "run_chunk"]
+__all__ = ["ChunkInput", "ChunkOutput", "SharedInput", "chunk_fingerprint", "run_chunk"]
 
 
 @dataclass(frozen=True)
@@ -45,6 +50,22 @@ class ChunkInput:
     limit: np.ndarray
 
 
+def chunk_fingerprint(campaign: str, start: int, stop: int) -> str:
+    """sha256 naming a chunk of one campaign: its identity (the spec's JSON, seed included)
+    and its runs ``start .. stop - 1``."""
+    return hashlib.sha256(f"{campaign}\n{start}:{stop}".encode()).hexdigest()
+
+
+def _content_hash(metrics: np.ndarray, status: np.ndarray, z: np.ndarray) -> str:
+    h = hashlib.sha256()
+    for a in (metrics, z):
+        a = np.ascontiguousarray(a, dtype=np.float64)
+        h.update(repr(a.shape).encode())
+        h.update(a.tobytes())
+    h.update("\n".join(str(s) for s in np.asarray(status).tolist()).encode())
+    return h.hexdigest()
+
+
 @dataclass(frozen=True)
 class ChunkOutput:
     """Results of one chunk of runs.
@@ -57,6 +78,8 @@ class ChunkOutput:
     status : numpy.ndarray of str, shape (R,)
     z : numpy.ndarray, shape (R, n_env)
         Depth every ``envelope_step_s`` [m].
+    fingerprint : str
+        :func:`chunk_fingerprint` of the campaign and runs it belongs to ("" until stored).
     """
 
     index: int
@@ -64,20 +87,44 @@ class ChunkOutput:
     metrics: np.ndarray
     status: np.ndarray
     z: np.ndarray
+    fingerprint: str = ""
+
+    def content_hash(self) -> str:
+        """sha256 of the chunk's numbers (shapes, metrics, depth, statuses)."""
+        return _content_hash(self.metrics, self.status, self.z)
 
     def to_bytes(self) -> bytes:
-        """``.npz`` bytes of the chunk."""
+        """``.npz`` bytes of the chunk, with its fingerprint and content hash."""
         buf = io.BytesIO()
         np.savez(buf, index=self.index, start=self.start, metrics=self.metrics,
-                 status=self.status.astype("U16"), z=self.z)  # fmt: skip
+                 status=self.status.astype("U16"), z=self.z,
+                 fingerprint=np.str_(self.fingerprint),
+                 content=np.str_(self.content_hash()))  # fmt: skip
         return buf.getvalue()
 
     @classmethod
     def from_bytes(cls, data: bytes) -> ChunkOutput:
-        """Inverse of :meth:`to_bytes`."""
-        with np.load(io.BytesIO(data), allow_pickle=False) as f:
-            return cls(int(f["index"]), int(f["start"]), f["metrics"], f["status"].astype(str),
-                       f["z"])  # fmt: skip
+        """Inverse of :meth:`to_bytes`.
+
+        Raises
+        ------
+        ValueError
+            Truncated or corrupt bytes (not an ``.npz``, a missing or malformed array), or
+            numbers that do not match the stored content hash; one line.
+        """
+        try:
+            with np.load(io.BytesIO(data), allow_pickle=False) as f:
+                ch = cls(int(f["index"]), int(f["start"]),
+                         np.asarray(f["metrics"], dtype=np.float64), f["status"].astype(str),
+                         np.asarray(f["z"], dtype=np.float64),
+                         str(f["fingerprint"][()]))  # fmt: skip
+                stored = str(f["content"][()])
+        except (zipfile.BadZipFile, EOFError, KeyError, OSError, ValueError, TypeError,
+                zlib.error) as exc:  # fmt: skip
+            raise ValueError(f"corrupt chunk ({type(exc).__name__}: {exc})"[:200]) from None
+        if ch.content_hash() != stored:
+            raise ValueError("its numbers do not match its content hash")
+        return ch
 
 
 def run_chunk(common: SharedInput, chunk: ChunkInput) -> ChunkOutput:

@@ -6,23 +6,31 @@ opens one to ``tcp://HOST:PORT`` or to a new ``LocalCluster``).  Both take the c
 generator, so chunks are packed while earlier ones run, and a ``stop`` event
 (:func:`stop_on_signals`: SIGINT/SIGTERM) after which no chunk starts.  :class:`ChunkStore`
 keeps finished chunks in ``DIR/chunks``, one atomically written file each, under a manifest
-of the campaign that ``resume`` checks.
+of the campaign that ``resume`` checks, and re-checks every chunk it loads.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
+import dataclasses
+import errno
+import os
+import re
+import secrets
+import stat
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from auvcas.campaign.chunks import ChunkOutput, run_chunk
-from auvcas.core._io import atomic_write_bytes, atomic_write_text
+from auvcas.campaign.chunks import ChunkOutput, chunk_fingerprint, run_chunk
+from auvcas.core._io import UnsafeOutputError
+from auvcas.core.names import RunStatus
 
-__all__ = ["CONNECT_TIMEOUT_S", "ChunkStore", "connect", "run_dask", "run_threads",
-           "stop_on_signals"]  # fmt: skip
+__all__ = ["CHUNK_ENTRIES", "CONNECT_TIMEOUT_S", "KEEP", "ChunkStore", "connect", "run_dask",
+           "run_threads", "stop_on_signals"]  # fmt: skip
 
 #: Seconds to wait for a Dask scheduler before giving up.
 CONNECT_TIMEOUT_S = 5.0
@@ -55,38 +63,191 @@ def stop_on_signals() -> Iterator[threading.Event]:
 # ----------------------------------------------------------------------------- storage
 
 
+#: Entries a campaign's ``chunks`` folder may hold: the chunk files, the campaign's
+#: identity, and the temporary files of an atomic write cut short by a kill.
+CHUNK_ENTRIES = re.compile(
+    r"chunk_\d{5}\.npz|campaign\.json|\.(chunk_\d{5}\.npz|campaign\.json)\.[0-9a-f]{16}\.tmp"
+)
+
+#: Folders of an output set carried over by :func:`auvcas.core._io.atomic_folder`.
+KEEP = {"chunks": CHUNK_ENTRIES}
+
+#: Largest ``chunks/campaign.json`` read back [bytes].
+_MAX_IDENT_BYTES = 1 << 20
+
+_DIR_FLAGS = os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0)
+
+
+def _open_dir(name: str | Path, where: Path, dir_fd: int | None = None) -> int:
+    """Open folder ``name`` (relative to ``dir_fd``) without following a link; it must be
+    a folder of this user."""
+    try:
+        fd = os.open(name, _DIR_FLAGS, dir_fd=dir_fd)
+    except OSError as exc:
+        if exc.errno in (errno.ELOOP, errno.ENOTDIR):
+            raise UnsafeOutputError(
+                f"{where} is a symbolic link or not a folder; auvcas never follows links in "
+                "an output folder"
+            ) from None
+        raise OSError(f"cannot open {where}: {exc.strerror or exc}") from None
+    st = os.fstat(fd)
+    if st.st_uid != os.geteuid():
+        os.close(fd)
+        raise UnsafeOutputError(f"{where} is owned by another user (uid {st.st_uid}); refusing it")
+    return fd
+
+
 class ChunkStore:
-    """Finished chunks of a campaign in ``DIR/chunks`` (each file written atomically)."""
+    """Finished chunks of a campaign in ``DIR/chunks`` (each file written atomically).
+
+    Every operation goes through descriptors of ``DIR`` and ``DIR/chunks`` opened with
+    ``O_NOFOLLOW``, so a link planted as ``chunks`` (or swapped in later) is refused and
+    nothing outside the folder is read, written or deleted.  Each stored chunk carries
+    the fingerprint of its campaign and runs and a hash of its numbers;
+    :meth:`load` returns only the chunks that pass every check, and the reasons for the
+    others (which the campaign reruns).
+
+    Parameters
+    ----------
+    folder : path
+        The campaign's output folder (created if missing).
+    ident : str
+        The campaign's identity (the spec's JSON): what ``resume`` compares.
+    resume : bool
+        Keep the chunks of the same campaign; otherwise they are removed.
+    """
 
     def __init__(self, folder: Path, ident: str, resume: bool) -> None:
-        self.dir = folder / "chunks"
-        self.dir.mkdir(parents=True, exist_ok=True)
-        manifest = self.dir / "campaign.json"
-        if resume and manifest.exists() and manifest.read_text() != ident:
+        self.folder = Path(folder)
+        self.dir = self.folder / "chunks"
+        self.ident = ident
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self._out_fd = _open_dir(self.folder, self.folder)
+        try:
+            with contextlib.suppress(FileExistsError):
+                os.mkdir("chunks", dir_fd=self._out_fd)
+            self._fd = _open_dir("chunks", self.dir, self._out_fd)
+        except BaseException:
+            os.close(self._out_fd)
+            raise
+        stored = self._read("campaign.json", _MAX_IDENT_BYTES)
+        if resume and stored is not None and stored != ident.encode():
+            self.close()
             raise ValueError(
                 f"--resume: {folder} holds a different campaign; use another --out or drop --resume"
             )
-        if not resume or not manifest.exists():
-            for p in self.dir.glob("chunk_*.npz"):
-                p.unlink()
-            atomic_write_text(manifest, ident)
+        if not resume or stored is None:
+            for name in os.listdir(self._fd):
+                if name.startswith("chunk_") and name.endswith(".npz"):
+                    os.unlink(name, dir_fd=self._fd)
+            self._write("campaign.json", ident.encode())
 
-    def _path(self, c: int) -> Path:
-        return self.dir / f"chunk_{c:05d}.npz"
+    def close(self) -> None:
+        """Close the folder descriptors."""
+        for fd in (getattr(self, "_fd", None), getattr(self, "_out_fd", None)):
+            if fd is not None:
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+        self._fd = self._out_fd = None
 
-    def load(self, n_chunks: int) -> dict[int, ChunkOutput]:
-        out = {}
-        for c in range(n_chunks):
-            p = self._path(c)
-            if p.exists():
-                try:
-                    out[c] = ChunkOutput.from_bytes(p.read_bytes())
-                except (OSError, ValueError, KeyError):
-                    continue  # unreadable: run it again
-        return out
+    def __enter__(self) -> ChunkStore:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+    @staticmethod
+    def _name(c: int) -> str:
+        return f"chunk_{c:05d}.npz"
+
+    def _read(self, name: str, max_bytes: int) -> bytes | None:
+        """Bytes of regular file ``name`` (no link followed), None if absent."""
+        try:
+            fd = os.open(name, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK, dir_fd=self._fd)
+        except FileNotFoundError:
+            return None
+        except OSError as exc:
+            raise ValueError(f"{self.dir / name}: {exc.strerror or exc}") from None
+        try:
+            st = os.fstat(fd)
+            if not stat.S_ISREG(st.st_mode):
+                raise ValueError(f"{self.dir / name} is not a regular file")
+            if st.st_size > max_bytes:
+                raise ValueError(f"{self.dir / name} has {st.st_size} bytes, over {max_bytes}")
+            with os.fdopen(fd, "rb", closefd=False) as fh:
+                data = fh.read(max_bytes + 1)
+            if len(data) > max_bytes:
+                raise ValueError(f"{self.dir / name} is over {max_bytes} bytes")
+            return data
+        finally:
+            os.close(fd)
+
+    def _write(self, name: str, data: bytes) -> None:
+        """Write ``name`` atomically inside the folder (a fresh ``O_EXCL`` temporary file,
+        then a rename that replaces, never follows, what is there)."""
+        tmp = f".{name}.{secrets.token_hex(8)}.tmp"
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o666,
+                     dir_fd=self._fd)  # fmt: skip
+        try:
+            with os.fdopen(fd, "wb", closefd=False) as fh:
+                fh.write(data)
+            os.replace(tmp, name, src_dir_fd=self._fd, dst_dir_fd=self._fd)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp, dir_fd=self._fd)
+            raise
+        finally:
+            os.close(fd)
+
+    def load(
+        self, spans: list[tuple[int, int]], n_env: int, n_metrics: int
+    ) -> tuple[dict[int, ChunkOutput], dict[int, str]]:
+        """The stored chunks that belong here, and why each other stored chunk does not.
+
+        Parameters
+        ----------
+        spans : list of (start, stop)
+            The runs of every chunk of the campaign.
+        n_env, n_metrics : int
+            Columns of a chunk's depth envelope and metrics.
+
+        Returns
+        -------
+        (good, bad)
+            ``good[c]``: chunk ``c``; ``bad[c]``: a one-line reason (another campaign's
+            or another chunk's runs, truncated, numbers changed...).
+        """
+        good: dict[int, ChunkOutput] = {}
+        bad: dict[int, str] = {}
+        valid = {str(s) for s in RunStatus}
+        for c, (start, stop) in enumerate(spans):
+            rows = stop - start
+            limit = 2 * rows * (n_env + n_metrics + 16) * 8 + (1 << 16)
+            try:
+                data = self._read(self._name(c), limit)
+                if data is None:
+                    continue
+                ch = ChunkOutput.from_bytes(data)
+            except ValueError as exc:
+                bad[c] = str(exc)
+                continue
+            if ch.fingerprint != chunk_fingerprint(self.ident, start, stop):
+                bad[c] = "it belongs to another campaign or to other runs (fingerprint)"
+            elif (ch.index, ch.start) != (c, start):
+                bad[c] = f"it holds chunk {ch.index} (runs from {ch.start})"
+            elif (ch.metrics.shape != (rows, n_metrics) or ch.status.shape != (rows,)
+                  or ch.z.shape != (rows, n_env)):  # fmt: skip
+                bad[c] = f"truncated: {ch.status.shape[0]} of {rows} runs"
+            elif not set(ch.status.tolist()) <= valid:
+                bad[c] = "unknown run status"
+            else:
+                good[c] = ch
+        return good, bad
 
     def save(self, ch: ChunkOutput) -> None:
-        atomic_write_bytes(self._path(ch.index), ch.to_bytes())
+        """Store ``ch`` with its fingerprint."""
+        fp = chunk_fingerprint(self.ident, ch.start, ch.start + len(ch.status))
+        self._write(self._name(ch.index), dataclasses.replace(ch, fingerprint=fp).to_bytes())
 
 
 # ----------------------------------------------------------------------------- engines

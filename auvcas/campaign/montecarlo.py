@@ -28,6 +28,7 @@ stored atomically (``DIR/chunks``), so an interrupted campaign (SIGINT/SIGTERM:
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import json
@@ -45,6 +46,7 @@ from auvcas.campaign.chunks import ChunkInput, ChunkOutput, SharedInput, run_chu
 from auvcas.campaign.draws import CampaignDraws, DrawLaw, draw_campaign
 from auvcas.campaign.draws import drawn_scenario as _drawn_scenario
 from auvcas.campaign.engines import (
+    KEEP,
     ChunkStore,
     connect,
     run_dask,
@@ -53,7 +55,7 @@ from auvcas.campaign.engines import (
 )
 from auvcas.campaign.metrics import RUN_METRICS, segments
 from auvcas.codegen import mission_lib as c_backend
-from auvcas.core._io import dumps
+from auvcas.core._io import check_output_folder, dumps, output_lock
 from auvcas.core.errors import AuvcasError
 from auvcas.core.names import DEFAULT_DT, ControllerName, RunStatus
 from auvcas.model.presets import PRESETS
@@ -74,6 +76,8 @@ from auvcas.sim.simulation import (
 __all__ = [
     "CHUNK_SIZE",
     "CONTROLLERS",
+    "MAX_RUNS",
+    "MAX_WORKERS",
     "CampaignInterrupted",
     "CampaignPlan",
     "CampaignResult",
@@ -91,6 +95,13 @@ __all__ = [
 #: Runs per chunk (one C call, one stored file): fixed, so that stored chunks of an
 #: interrupted campaign fit any number of workers.
 CHUNK_SIZE = 50
+
+#: Most runs of one campaign: its draws and results are held in memory (~2 kB per run
+#: plus the depth envelope).
+MAX_RUNS = 10_000_000
+
+#: Most threads or LocalCluster worker processes.
+MAX_WORKERS = 1024
 
 #: Controllers a campaign can run.
 CONTROLLERS: tuple[str, ...] = (str(ControllerName.HINF), str(ControllerName.FOFTSMC))
@@ -141,8 +152,9 @@ class CampaignSpec:
     design_point: str | None = None
 
     def __post_init__(self) -> None:
-        if isinstance(self.runs, bool) or not isinstance(self.runs, int) or self.runs <= 0:
-            raise ValueError(f"runs must be a whole number > 0, got {self.runs!r}")
+        if (isinstance(self.runs, bool) or not isinstance(self.runs, int)
+                or not 0 < self.runs <= MAX_RUNS):  # fmt: skip
+            raise ValueError(f"runs must be a whole number in [1, {MAX_RUNS}], got {self.runs!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be a whole number >= 0, got {self.seed!r}")
         if self.controller not in CONTROLLERS:
@@ -212,6 +224,11 @@ class CampaignPlan:
     def scenario_of(self, i: int) -> Scenario:
         """The drawn scenario of run ``i`` (what a replay simulates)."""
         return _drawn_scenario(self.base, self.draws.row(i))
+
+    def span(self, c: int) -> tuple[int, int]:
+        """Runs ``start .. stop - 1`` of chunk ``c``."""
+        start = c * CHUNK_SIZE
+        return start, min(start + CHUNK_SIZE, self.spec.runs)
 
     def chunk(self, c: int) -> ChunkInput:
         """Packed inputs of chunk ``c`` (runs ``c * CHUNK_SIZE ...``)."""
@@ -313,7 +330,10 @@ class CampaignResult:
         ``threads`` or ``dask``.
     workers : int
     resumed_chunks : int
-        Chunks loaded from a previous, interrupted run.
+        Chunks loaded from a previous, interrupted run (each re-checked).
+    rerun_chunks : tuple of int
+        Stored chunks that failed their checks (another campaign's or another chunk's,
+        truncated, changed) and were run again.
     """
 
     plan: CampaignPlan
@@ -325,6 +345,7 @@ class CampaignResult:
     engine: str
     workers: int
     resumed_chunks: int = 0
+    rerun_chunks: tuple[int, ...] = ()
 
     @property
     def runs_per_s(self) -> float:
@@ -385,6 +406,7 @@ def run_campaign(
     progress: Callable[[int, int], None] | None = None,
     stop: threading.Event | None = None,
     max_chunks: int | None = None,
+    notify: Callable[[str], None] | None = None,
 ) -> CampaignResult:
     """Run a campaign on the thread pool (default) or on Dask.
 
@@ -409,6 +431,9 @@ def run_campaign(
         running ones are kept.
     max_chunks : int, optional
         Run at most this many new chunks, then stop as if interrupted (tests).
+    notify : callable, optional
+        ``notify(line)`` once per stored chunk that fails its checks on ``resume`` and is
+        run again (default: one line on stderr).
 
     Raises
     ------
@@ -417,14 +442,56 @@ def run_campaign(
     ValueError
         Bad workers, an unreachable scheduler, or ``resume`` on a different campaign.
     """
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"workers must be a whole number >= 1, got {workers!r}")
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
+        raise ValueError(f"workers must be a whole number in [1, {MAX_WORKERS}], got {workers!r}")
     plan = spec if isinstance(spec, CampaignPlan) else plan_campaign(spec)
     t0 = time.perf_counter() - plan.draw_s
     spec = plan.spec
-    store = ChunkStore(Path(out), dumps(spec.to_dict()), resume) if out is not None else None
-    results = store.load(plan.n_chunks) if (store is not None and resume) else {}
-    resumed = len(results)
+    with contextlib.ExitStack() as stack:
+        store = None
+        results: dict[int, ChunkOutput] = {}
+        rerun: dict[int, str] = {}
+        if out is not None:
+            check_output_folder(out, KEEP)
+            stack.enter_context(output_lock(out))
+            store = stack.enter_context(ChunkStore(Path(out), dumps(spec.to_dict()), resume))
+            if resume:
+                spans = [plan.span(c) for c in range(plan.n_chunks)]
+                results, rerun = store.load(spans, plan.t_env.size, len(RUN_METRICS))
+                for c, why in rerun.items():
+                    first, last = spans[c][0], spans[c][1] - 1
+                    (notify or _warn)(f"chunk {c} (runs {first}-{last}) is rerun: {why}")
+        resumed = len(results)
+        engine, workers, nominal = _run_chunks(
+            plan, store, results, workers, scheduler, client, progress, stop, max_chunks
+        )
+    if len(results) < plan.n_chunks:
+        raise CampaignInterrupted(len(results), plan.n_chunks, None if out is None else Path(out))
+    ordered = [results[c] for c in range(plan.n_chunks)]
+    return CampaignResult(
+        plan=plan,
+        metrics=np.concatenate([r.metrics for r in ordered]),
+        status=np.concatenate([r.status for r in ordered]),
+        z_env=np.concatenate([r.z for r in ordered]),
+        nominal=nominal,
+        wall_s=time.perf_counter() - t0,
+        engine=engine,
+        workers=workers,
+        resumed_chunks=resumed,
+        rerun_chunks=tuple(sorted(rerun)),
+    )
+
+
+def _warn(msg: str) -> None:
+    import sys
+
+    print(f"auvcas montecarlo: {msg}", file=sys.stderr, flush=True)
+
+
+def _run_chunks(plan, store, results, workers, scheduler, client, progress, stop, max_chunks):
+    """Run the chunks missing from ``results`` (filled in place, and stored); returns
+    ``(engine, workers, nominal chunk)``."""
+    spec = plan.spec
     todo = [c for c in range(plan.n_chunks) if c not in results]
     if max_chunks is not None:
         todo = todo[:max_chunks]
@@ -458,20 +525,7 @@ def run_campaign(
             client.close()
             if cluster is not None:
                 cluster.close()
-    if len(results) < plan.n_chunks:
-        raise CampaignInterrupted(len(results), plan.n_chunks, None if out is None else Path(out))
-    ordered = [results[c] for c in range(plan.n_chunks)]
-    return CampaignResult(
-        plan=plan,
-        metrics=np.concatenate([r.metrics for r in ordered]),
-        status=np.concatenate([r.status for r in ordered]),
-        z_env=np.concatenate([r.z for r in ordered]),
-        nominal=nominal,
-        wall_s=time.perf_counter() - t0,
-        engine=engine,
-        workers=workers,
-        resumed_chunks=resumed,
-    )
+    return engine, workers, nominal
 
 
 def campaign_digest(res: CampaignResult) -> str:

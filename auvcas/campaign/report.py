@@ -1,7 +1,7 @@
 """Output files of a Monte Carlo campaign, and the replay of one of its runs.
 
-:func:`write_campaign` fills a folder, each file written atomically and ``summary.json``
-last (it is the manifest: a folder with it is complete):
+:func:`write_campaign` writes a folder as one set, swapped in whole with ``summary.json``
+and ``manifest.json`` in it (a folder with them is complete):
 
 * ``runs.csv``: one row per run: index, per-run seed, every drawn value
   (:data:`auvcas.campaign.draws.DRAW_NAMES`), status and metrics
@@ -20,7 +20,6 @@ last (it is the manifest: a folder with it is complete):
 from __future__ import annotations
 
 import dataclasses
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,9 +27,10 @@ from typing import Any
 import numpy as np
 
 from auvcas.campaign.draws import DRAW_NAMES, drawn_scenario
+from auvcas.campaign.engines import KEEP
 from auvcas.campaign.metrics import RUN_METRICS, result_metrics
 from auvcas.campaign.montecarlo import CampaignResult, CampaignSpec, base_scenario
-from auvcas.core._io import atomic_write_text, dumps
+from auvcas.core._io import atomic_folder, dumps, load_json_file
 from auvcas.core.errors import SimulationError
 from auvcas.core.names import RunStatus
 from auvcas.model.vehicle import Vehicle
@@ -152,23 +152,25 @@ def _envelope(res: CampaignResult, path: Path) -> None:
 
 
 def write_campaign(res: CampaignResult, out: str | Path, *, figures: bool = True) -> Path:
-    """Write a campaign's files into ``out`` (see the module docstring); returns ``out``.
+    """Write a campaign's files into ``out`` as one set (see the module docstring).
 
-    Every file is written atomically; ``summary.json`` goes last, so its presence marks a
-    complete folder.
+    The set is written into a temporary sibling folder and swapped in whole
+    (:class:`auvcas.core._io.atomic_folder`, under the folder's lock): a kill at any point
+    leaves the earlier set, never a new ``runs.csv`` beside an old ``summary.json``.  The
+    stored chunks (``chunks/``) are carried over; files a user added to ``out`` make it
+    refuse, naming them.  Returns ``out``.
     """
-    out = Path(out)
-    (out / "worst").mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out / "runs.csv", runs_csv(res))
-    for old in (out / "worst").glob("*.json"):
-        old.unlink()
-    for case, i in worst_cases(res).items():
-        atomic_write_text(out / "worst" / f"{case}.json", dumps(replay_record(res, i, case)))
-    if figures:
-        _histograms(res, out / "histograms.png")
-        _envelope(res, out / "envelope.png")
-    atomic_write_text(out / "summary.json", dumps(res.summary()))
-    return out
+    with atomic_folder(out, KEEP) as tmp:
+        (tmp / "worst").mkdir()
+        (tmp / "runs.csv").write_text(runs_csv(res), encoding="utf-8")
+        for case, i in worst_cases(res).items():
+            (tmp / "worst" / f"{case}.json").write_text(dumps(replay_record(res, i, case)),
+                                                      encoding="utf-8")  # fmt: skip
+        if figures:
+            _histograms(res, tmp / "histograms.png")
+            _envelope(res, tmp / "envelope.png")
+        (tmp / "summary.json").write_text(dumps(res.summary()), encoding="utf-8")
+    return Path(out)
 
 
 # ----------------------------------------------------------------------------- replay
@@ -203,32 +205,59 @@ class Replay:
     status: str
 
 
+#: Largest replay file read [bytes] (one is ~3 kB).
+MAX_REPLAY_BYTES = 1 << 20
+
+
+def _metric(where: str, value: Any) -> float:
+    if value is None:
+        return float("nan")  # a non-finite metric is written as null
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"{where} must be a number or null, got {type(value).__name__}")
+    return float(value)
+
+
 def load_replay(path: str | Path) -> tuple[dict[str, Any], CampaignSpec]:
     """Read a replay file; returns the record and its campaign.
+
+    The file must be a regular file of at most :data:`MAX_REPLAY_BYTES` and carry every
+    field: the campaign, the run's index and draws, and each of :data:`RUN_METRICS`
+    (a number, or null for a non-finite one).
 
     Raises
     ------
     ValueError
-        Missing or unreadable file, or not a replay file (one line).
+        Missing, unreadable or oversized file, or not a replay file (one line).
     """
     p = Path(path)
+    rec = load_json_file(p, "replay", MAX_REPLAY_BYTES)
     try:
-        rec = json.loads(p.read_text())
+        if not isinstance(rec, dict):
+            raise TypeError("expected a JSON object")
         camp = dict(rec["campaign"])
         veh = camp.pop("vehicle")
         if veh is not None:
+            veh = dict(veh)
             veh["speed_range"] = tuple(veh["speed_range"])
             camp["vehicle"] = Vehicle(**veh)
         if camp.get("gain") is not None:
             camp["gain"] = tuple(camp["gain"])
         spec = CampaignSpec(**camp)
         rec["sample"] = {k: float(rec["sample"][k]) for k in DRAW_NAMES}
-    except OSError as exc:
-        raise ValueError(f"cannot read replay file {p}: {exc.strerror}") from None
-    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
-        raise ValueError(
-            f"{p} is not an auvcas replay file ({type(exc).__name__}: {exc})"
-        ) from None
+        index = rec["index"]
+        if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < spec.runs:
+            raise ValueError(f"index must be a run of the campaign, got {index!r}")
+        metrics = rec["metrics"]
+        if not isinstance(metrics, dict):
+            raise TypeError("metrics must be an object")
+        missing = [k for k in RUN_METRICS if k not in metrics]
+        if missing:
+            raise KeyError(f"metrics lack {', '.join(missing)}")
+        rec["metrics"] = {k: _metric(f"metrics.{k}", metrics[k]) for k in RUN_METRICS}
+    except (KeyError, TypeError, ValueError, OverflowError) as exc:
+        msg = " ".join(str(exc).split())[:200]
+        why = f"{type(exc).__name__}: {msg}"
+        raise ValueError(f"{p} is not an auvcas replay file ({why})") from None
     return rec, spec
 
 
@@ -261,7 +290,7 @@ def replay(path: str | Path) -> Replay:
         metrics = {k: nan for k in RUN_METRICS} | {"diverged_at_s": exc.time}
     except SimulationError:
         raise
-    batch = {k: (nan if v is None else float(v)) for k, v in rec["metrics"].items()}
+    batch = dict(rec["metrics"])
     diffs = [_diff(metrics[k], batch[k]) for k in RUN_METRICS]
     return Replay(
         case=str(rec.get("case", "")),

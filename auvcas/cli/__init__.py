@@ -4,18 +4,21 @@ Each sub-command lives in its own small module with ``register(subparsers)`` and
 ``run(args) -> int``; this module only wires them and maps errors to exit codes:
 bad arguments or values -> exit 2 with a one-line message; domain failures
 (:class:`auvcas.core.errors.AuvcasError`, e.g. an infeasible LMI) -> exit 1 with
-``error: ...``; never a traceback.
+``error: ...``; SIGTERM -> one line, exit 143 (SIGINT: 130); never a traceback.
 """
 
 from __future__ import annotations
 
 import importlib
 import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 
 from auvcas import __version__
 from auvcas.cli._common import ArgumentParser, positive
+from auvcas.core import _io
 from auvcas.core.errors import AuvcasError
 
 __all__ = ["COMMANDS", "ArgumentParser", "build_parser", "main", "positive"]
@@ -66,10 +69,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     if sys.stdout is None or getattr(sys.stdout, "closed", False):
         print(f"{prog}: error: standard output is closed", file=sys.stderr)
         return 2
+    old_term = _terminate_by_exception()
     try:
         rc = int(args.func(args) or 0)
         sys.stdout.flush()
         return rc
+    except _io.Terminated as exc:
+        print(f"{prog}: terminated by signal {exc.signum}; no partial output kept",
+              file=sys.stderr)  # fmt: skip
+        return 128 + exc.signum
     except BrokenPipeError:
         # the reader went away (e.g. `auvcas ... --json | head -c1`): stop quietly, and keep
         # Python from complaining again when it flushes stdout at exit
@@ -88,6 +96,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
+
+
+def _terminate_by_exception():
+    """Make SIGTERM raise :class:`auvcas.core._io.Terminated` in the main thread (so that
+    output sets are cleaned up and the exit is one line, status 143); returns the old
+    handler, or None off the main thread."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGTERM, _io.raise_terminated)
 
 
 if __name__ == "__main__":  # pragma: no cover

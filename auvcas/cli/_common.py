@@ -20,23 +20,27 @@ class ArgumentParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def whole_number(minimum: int) -> Callable[[str], int]:
-    """argparse type factory: a whole number >= ``minimum`` (a one-line error otherwise).
+def whole_number(minimum: int, maximum: int | None = None) -> Callable[[str], int]:
+    """argparse type factory: a whole number in ``[minimum, maximum]`` (a one-line error
+    otherwise).  At most 20 characters are parsed, so a huge number costs nothing.
 
     Examples
     --------
     >>> whole_number(2)("3")
     3
     """
+    bound = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum}]"
 
     def parse(text: str) -> int:
-        try:
-            n = int(text)
-        except ValueError:
-            n = None
-        if n is None or n < minimum:
+        n = None
+        if len(text) <= 20:
+            try:
+                n = int(text)
+            except ValueError:
+                n = None
+        if n is None or n < minimum or (maximum is not None and n > maximum):
             raise argparse.ArgumentTypeError(
-                f"expected a whole number >= {minimum}, got {text!r}"
+                f"expected a whole number {bound}, got {text[:40]!r}"
             ) from None
         return n
 

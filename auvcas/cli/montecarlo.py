@@ -8,7 +8,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from auvcas.campaign.montecarlo import CONTROLLERS
+from auvcas.campaign.montecarlo import CONTROLLERS, MAX_RUNS, MAX_WORKERS
 from auvcas.campaign.report import write_campaign
 from auvcas.cli._common import add_scenario_argument, print_json, vector3, whole_number
 from auvcas.cli._vehicle_arg import (
@@ -25,7 +25,9 @@ HELP = "Monte Carlo robustness campaign: sampled coefficients, signals and initi
 EXIT_INTERRUPTED = 130
 
 
-_runs = whole_number(1)
+_runs = whole_number(1, MAX_RUNS)
+
+_workers = whole_number(1, MAX_WORKERS)
 
 
 _seed = whole_number(0)
@@ -67,7 +69,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         ),
     )
     add_scenario_argument(p, required=True)
-    p.add_argument("--runs", type=_runs, required=True, metavar="N", help="missions, > 0")
+    p.add_argument("--runs", type=_runs, required=True, metavar="N",
+                   help=f"missions, 1 to {MAX_RUNS}")  # fmt: skip
     p.add_argument("--seed", type=_seed, default=0, metavar="K", help="campaign seed (0)")
     p.add_argument("--controller", choices=CONTROLLERS, default=CONTROLLERS[0],
                    help="hinf (fixed gain) or foftsmc (default hinf)")  # fmt: skip
@@ -82,15 +85,17 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help=f"RK4 step [s] (default {DEFAULT_DT:g})")  # fmt: skip
     p.add_argument("--duration", type=_dt, default=None, metavar="S",
                    help="mission length [s] (default 600)")  # fmt: skip
-    p.add_argument("--workers", type=_runs, default=os.cpu_count() or 1, metavar="W",
-                   help="threads, or LocalCluster processes with local-dask "
-                   "(default: the number of cores)")  # fmt: skip
+    p.add_argument("--workers", type=_workers, default=os.cpu_count() or 1, metavar="W",
+                   help=f"threads, or LocalCluster processes with local-dask, 1 to "
+                   f"{MAX_WORKERS} (default: the number of cores)")  # fmt: skip
     p.add_argument("--scheduler", default=None, metavar="ADDR|local-dask",
                    help="run on Dask: tcp://HOST:PORT of an existing scheduler, or local-dask "
                    "to start a LocalCluster (default: the in-process thread pool)")  # fmt: skip
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="write runs.csv, summary.json, histograms.png, envelope.png and "
-                   "worst/ here")  # fmt: skip
+                   "worst/ here, as one set swapped in whole (the finished chunks go to "
+                   "DIR/chunks); DIR must be new, empty or an earlier auvcas set, of this "
+                   "user, without links; it is locked against a second run")  # fmt: skip
     p.add_argument("--resume", action="store_true",
                    help="complete the interrupted campaign in --out DIR")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print summary.json")
@@ -129,53 +134,32 @@ class _Progress:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas montecarlo``."""
-    from auvcas.campaign.montecarlo import (
-        CampaignInterrupted,
-        CampaignSpec,
-        connect,
-        plan_campaign,
-        run_campaign,
-        stop_on_signals,
-    )
-
     if args.resume and args.out is None:
         raise ValueError("--resume needs --out DIR (the folder of the interrupted campaign)")
     if args.gain is not None and args.controller != "hinf":
         raise ValueError(f"--gain applies to --controller hinf only, not {args.controller!r}")
-    if args.out is not None:
+    from auvcas.campaign.engines import KEEP
+    from auvcas.core._io import check_output_folder, output_lock
+
+    if args.out is None:
+        res = _campaign(args)
+        if res is None:
+            return EXIT_INTERRUPTED
+    else:
+        if os.path.lexists(args.out):  # links and user files first: never probe through one
+            check_output_folder(args.out, KEEP)
         _check_writable(args.out)
-    vehicle = vehicle_from_args(args)
-    spec = CampaignSpec(
-        scenario=args.scenario, runs=args.runs, seed=args.seed, controller=args.controller,
-        vehicle=vehicle, spread=args.spread, dt=args.dt,
-        duration=args.duration, gain=None if args.gain is None else tuple(args.gain),
-        design_point=design_point_from_args(args, vehicle),
-    )  # fmt: skip
-    client = cluster = None
-    if args.scheduler is not None:
-        client, cluster = connect(args.scheduler, args.workers)  # unreachable: exit 2
-    plan = plan_campaign(spec)
-    bar = _Progress(spec.runs)
-    try:
-        with stop_on_signals() as stop:
-            res = run_campaign(plan, workers=args.workers, client=client, out=args.out,
-                               resume=args.resume, progress=bar, stop=stop)  # fmt: skip
-    except CampaignInterrupted as exc:
-        bar.close()
-        print(f"auvcas montecarlo: {exc}", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    finally:
-        bar.close()
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
-    if args.out is not None:
-        write_campaign(res, args.out)
+        check_output_folder(args.out, KEEP)  # before any long work
+        with output_lock(args.out):  # a second campaign into DIR is refused
+            res = _campaign(args)
+            if res is None:
+                return EXIT_INTERRUPTED
+            write_campaign(res, args.out)
     summary = res.summary()
     if args.json:
         print_json(summary)
         return 0
+    spec = res.plan.spec
     line = (
         f"montecarlo: {spec.runs} runs of {spec.scenario}/{spec.controller} in "
         f"{res.wall_s:.2f} s ({res.runs_per_s:.0f} runs/s, {res.engine}, {res.workers} "
@@ -194,3 +178,42 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None:
         print(f"wrote {args.out}")
     return 0
+
+
+def _campaign(args: argparse.Namespace):
+    """Plan and run the campaign of ``args``; None if SIGINT/SIGTERM stopped it."""
+    from auvcas.campaign.montecarlo import (
+        CampaignInterrupted,
+        CampaignSpec,
+        connect,
+        plan_campaign,
+        run_campaign,
+        stop_on_signals,
+    )
+
+    vehicle = vehicle_from_args(args)
+    spec = CampaignSpec(
+        scenario=args.scenario, runs=args.runs, seed=args.seed, controller=args.controller,
+        vehicle=vehicle, spread=args.spread, dt=args.dt,
+        duration=args.duration, gain=None if args.gain is None else tuple(args.gain),
+        design_point=design_point_from_args(args, vehicle),
+    )  # fmt: skip
+    client = cluster = None
+    if args.scheduler is not None:
+        client, cluster = connect(args.scheduler, args.workers)  # unreachable: exit 2
+    plan = plan_campaign(spec)
+    bar = _Progress(spec.runs)
+    try:
+        with stop_on_signals() as stop:
+            return run_campaign(plan, workers=args.workers, client=client, out=args.out,
+                                resume=args.resume, progress=bar, stop=stop)  # fmt: skip
+    except CampaignInterrupted as exc:
+        bar.close()
+        print(f"auvcas montecarlo: {exc}", file=sys.stderr)
+        return None
+    finally:
+        bar.close()
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
