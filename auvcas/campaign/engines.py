@@ -20,7 +20,8 @@ import re
 import secrets
 import stat
 import threading
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -259,10 +260,16 @@ def connect(address: str, workers: int) -> tuple[Any, Any]:
 
     Returns ``(client, cluster or None)``.
 
+    The connection and the handshake together are bounded by :data:`CONNECT_TIMEOUT_S`:
+    the scheduler's handshake is first read and checked on a plain socket
+    (:func:`_probe_scheduler`), so a peer that sends junk or stays silent is refused in
+    time, without the Dask client allocating what the junk announces.
+
     Raises
     ------
     ValueError
-        The scheduler cannot be reached within :data:`CONNECT_TIMEOUT_S` (one line).
+        The scheduler cannot be reached within :data:`CONNECT_TIMEOUT_S`, or the peer is
+        not a Dask scheduler (one line).
     """
     try:
         from dask.distributed import Client, LocalCluster
@@ -276,14 +283,110 @@ def connect(address: str, workers: int) -> tuple[Any, Any]:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                dashboard_address=None)  # fmt: skip
         return Client(cluster), cluster
+    deadline = time.monotonic() + CONNECT_TIMEOUT_S
     try:
-        return Client(address, timeout=CONNECT_TIMEOUT_S), None
+        _probe_scheduler(address, deadline)
+        client = _before(deadline, lambda left: Client(address, timeout=left))
     except (OSError, TimeoutError, ValueError) as exc:
         reason = " ".join(str(exc).split()) or type(exc).__name__
         raise ValueError(
             f"--scheduler {address!r} cannot be reached within {CONNECT_TIMEOUT_S:g} s "
             f"({reason[:160]})"
         ) from None
+    except _NotDask as exc:
+        raise ValueError(f"--scheduler {address!r} is not a Dask scheduler ({exc})") from None
+    return client, None
+
+
+#: Largest handshake accepted from a scheduler before it is trusted [bytes] (a real one
+#: sends ~100 bytes).
+MAX_HANDSHAKE_BYTES = 1 << 16
+
+
+class _NotDask(Exception):
+    """The peer answered, but not as a Dask scheduler does."""
+
+
+def _probe_scheduler(address: str, deadline: float) -> None:
+    """Read a scheduler's handshake on a plain socket before ``dask.distributed`` sees it.
+
+    A Dask scheduler sends its handshake as soon as a connection is accepted: an 8-byte
+    length, then that many bytes of msgpack frames holding a dict with ``compression``.
+    A peer that stays silent is given up at ``deadline``; one that announces more than
+    :data:`MAX_HANDSHAKE_BYTES` or sends anything else is refused without allocating
+    what it announced.
+
+    Raises
+    ------
+    TimeoutError, OSError
+        No connection, or no complete handshake before ``deadline``.
+    _NotDask
+        The peer sent something that is not a Dask handshake.
+    """
+    import socket
+    import struct
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(address)
+    if parts.scheme not in ("tcp", "") or parts.hostname is None or parts.port is None:
+        raise ValueError(f"expected tcp://HOST:PORT or local-dask, got {address[:80]!r}")
+
+    def left() -> float:
+        t = deadline - time.monotonic()
+        if t <= 0:
+            raise TimeoutError("no handshake from the peer in time")
+        return t
+
+    with socket.create_connection((parts.hostname, parts.port), timeout=left()) as sock:
+
+        def recv_exact(n: int) -> bytes:
+            buf = bytearray()
+            while len(buf) < n:
+                sock.settimeout(left())
+                try:
+                    block = sock.recv(min(n - len(buf), 65536))
+                except TimeoutError:
+                    raise TimeoutError("no handshake from the peer in time") from None
+                if not block:
+                    raise _NotDask("it closed the connection during the handshake")
+                buf += block
+            return bytes(buf)
+
+        (n,) = struct.unpack("<Q", recv_exact(8))
+        if n > MAX_HANDSHAKE_BYTES:
+            raise _NotDask(f"it announced a {n}-byte handshake; at most {MAX_HANDSHAKE_BYTES}")
+        payload = recv_exact(n)
+    try:
+        from distributed.protocol.core import loads
+        from distributed.protocol.utils import unpack_frames
+
+        frames, buffers = unpack_frames(payload, partial=True)
+        msg = None if buffers else loads(frames)
+    except Exception:  # noqa: BLE001 - whatever junk the decoder chokes on is refused
+        msg = None
+    if not isinstance(msg, dict) or "compression" not in msg:
+        raise _NotDask("its handshake does not decode as Dask's")
+
+
+def _before(deadline: float, make: Callable[[float], Any]) -> Any:
+    """``make(seconds_left)`` on a daemon thread, given up at ``deadline`` (a Dask client
+    whose peer stops answering mid-handshake waits without a timeout of its own)."""
+    box: dict[str, Any] = {}
+
+    def target() -> None:
+        try:
+            box["value"] = make(max(0.1, deadline - time.monotonic()))
+        except BaseException as exc:  # noqa: BLE001 - re-raised in the caller's thread
+            box["error"] = exc
+
+    th = threading.Thread(target=target, name="auvcas-dask-connect", daemon=True)
+    th.start()
+    th.join(max(0.0, deadline - time.monotonic()) + 0.5)
+    if th.is_alive():
+        raise TimeoutError("the handshake did not complete")
+    if "error" in box:
+        raise box["error"]
+    return box["value"]
 
 
 def run_threads(common, chunks, workers, on_done, stop) -> None:

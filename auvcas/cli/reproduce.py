@@ -74,16 +74,23 @@ def run(args: argparse.Namespace) -> int:
     """Run ``auvcas reproduce``."""
     from pathlib import Path
 
+    from auvcas.core._io import output_lock
+    from auvcas.studies.reproduce import prepare_output_dir
+
+    check_steps(args.dt, MISSION_DURATION)  # before any design or run: a clear exit 2
+    out = prepare_output_dir(Path(args.out))
+    with output_lock(out):  # a second run into the same folder is refused
+        return _run(args, out)
+
+
+def _run(args: argparse.Namespace, out) -> int:
     from auvcas.studies.reproduce import (
         ReproduceOptions,
-        prepare_output_dir,
         run_reproduction,
         table_rows,
         write_outputs,
     )
 
-    check_steps(args.dt, MISSION_DURATION)  # before any design or run: a clear exit 2
-    out = prepare_output_dir(Path(args.out))
     t0 = time.perf_counter()
 
     def say(msg: str) -> None:
@@ -97,10 +104,14 @@ def run(args: argparse.Namespace) -> int:
         ReproduceOptions(backend=args.backend, dt=args.dt, theta_I=args.approach_angle),
         progress=say,
     )
-    files = write_outputs(rep, out)
+    extra = None
     if args.extended:
         rows, results = run_extended(progress=say)
-        files = [*files, *write_extended(rows, results, out)]
+
+        def extra(tmp):
+            return write_extended(rows, results, tmp)
+
+    files = write_outputs(rep, out, extra)
     say(f"wrote {len(files)} files into {out}/")
     if args.json:
         print_json(

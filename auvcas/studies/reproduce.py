@@ -698,7 +698,8 @@ def results_dict(rep: Reproduction, rows: list[dict[str, Any]]) -> dict[str, Any
 def prepare_output_dir(out: str | os.PathLike) -> Path:
     """Check, before the (long) study starts, that the output set can be written to ``out``.
 
-    ``out`` must be new, empty, or an earlier auvcas set
+    ``out`` must be new, empty, or an earlier auvcas set holding only the files of its
+    manifest, a real folder of this user without links
     (:func:`auvcas.core._io.check_output_folder`).
 
     Raises
@@ -709,12 +710,17 @@ def prepare_output_dir(out: str | os.PathLike) -> Path:
     return _io.check_output_folder(out)
 
 
-def write_outputs(rep: Reproduction, out: str | os.PathLike) -> list[Path]:
+def write_outputs(
+    rep: Reproduction,
+    out: str | os.PathLike,
+    extra: Callable[[Path], list[Path]] | None = None,
+) -> list[Path]:
     """Write all files of a reproduction into ``out`` as one set, atomically.
 
     The set is written into a temporary sibling folder and swapped in whole, with a
     ``manifest.json`` written last (:class:`auvcas.core._io.atomic_folder`): a killed run leaves
-    the previous set untouched, never a mix.
+    the previous set untouched, never a mix.  ``extra(tmp)``, if given, writes more files
+    of the same set (e.g. the extended study) and returns their paths.
 
     Raises
     ------
@@ -733,6 +739,8 @@ def write_outputs(rep: Reproduction, out: str | os.PathLike) -> list[Path]:
         ):
             (tmp / name).write_text(text, encoding="utf-8")
             names.append(name)
+        if extra is not None:
+            names += [str(Path(p).relative_to(tmp)) for p in extra(tmp)]
     final = Path(out).absolute()
     rep.files = [*names, _io.MANIFEST]
     return [final / n for n in rep.files]
