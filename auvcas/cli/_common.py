@@ -55,6 +55,29 @@ def positive(text: str) -> float:
         raise argparse.ArgumentTypeError(str(exc).replace("value ", "", 1)) from None
 
 
+def bounded(lo: float, hi: float, unit: str) -> Callable[[str], float]:
+    """argparse type factory: a finite number in ``[lo, hi]`` (``unit`` for the message).
+
+    Examples
+    --------
+    >>> bounded(0.1, 1000.0, "Hz")("10")
+    10.0
+    """
+
+    def parse(text: str) -> float:
+        try:
+            v = finite_float("value", text[:40])
+        except ValueError:
+            v = None
+        if v is None or not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(
+                f"expected a number in [{lo:g}, {hi:g}] {unit}, got {text[:40]!r}"
+            )
+        return v
+
+    return parse
+
+
 def finite(text: str) -> float:
     """argparse type: a finite number."""
     try:

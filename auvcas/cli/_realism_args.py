@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from auvcas.cli._common import finite_pair_list, positive
-from auvcas.core.names import REALISM_PRESET_NAMES
+from auvcas.cli._common import bounded, finite_pair_list, positive
+from auvcas.core.names import CONTROL_RATE_RANGE_HZ, REALISM_PRESET_NAMES
 from auvcas.export.embedded import CController
 from auvcas.model.actuator import parse_fault
 from auvcas.sim.sampled import (
@@ -37,7 +37,7 @@ def add_realism_arguments(p: argparse.ArgumentParser) -> None:
     )  # fmt: skip
     g.add_argument(
         "--control-rate",
-        type=positive,
+        type=bounded(*CONTROL_RATE_RANGE_HZ, "Hz"),
         default=None,
         metavar="HZ",
         help="sampled-data control at HZ with a zero-order hold (1/HZ a multiple of --dt); "

@@ -7,6 +7,7 @@ import sys
 
 from auvcas.campaign.report import replay
 from auvcas.cli._common import print_json
+from auvcas.core._io import prepare_dir
 from auvcas.core.names import RunStatus
 from auvcas.sim.plotting import plot_depth_stern_pitch, save_figure
 
@@ -21,7 +22,7 @@ def run_replay(args: argparse.Namespace) -> int:
     fig_path = None
     if rep.result is not None:
         folder = args.out if args.out is not None else args.replay.parent
-        folder.mkdir(parents=True, exist_ok=True)
+        prepare_dir(folder)
         fig_path = folder / f"{args.replay.stem}.png"
         limit = rep.result.scenario.controller_vehicle.stern_limit
         fig = plot_depth_stern_pitch({f"run {rep.index}": rep.result}, stern_limit=limit)

@@ -5,10 +5,18 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from auvcas.cli._common import finite_pair_list, positive, print_json, speed_profile, vector3
+from auvcas.cli._common import (
+    bounded,
+    finite_pair_list,
+    positive,
+    print_json,
+    speed_profile,
+    vector3,
+)
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
 from auvcas.control.scheduled_hinf import ScheduledHinf
-from auvcas.core.names import DEFAULT_DT
+from auvcas.core._io import prepare_dir
+from auvcas.core.names import CONTROL_RATE_RANGE_HZ, DEFAULT_DT
 from auvcas.design.schedule import load_schedule
 from auvcas.export.embedded import vector_plan, write_controller_project
 from auvcas.export.mission import write_mission_project
@@ -71,7 +79,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "at the measured surge speed (linear between the speeds, clamped at the ends)",
     )
     p.add_argument(
-        "--rate", type=positive, default=None, metavar="HZ",
+        "--rate", type=bounded(*CONTROL_RATE_RANGE_HZ, "Hz"), default=None, metavar="HZ",
         help="control rate f_s [Hz] of --controller-only (required there)",
     )  # fmt: skip
     p.set_defaults(func=run)
@@ -97,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
         if ulo < lo or uhi > hi:
             raise ValueError(f"speed [{ulo:g}, {uhi:g}] m/s leaves the schedule's [{lo:g}, {hi:g}]")
         controller = ScheduledHinf(args.schedule)
-    proj = write_mission_project(args.out, sc, controller, dt=args.dt)
+    proj = write_mission_project(prepare_dir(args.out), sc, controller, dt=args.dt)
     if args.json:
         print_json({"out": str(proj.folder), "files": list(proj.files), "n_steps": proj.n_steps})
         return 0
@@ -134,7 +142,9 @@ def _controller_only(args: argparse.Namespace) -> int:
         sc, speeds = vector_plan(sc, controller)
     cl = build_closed_loop(sc, controller)
     vectors = reference_vectors(sc, cl.controller, args.rate, speeds=speeds)
-    proj = write_controller_project(args.out, cl.controller, cl.ctx, args.rate, vectors)
+    proj = write_controller_project(
+        prepare_dir(args.out), cl.controller, cl.ctx, args.rate, vectors
+    )
     if args.json:
         sched = None
         if controller is not None:

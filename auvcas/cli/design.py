@@ -13,6 +13,7 @@ from auvcas.cli._common import (
     print_json,
 )
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
+from auvcas.core._io import prepare_dir
 from auvcas.design import policy as design
 from auvcas.design.options import OPTION_RANGES, LMIOptions
 from auvcas.model.dynamics import DivingPlaneModel
@@ -176,7 +177,7 @@ def _sweep(args: argparse.Namespace) -> int:
     opts = _lmi_options(args, design.SCENARIOS[0])
     sw = effort_sweep(weights, surge=args.surge, simulate=args.simulate, options=opts)
     if args.out is not None:
-        sw.write(args.out)
+        sw.write(prepare_dir(args.out))
     if args.json:
         print_json(sw.to_dict())
     else:

@@ -14,7 +14,8 @@ from auvcas.cli._common import (
     whole_number,
 )
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
-from auvcas.design.schedule import design_schedule
+from auvcas.core._io import prepare_dir
+from auvcas.design.schedule import DEFAULT_MAX_POINTS, design_schedule
 from auvcas.sim import plotting
 
 HELP = "design a certified surge-speed gain schedule K(U) (grid or polytopic LMI)"
@@ -32,7 +33,7 @@ still fails exits 1 naming the interval.  --out DIR writes schedule.json and sch
 """
 
 
-_points = whole_number(2)
+_points = whole_number(2, DEFAULT_MAX_POINTS)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -46,7 +47,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_scenario_argument(p, required=True)
     p.add_argument("--surge-min", type=positive, default=0.5, metavar="U", help="[m/s] (0.5)")
     p.add_argument("--surge-max", type=positive, default=3.0, metavar="U", help="[m/s] (3)")
-    p.add_argument("--points", type=_points, default=26, metavar="N", help="grid points (26)")
+    p.add_argument(
+        "--points",
+        type=_points,
+        default=26,
+        metavar="N",
+        help=f"grid points, 2 to {DEFAULT_MAX_POINTS} (26)",
+    )
     p.add_argument("--method", choices=("grid", "polytopic"), default="grid", help="(grid)")
     add_vehicle_argument(p)
     p.add_argument("--max-gain", type=number, default=None, metavar="G",
@@ -78,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
         args.scenario, grid, vehicle=vehicle_from_args(args), method=args.method, options=options
     )
     if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
+        prepare_dir(args.out)
         sched.save(args.out / "schedule.json")
         plotting.save_figure(plotting.plot_schedule(sched), args.out / "schedule.png", close=True)
     if args.json:

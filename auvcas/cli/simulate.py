@@ -24,6 +24,7 @@ from auvcas.cli._vehicle_arg import (
     vehicle_from_args,
 )
 from auvcas.control.open_loop import parse_stern_profile
+from auvcas.core._io import prepare_dir
 from auvcas.core.names import DEFAULT_DT, BackendName, ControllerName, RunStatus, ScenarioName
 from auvcas.design.schedule import load_schedule
 from auvcas.sim.controllers import make_controller
@@ -208,7 +209,7 @@ def run(args: argparse.Namespace) -> int:
         return _diverged(args, sc, exc)
     status, why, metrics = run_status(res)
     if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
+        prepare_dir(args.out)
         res.to_csv(args.out / "trajectory.csv")
     runaway = status == RunStatus.UNBOUNDED
     if runaway:

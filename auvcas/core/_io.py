@@ -403,6 +403,31 @@ def check_output_folder(
     return out
 
 
+def prepare_dir(out: str | os.PathLike) -> Path:
+    """Create folder ``out`` if missing and check it can take output files safely.
+
+    For commands that add named files to a folder (each written atomically: a fresh
+    temporary file renamed over the name, which replaces a planted link instead of
+    following it).  The folder itself must not be a link, must belong to this user and
+    must not be writable by others.
+
+    Raises
+    ------
+    OSError
+        One line naming the folder.
+    """
+    out = Path(out).absolute()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        st = os.lstat(out)
+    except FileExistsError:
+        st = os.lstat(out)
+    except OSError as exc:
+        raise OSError(f"cannot create output folder {str(out)!r}: {exc.strerror or exc}") from None
+    _check_dir_stat(out, st)
+    return out
+
+
 _HELD: dict[tuple[int, int], list[int]] = {}
 _HELD_GUARD = threading.Lock()
 

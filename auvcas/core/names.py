@@ -108,3 +108,7 @@ DEFAULT_K_Z = 0.4
 DEFAULT_SURGE = 2.0
 #: Length of the paper's mission [s].
 MISSION_DURATION = 600.0
+#: Control rates accepted for sampled-data control and the embedded controller [Hz]: a
+#: sample period from 1 ms to 10 s (a slower loop cannot hold the paper's depth steps, a
+#: faster one only multiplies the steps of a 600 s mission).
+CONTROL_RATE_RANGE_HZ = (0.1, 1000.0)

@@ -35,7 +35,7 @@ from auvcas.control.base import Controller
 from auvcas.core._deprecate import deprecated_getattr
 from auvcas.core._memo import Memo
 from auvcas.core._validate import positive_float
-from auvcas.core.names import DEFAULT_DT
+from auvcas.core.names import CONTROL_RATE_RANGE_HZ, DEFAULT_DT
 from auvcas.model.actuator import Actuator, Fault, parse_fault
 from auvcas.sim.sampled_plant import plant_periods
 from auvcas.sim.scenarios import Scenario
@@ -219,9 +219,11 @@ class Realism:
 
     def __post_init__(self) -> None:
         if self.control_rate is not None:
-            object.__setattr__(
-                self, "control_rate", positive_float("control rate", self.control_rate)
-            )
+            rate = positive_float("control rate", self.control_rate)
+            lo, hi = CONTROL_RATE_RANGE_HZ
+            if not lo <= rate <= hi:
+                raise ValueError(f"control rate must be in [{lo:g}, {hi:g}] Hz, got {rate:g}")
+            object.__setattr__(self, "control_rate", rate)
         if self.sensors is not None and self.control_rate is None:
             raise ValueError(
                 "sensor noise needs a control rate (it is sampled at control instants)"

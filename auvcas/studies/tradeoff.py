@@ -336,6 +336,10 @@ def effort_sweep(
     return EffortSweep(surge=float(surge), weights=tuple(ws), rows=tuple(rows), options=opts)
 
 
+#: Most effort weights of one sweep (each is three LMI solves).
+MAX_SWEEP = 64
+
+
 def parse_sweep(text: str) -> np.ndarray:
     """``"effort-weight=LO:HI:N"`` -> ``numpy.linspace(LO, HI, N)``.
 
@@ -343,8 +347,11 @@ def parse_sweep(text: str) -> np.ndarray:
     ------
     ValueError
         Another parameter name, or LO, HI, N that are not finite, ``0 <= LO <= HI``,
-        integer ``N >= 1`` (``N = 1`` needs ``LO == HI``).
+        integer ``1 <= N <= MAX_SWEEP`` (``N = 1`` needs ``LO == HI``); checked before
+        anything is allocated.
     """
+    if len(text) > 200:
+        raise ValueError(f"expected effort-weight=LO:HI:N, got {len(text)} characters")
     name, sep, spec = text.partition("=")
     if not sep or name.strip() != "effort-weight":
         raise ValueError(f"expected effort-weight=LO:HI:N, got {text!r}")
@@ -357,6 +364,8 @@ def parse_sweep(text: str) -> np.ndarray:
         raise ValueError(f"expected effort-weight=LO:HI:N, got {text!r}") from None
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo <= hi and n >= 1):
         raise ValueError(f"need finite 0 <= LO <= HI and N >= 1, got {text!r}")
+    if n > MAX_SWEEP:
+        raise ValueError(f"at most N = {MAX_SWEEP} effort weights, got {n}")
     if n == 1 and lo != hi:
         raise ValueError(f"N = 1 needs LO == HI, got {text!r}")
     return np.linspace(lo, hi, n)
