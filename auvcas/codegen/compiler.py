@@ -67,7 +67,7 @@ import tempfile
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TypeVar
+from typing import BinaryIO, TypeVar
 
 import casadi as ca
 
@@ -265,8 +265,35 @@ def _unsafe_folder_error(folder: Path, reason: str) -> CodegenError:
     )
 
 
+def _check_parents(folder: Path) -> None:
+    """Refuse a cache whose existing parent folders another user could change, as ssh
+    refuses such a ``~/.ssh``: each must belong to root or to you, and be writable by group
+    or others only if sticky (like ``/tmp``, where no one can rename another's entries)."""
+    me = os.geteuid()
+    for p in folder.parents:
+        try:
+            st = os.lstat(p)
+        except FileNotFoundError:
+            continue  # created by us, 0700
+        except OSError:
+            return  # the folder check reports what cannot be reached
+        reason = None
+        if st.st_uid not in (0, me):
+            reason = f"is owned by uid {st.st_uid}, neither root nor you (uid {me})"
+        elif st.st_mode & 0o022 and not st.st_mode & stat.S_ISVTX:
+            reason = f"is writable by group or others (mode {stat.S_IMODE(st.st_mode):04o})"
+        if reason is not None:
+            raise UnsafeCacheError(
+                f"compiled-library cache {folder}: its parent folder {p} {reason}: refusing "
+                f"to build or load code there (fix: chmod go-w {p} if it is yours, else set "
+                "AUVCAS_CACHE to a folder of your own)"
+            )
+
+
 def _open_folder(folder: Path) -> int:
-    """A descriptor of the cache ``folder`` after checking it is private (else CodegenError)."""
+    """A descriptor of the cache ``folder`` after checking it and its parents are private
+    (else CodegenError)."""
+    _check_parents(folder)
     try:
         reason = _unsafe(os.lstat(folder), folder=True)
         if reason is None:
@@ -461,6 +488,7 @@ def build_library(
             raise ValueError(f"file names must be plain names without folders, got {name!r}")
     cmd = _command(compiler)
     folder = Path(cache if cache is not None else cache_dir()).expanduser().resolve()
+    _check_parents(folder)  # before creating anything inside another user's folder
     try:
         _make_private_dirs(folder)
     except OSError as exc:
@@ -496,14 +524,25 @@ def _cache_hit(folder: Path, lib: Path) -> bool:
     return True
 
 
-def _failure(proc: subprocess.CompletedProcess) -> str:
-    """Why a compile failed: exit status (or signal) and the first error lines."""
-    rc = proc.returncode
+#: Compiler output kept for an error message [bytes]; the rest is never read.
+_MAX_COMPILER_OUTPUT = 8192
+
+
+def _head(fh: BinaryIO) -> str:
+    """The first :data:`_MAX_COMPILER_OUTPUT` bytes of a compiler output file, as text."""
+    fh.seek(0)
+    return fh.read(_MAX_COMPILER_OUTPUT).decode("utf-8", errors="replace")
+
+
+def _failure(rc: int, stdout: str, stderr: str) -> str:
+    """Why a compile failed: exit status (or signal) and the first error lines, each cut to
+    200 characters (a compiler printing megabytes of errors costs nothing)."""
     status = f"killed by signal {-rc}" if rc < 0 else f"exit status {rc}"
     if rc == 0:
         status += " but no library was written"
-    lines = (proc.stderr.strip() or proc.stdout.strip()).splitlines()
-    return f"{status}: {'; '.join(lines[:3])}" if lines else f"{status}, no output"
+    lines = (stderr.strip() or stdout.strip()).splitlines()
+    lines = [ln if len(ln) <= 200 else ln[:197] + "..." for ln in lines[:3]]
+    return f"{status}: {'; '.join(lines)}" if lines else f"{status}, no output"
 
 
 def _build(
@@ -529,20 +568,23 @@ def _build(
         # concurrent builds of one key publish identical bytes
         argv = [*cmd, *flags, "-o", "lib.so", *sources, "-lm"]
         what = f"{shlex.join(cmd)} {' '.join(flags)}"
-        try:
-            proc = subprocess.run(
-                argv, cwd=tmp, capture_output=True, text=True, errors="replace",
-                check=False, timeout=_COMPILE_TIMEOUT_S,
-            )  # fmt: skip
-        except subprocess.TimeoutExpired:
-            raise _CompileFailed(
-                f"C compilation timed out after {_COMPILE_TIMEOUT_S:g} s ({what})"
-            ) from None
-        except OSError as exc:
-            raise _CompileFailed(f"cannot run the C compiler ({what}): {exc}") from None
-        out = tmp / "lib.so"
-        if proc.returncode != 0 or not out.is_file():
-            raise _CompileFailed(f"C compilation failed ({what}): {_failure(proc)}")
+        # the compiler's output goes to unnamed files, of which only the head is read
+        with tempfile.TemporaryFile() as fo, tempfile.TemporaryFile() as fe:
+            try:
+                proc = subprocess.run(
+                    argv, cwd=tmp, stdout=fo, stderr=fe, check=False,
+                    timeout=_COMPILE_TIMEOUT_S,
+                )  # fmt: skip
+            except subprocess.TimeoutExpired:
+                raise _CompileFailed(
+                    f"C compilation timed out after {_COMPILE_TIMEOUT_S:g} s ({what})"
+                ) from None
+            except OSError as exc:
+                raise _CompileFailed(f"cannot run the C compiler ({what}): {exc}") from None
+            out = tmp / "lib.so"
+            if proc.returncode != 0 or not out.is_file():
+                why = _failure(proc.returncode, _head(fo), _head(fe))
+                raise _CompileFailed(f"C compilation failed ({what}): {why}")
         try:
             data = out.read_bytes()
             info = {"size": len(data), "sha256": hashlib.sha256(data).hexdigest()}

@@ -3,11 +3,23 @@
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from pathlib import Path
 from typing import Any
 
-__all__ = ["kind", "number", "one_line", "parse", "read_text", "short"]
+from auvcas.core._io import MAX_NESTING, read_input_text
+
+__all__ = ["MAX_TOML_BYTES", "kind", "number", "one_line", "parse", "read_text", "short"]
+
+#: Largest vehicle or mission file read [bytes] (a full vehicle file is ~3 kB).
+MAX_TOML_BYTES = 1 << 20
+
+_SEGMENT = r"""(?:[A-Za-z0-9_-]+|"[^"\n]*"|'[^'\n]*')"""
+#: A dotted key of more than MAX_NESTING parts (tomllib needs quadratic time for them).
+_DEEP_KEY = re.compile(
+    rf"(?:^|[{{,\[])[ \t]*{_SEGMENT}(?:[ \t]*\.[ \t]*{_SEGMENT}){{{MAX_NESTING},}}", re.M
+)
 
 
 def one_line(exc: BaseException) -> str:
@@ -19,6 +31,10 @@ def parse(text: Any, filename: str) -> dict[str, Any]:
     """The TOML document of ``text``; a one-line ``ValueError`` naming ``filename``."""
     if not isinstance(text, str):
         raise ValueError(f"{filename}: expected TOML text, got {kind(text)}")
+    if len(text) > MAX_TOML_BYTES:
+        raise ValueError(f"{filename}: {len(text)} characters, over {MAX_TOML_BYTES}")
+    if _DEEP_KEY.search(text):
+        raise ValueError(f"{filename}: a dotted key of more than {MAX_NESTING} parts")
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -28,16 +44,12 @@ def parse(text: Any, filename: str) -> dict[str, Any]:
 
 
 def read_text(path: str | Path, what: str) -> str:
-    """The UTF-8 text of file ``path`` (a ``what`` file); one-line ``ValueError`` naming it."""
-    path = Path(path)
-    try:
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ValueError(f"{path}: {what} file not found") from None
-    except UnicodeDecodeError:
-        raise ValueError(f"{path}: not a UTF-8 text file") from None
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    """The UTF-8 text of file ``path`` (a ``what`` file); one-line ``ValueError`` naming it.
+
+    Only a regular file of at most :data:`MAX_TOML_BYTES` is read
+    (:func:`auvcas.core._io.read_input`): a link to ``/dev/zero`` is refused at once.
+    """
+    return read_input_text(path, what, MAX_TOML_BYTES)
 
 
 def kind(value: Any) -> str:

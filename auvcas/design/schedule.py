@@ -952,23 +952,23 @@ class GainSchedule:
         return _io.atomic_write_text(path, _io.dumps(self.to_dict()) + "\n")
 
 
+#: Largest schedule file read [bytes] (a 64-point schedule is ~100 kB).
+MAX_SCHEDULE_BYTES = 4 << 20
+
+
 def load_schedule(path: Any) -> GainSchedule:
     """Read a ``schedule.json`` written by :meth:`GainSchedule.save`.
+
+    Only a regular file of at most :data:`MAX_SCHEDULE_BYTES`, nested at most
+    :data:`auvcas.core._io.MAX_NESTING` levels, is read.
 
     Raises
     ------
     ValueError
-        The file is missing, not JSON, or not a schedule (one line).
+        The file is missing, oversized, not a regular file, not JSON, or not a schedule
+        (one line).
     """
-    import json
-
-    try:
-        with open(path, encoding="utf-8") as fh:
-            data = json.load(fh)
-    except OSError as exc:
-        raise ValueError(f"cannot read schedule file {path}: {exc.strerror}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError):
-        raise ValueError(f"{path} is not a schedule file (not JSON)") from None
+    data = _io.load_json_file(path, "schedule", MAX_SCHEDULE_BYTES)
     try:
         return GainSchedule.from_dict(data)
     except ValueError as exc:

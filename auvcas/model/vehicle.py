@@ -22,6 +22,26 @@ from auvcas.core.names import DEFAULT_SURGE
 
 __all__ = ["FEATURES", "VEHICLE_LAYOUT", "Vehicle", "paper_vehicle", "vehicle_coefficients"]
 
+#: Longest ``name`` and ``source`` [characters]: they are printed in every output.
+MAX_TEXT = {"name": 64, "source": 2000}
+
+
+def _check_text(field: str, value: object) -> None:
+    """``Vehicle.name``/``source`` must be short printable text (no terminal escape codes
+    or other control characters reach the outputs)."""
+    if not isinstance(value, str):
+        raise ValueError(f"Vehicle.{field} must be a string")
+    if len(value) > MAX_TEXT[field]:
+        raise ValueError(
+            f"Vehicle.{field} has {len(value)} characters, over the limit of {MAX_TEXT[field]}"
+        )
+    if not value.isprintable():
+        bad = next(c for c in value if not c.isprintable())
+        raise ValueError(
+            f"Vehicle.{field} holds the control character {bad!r}: only printable text"
+        )
+
+
 #: Fields that are numbers (everything but ``name`` and ``source``).
 _TEXT_FIELDS = ("name", "source")
 
@@ -123,8 +143,7 @@ class Vehicle:
     def __post_init__(self) -> None:
         for f in fields(self):
             if f.name in _TEXT_FIELDS:
-                if not isinstance(getattr(self, f.name), str):
-                    raise ValueError(f"Vehicle.{f.name} must be a string")
+                _check_text(f.name, getattr(self, f.name))
                 continue
             if f.name == "speed_range":
                 continue
