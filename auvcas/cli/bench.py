@@ -11,13 +11,17 @@ from auvcas.bench.backends import run_benchmark
 from auvcas.bench.lmi import time_solves
 from auvcas.bench.montecarlo import run_montecarlo_benchmark
 from auvcas.bench.schedule import time_schedule
+from auvcas.campaign.montecarlo import MAX_RUNS
 from auvcas.cli._common import print_json, whole_number
 from auvcas.core.names import DEFAULT_DT, MISSION_DURATION
 
 HELP = "benchmark the simulation backends against a plain scipy solve_ivp implementation"
 
 
-_count = whole_number(1)
+#: Most repeats of one benchmark (a 600-s mission each; medians settle long before).
+MAX_REPEATS = 1000
+
+_count = whole_number(1, MAX_REPEATS)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -33,8 +37,10 @@ def register(sub: argparse._SubParsersAction) -> None:
             "the time a fresh process needs to load the library from a warm cache."
         ),
     )
-    p.add_argument("--repeats", type=_count, default=5, help="runs of rk4/cvodes/scipy (5)")
-    p.add_argument("--c-repeats", type=_count, default=21, help="runs of the c backend (21)")
+    p.add_argument("--repeats", type=_count, default=5,
+                   help=f"runs of rk4/cvodes/scipy, 1 to {MAX_REPEATS} (5)")  # fmt: skip
+    p.add_argument("--c-repeats", type=_count, default=21,
+                   help=f"runs of the c backend, 1 to {MAX_REPEATS} (21)")  # fmt: skip
     p.add_argument(
         "--no-lmi", action="store_true", help="skip the LMI solve timings (Theorems 2-4)"
     )
@@ -46,7 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--montecarlo",
-        type=_count,
+        type=whole_number(1, MAX_RUNS),
         nargs="?",
         const=1000,
         default=None,

@@ -109,11 +109,19 @@ PAPER_FREQ = (1.0, 1.0, 1.0, 2.0)
 #: Phases [rad] of the paper's ``omega = sin t`` and ``Delta(t) = diag(sin t, cos t, sin 2t)``.
 PAPER_PHASE = (0.0, 0.0, math.pi / 2, 0.0)
 
-#: Most integration steps (or output samples) one run may take; checked before anything
-#: is allocated.  Each step keeps ~80 bytes of results (states, stern angle, theta_D,
-#: speeds), so the limit bounds a run's memory to about 1 GB (a 600-s mission at dt = 0.01
-#: s is 60 000 steps; 10^7 allows dt = 6e-5 s).
-MAX_STEPS = 10_000_000
+#: Most memory one run may take [bytes]: the results, their metrics and the CSV text.
+MAX_RUN_BYTES = 4 * 2**30
+
+#: Memory of one run per integration step [bytes]: the tracemalloc peak of a 10^5-step
+#: nominal mission, its metrics and its ``to_csv`` is 640 B per step on both the c and the
+#: rk4 backend (states, stern angle, theta_D, speeds, and the float-to-text copies).
+RUN_BYTES_PER_STEP = 700
+
+#: Most integration steps (or output samples) one run may take, from the byte limit
+#: (:data:`MAX_RUN_BYTES` / :data:`RUN_BYTES_PER_STEP`, ~6.1e6); checked before anything
+#: is allocated (a 600-s mission at dt = 0.01 s is 60 000 steps; the limit allows
+#: dt = 1e-4 s).
+MAX_STEPS = MAX_RUN_BYTES // RUN_BYTES_PER_STEP
 
 #: Relative tolerance (in units of dt) used to decide that a time lies on a breakpoint.
 _SNAP = 1e-6
@@ -566,7 +574,8 @@ def check_steps(dt: float, duration: float, limit: int = MAX_STEPS) -> int:
     if not math.isfinite(n) or n > limit:
         raise ValueError(
             f"duration {duration:g} s / dt {dt:g} s = {n:.3g} steps exceeds the limit of "
-            f"{limit:.0e} steps; use a larger --dt or a shorter --duration"
+            f"{limit:.0e} steps (~{RUN_BYTES_PER_STEP} B each, {MAX_RUN_BYTES / 2**30:g} GiB "
+            "per run); use a larger --dt or a shorter --duration"
         )
     return max(1, math.ceil(n - 1e-9 * n))
 
