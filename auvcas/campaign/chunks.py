@@ -66,6 +66,26 @@ def _content_hash(metrics: np.ndarray, status: np.ndarray, z: np.ndarray) -> str
     return h.hexdigest()
 
 
+def _check_sizes(data: bytes) -> None:
+    """Refuse an ``.npz`` whose array headers announce more bytes than the file holds
+    (numpy would allocate the announced array before finding the data missing)."""
+    with zipfile.ZipFile(io.BytesIO(data)) as zf:
+        for info in zf.infolist():
+            if info.file_size > len(data) or info.compress_type != zipfile.ZIP_STORED:
+                raise ValueError(f"member {info.filename} is not a stored array of this file")
+            with zf.open(info) as fh:
+                fmt = np.lib.format
+                version = fmt.read_magic(fh)
+                read = {(1, 0): fmt.read_array_header_1_0, (2, 0): fmt.read_array_header_2_0}
+                if version not in read:
+                    raise ValueError(f"member {info.filename}: npy version {version}")
+                shape, _, dtype = read[version](fh)
+            if dtype.hasobject:
+                raise ValueError(f"member {info.filename} holds Python objects")
+            if int(np.prod(shape, dtype=object)) * dtype.itemsize > info.file_size:
+                raise ValueError(f"member {info.filename} announces {shape}, more than it holds")
+
+
 @dataclass(frozen=True)
 class ChunkOutput:
     """Results of one chunk of runs.
@@ -113,6 +133,7 @@ class ChunkOutput:
             numbers that do not match the stored content hash; one line.
         """
         try:
+            _check_sizes(data)
             with np.load(io.BytesIO(data), allow_pickle=False) as f:
                 ch = cls(int(f["index"]), int(f["start"]),
                          np.asarray(f["metrics"], dtype=np.float64), f["status"].astype(str),
@@ -120,7 +141,7 @@ class ChunkOutput:
                          str(f["fingerprint"][()]))  # fmt: skip
                 stored = str(f["content"][()])
         except (zipfile.BadZipFile, EOFError, KeyError, OSError, ValueError, TypeError,
-                zlib.error) as exc:  # fmt: skip
+                zlib.error, MemoryError) as exc:  # fmt: skip
             raise ValueError(f"corrupt chunk ({type(exc).__name__}: {exc})"[:200]) from None
         if ch.content_hash() != stored:
             raise ValueError("its numbers do not match its content hash")

@@ -22,7 +22,7 @@ from auvcas.export.embedded import vector_plan, write_controller_project
 from auvcas.export.mission import write_mission_project
 from auvcas.sim.sampled import reference_vectors
 from auvcas.sim.scenarios import scenario
-from auvcas.sim.simulation import build_closed_loop
+from auvcas.sim.simulation import build_closed_loop, check_steps
 
 HELP = "write C sources of the dynamics and the closed-loop step, a Makefile and mission.c"
 
@@ -105,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
         if ulo < lo or uhi > hi:
             raise ValueError(f"speed [{ulo:g}, {uhi:g}] m/s leaves the schedule's [{lo:g}, {hi:g}]")
         controller = ScheduledHinf(args.schedule)
+    check_steps(args.dt, float(sc.duration))  # before the folder is made: a clean exit 2
     proj = write_mission_project(prepare_dir(args.out), sc, controller, dt=args.dt)
     if args.json:
         print_json({"out": str(proj.folder), "files": list(proj.files), "n_steps": proj.n_steps})

@@ -82,6 +82,25 @@ def _changed_number(part, stored):
         np.savez(fh, **arrays)
 
 
+def _huge_header(part, stored):
+    """A valid zip whose ``z.npy`` header announces 8 TB of depth samples (numpy would
+    allocate them before finding the data missing)."""
+    import io
+    import zipfile
+
+    src = zipfile.ZipFile(io.BytesIO(_chunk(part, 3).read_bytes()))
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": "<f8", "fortran_order": False, "shape": (10**12, 1)}
+    )
+    with zipfile.ZipFile(_chunk(part, 3), "w") as dst:
+        for name in src.namelist():
+            data = src.read(name)
+            if name == "z.npy":
+                data = header.getvalue() + b"\0" * 64  # the magic is in the header
+            dst.writestr(name, data)
+
+
 def _empty_file(part, stored):
     _chunk(part, 3).write_bytes(b"")
 
@@ -95,9 +114,10 @@ def _empty_file(part, stored):
         (_truncated_zip, "corrupt chunk"),
         (_changed_number, "do not match its content hash"),
         (_empty_file, "corrupt chunk"),
+        (_huge_header, "announces (1000000000000, 1), more than it holds"),
     ],
     ids=["other-seed", "chunk-4-as-3", "fewer-rows", "truncated-zip", "changed-number",
-         "empty"],
+         "empty", "huge-header"],
 )  # fmt: skip
 def test_a_tampered_chunk_is_named_rerun_and_the_result_is_exact(
     plan, truth, stored, tmp_path, tamper, needle
