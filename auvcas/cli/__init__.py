@@ -24,6 +24,7 @@ __all__ = ["COMMANDS", "ArgumentParser", "build_parser", "main", "positive"]
 COMMANDS: tuple[str, ...] = (
     "reproduce",
     "linearize",
+    "trim",
     "design",
     "schedule",
     "simulate",

@@ -72,6 +72,35 @@ def vector3(text: str) -> tuple[float, float, float]:
     return (float(arr[0]), float(arr[1]), float(arr[2]))
 
 
+def speed_list(text: str) -> tuple[float, ...]:
+    """argparse type: one or more comma-separated surge speeds ``U[,U...]`` [m/s], each > 0."""
+    parts = [p.strip() for p in text.split(",")]
+    try:
+        return tuple(positive_float("speed", p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated speeds > 0 [m/s], got {text!r}"
+        ) from None
+
+
+def speed_range(text: str) -> tuple[float, float, int]:
+    """argparse type: ``A:B[:N]``, N speeds from A to B [m/s] (0 < A <= B, N >= 1, default 6)."""
+    parts = [p.strip() for p in text.split(":")]
+    bad = argparse.ArgumentTypeError(
+        f"expected A:B[:N] with speeds 0 < A <= B [m/s] and a whole N >= 1, got {text!r}"
+    )
+    if len(parts) not in (2, 3):
+        raise bad
+    try:
+        lo, hi = positive_float("A", parts[0]), positive_float("B", parts[1])
+        n = int(parts[2]) if len(parts) == 3 else 6
+    except ValueError:
+        raise bad from None
+    if hi < lo or n < 1 or (n == 1 and hi != lo):
+        raise bad
+    return lo, hi, n
+
+
 def speed_profile(text: str):
     """argparse type: a surge-speed profile ``t:U,t:U,...`` [s:m/s] (or one speed ``U``)."""
 
