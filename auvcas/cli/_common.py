@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from collections.abc import Callable
 from typing import Any
@@ -17,6 +18,9 @@ class ArgumentParser(argparse.ArgumentParser):
     """An ``argparse.ArgumentParser`` whose errors are one line on stderr and exit 2."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
+        m = re.fullmatch(r"argument (--[\w-]+)(?:/[^:]*)?: expected one argument", message)
+        if m:  # argparse reads a value starting with '-' (e.g. -0.068,0,0) as an option
+            message += f" (a value starting with '-' is written {m.group(1)}=VALUE)"
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 

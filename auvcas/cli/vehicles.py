@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from auvcas.cli._common import print_json
+from auvcas.cli._vehicle_arg import vehicle_type
 from auvcas.model.presets import PRESETS, preset_summary
 from auvcas.model.vehicle_file import template
 
@@ -20,11 +21,19 @@ def register(sub: argparse._SubParsersAction) -> None:
             "List the vehicle presets usable with --vehicle NAME, with their key numbers: "
             "mass, net weight W - B, speed range, stern limit, the open-loop eigenvalues of "
             "the (w, q, theta) Jacobian at nominal speed (at the origin and about the "
-            "level-flight trim) and the trim itself. --template prints an annotated TOML "
+            "level-flight trim) and the trim itself. --vehicle FILE.toml summarises your own "
+            "vehicle file the same way. --template prints an annotated TOML "
             "vehicle file (REMUS 100 values, units and sources) to copy and edit."
         ),
     )
     group = p.add_mutually_exclusive_group()
+    p.add_argument(
+        "--vehicle",
+        type=vehicle_type,
+        default=None,
+        metavar="NAME|FILE.toml",
+        help="summarise this vehicle only (a preset or your TOML vehicle file)",
+    )
     group.add_argument("--json", action="store_true", help="print one JSON object")
     group.add_argument(
         "--template", action="store_true", help="print an annotated TOML vehicle file"
@@ -36,12 +45,21 @@ def run(args: argparse.Namespace) -> int:
     """Run ``auvcas vehicles``."""
 
     if args.template:
+        if args.vehicle is not None:
+            raise ValueError("--template prints the file template; drop --vehicle")
         print(template(), end="")
         return 0
-    summaries = {name: preset_summary(factory()) for name, factory in PRESETS.items()}
-    if args.json:
-        print_json({"presets": summaries})
-        return 0
+    if args.vehicle is not None:
+        summary = preset_summary(args.vehicle)
+        if args.json:
+            print_json({"vehicle": summary})
+            return 0
+        summaries = {args.vehicle.name: summary}
+    else:
+        summaries = {name: preset_summary(factory()) for name, factory in PRESETS.items()}
+        if args.json:
+            print_json({"presets": summaries})
+            return 0
     for name, s in summaries.items():
         lo, hi = s["speed_range"]
         print(f"{name}: {s['source']}")
