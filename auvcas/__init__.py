@@ -23,6 +23,7 @@ from auvcas.design.certificate import Certificate, hinf_norm
 from auvcas.design.lmi import AnalysisResult, SynthesisResult, Theorem
 from auvcas.design.options import LMIOptions
 from auvcas.design.schedule import GainSchedule, design_schedule, load_schedule
+from auvcas.export.statespace import to_statespace
 from auvcas.model.actuator import Actuator, Fault
 from auvcas.model.dynamics import STATE_LABELS, DivingPlaneModel, LinearPlant
 from auvcas.model.speed import SpeedProfile
@@ -92,6 +93,7 @@ __all__ = [
     "CampaignSpec",
     "CampaignResult",
     "run_campaign",
+    "to_statespace",
 ]
 
 #: Public names renamed for one word per concept, kept importable for one release:

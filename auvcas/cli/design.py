@@ -128,6 +128,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", default=None, metavar="DIR", help="with --sweep: write tradeoff.*")
     p.add_argument(
+        "--export",
+        default=None,
+        metavar="FILE.npz|FILE.mat",
+        help="write the plant (A, B, C, D), the gain (K, T, K_x = K T) and the certified "
+        "system (A_cl, B_w, C_z, D_zw) to FILE (.npz for numpy.load, .mat for MATLAB)",
+    )
+    p.add_argument(
         "--solver",
         choices=("CLARABEL", "SCS"),
         default="CLARABEL",
@@ -200,6 +207,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("the following arguments are required: --scenario (or give --sweep)")
     if args.out is not None or args.simulate:
         raise ValueError("--out and --simulate go with --sweep")
+    if args.export is not None and not args.export.lower().endswith((".npz", ".mat")):
+        raise ValueError(f"--export must end in .npz or .mat, got {args.export!r}")
     options = _lmi_options(args, args.scenario)  # before any solve
 
     plant = DivingPlaneModel(vehicle).linearize(surge=args.surge)
@@ -211,6 +220,10 @@ def run(args: argparse.Namespace) -> int:
         guidance=not args.plain,
         coordinates="x" if paper_mode else "e",
     )
+    if args.export is not None:
+        from auvcas.export.statespace import write_statespace
+
+        write_statespace(args.export, plant, res, vehicle=vehicle.name)
     if args.json:
         out = res.to_dict()
         out.update(scenario=args.scenario, surge=plant.surge)
@@ -245,4 +258,6 @@ def run(args: argparse.Namespace) -> int:
             f"worst H-inf norm over {cert.sampled_delta_count} sampled Delta: "
             f"{cert.sampled_delta_worst_hinf:.6g}"
         )
+    if args.export is not None:
+        print(f"wrote {args.export}")
     return 0

@@ -54,6 +54,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         default="jacobian",
         help="linearisation method (default jacobian)",
     )
+    p.add_argument(
+        "--export",
+        default=None,
+        metavar="FILE.npz|FILE.mat",
+        help="also write A, B, C, D, the speed and the point to FILE (.npz for numpy.load, "
+        ".mat for MATLAB/scipy.io.loadmat); one speed only",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.set_defaults(func=run)
 
@@ -93,6 +100,13 @@ def run(args: argparse.Namespace) -> int:
     vehicle = vehicle_from_args(args)
     speeds = list(args.surge) if args.surge is not None else [vehicle.nominal_speed]
     at = args.at or ("point" if args.point is not None else "origin")
+    if args.export is not None:
+        from auvcas.export.statespace import EXPORT_SUFFIXES
+
+        if len(speeds) != 1:
+            raise ValueError("--export writes one plant: give one --surge speed")
+        if not args.export.lower().endswith(EXPORT_SUFFIXES):
+            raise ValueError(f"--export must end in .npz or .mat, got {args.export!r}")
     plants = linearizations(vehicle, speeds, at=at, point=args.point, method=args.method)
     records = [
         {
@@ -109,6 +123,10 @@ def run(args: argparse.Namespace) -> int:
         }
         for plant, delta0 in plants
     ]
+    if args.export is not None:
+        from auvcas.export.statespace import write_statespace
+
+        write_statespace(args.export, plants[0][0], vehicle=vehicle.name)
     if args.json:
         if len(records) == 1:
             print_json(records[0])
@@ -131,4 +149,6 @@ def run(args: argparse.Namespace) -> int:
         print(format_matrix("B", plant.B))
         print(format_matrix("C", plant.C))
         print(f"open-loop eigenvalues of A [1/s]: {_fmt_eig(rec['eigenvalues'])}")
+    if args.export is not None:
+        print(f"wrote {args.export}")
     return 0

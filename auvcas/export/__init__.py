@@ -1,4 +1,5 @@
-"""What leaves the package as C: the embeddable C99 controller and the standalone mission."""
+"""What leaves the package: the embeddable C99 controller, the standalone mission (C) and
+the state-space export to python-control, NumPy and MATLAB."""
 
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ from auvcas.export.mission import (
     build_standalone_mission,
     write_mission_project,
 )
+from auvcas.export.statespace import statespace_arrays, to_statespace, write_statespace
 
 __all__ = [
     "ALLOWED_LIBM",
@@ -34,4 +36,7 @@ __all__ = [
     "StandaloneMission",
     "build_standalone_mission",
     "write_mission_project",
+    "statespace_arrays",
+    "to_statespace",
+    "write_statespace",
 ]
