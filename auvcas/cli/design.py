@@ -26,7 +26,10 @@ u = K e, alpha (and its split into the dynamic part and the feedthrough floor), 
 system the certificate is about (A_cl, B_w, C_z, D_zw) and the certificate recomputed in
 numpy (LMI margins, eigenvalues of both loops A + B K and A + B K T, ||K||_2, closed-loop
 H-infinity norm by an independent Hamiltonian method, and for 'uncertain' the norm on
-sampled Delta).
+sampled Delta), and the classical loop margins with the loop broken at the plant input
+(the stern-plane angle delta): gain and phase margins (python-control
+stability_margins), the balanced disk margin alpha = 1/||S - 1/2||_inf (Seiler, Packard
+and Gahinet 2020) and the peaks of |S| and |T|, S = 1/(1 + L), L = -K T (sI - A)^-1 B.
 
   nominal    Theorem-3 LMI (Eq. 21) with D_i = B, D_o = 0
   perturbed  Theorem 3, Eq. 21, with our D_i, D_o (g1 = g2 = 0.01, eps = 0.001, W_u = 0.01)
@@ -224,13 +227,25 @@ def run(args: argparse.Namespace) -> int:
         from auvcas.export.statespace import write_statespace
 
         write_statespace(args.export, plant, res, vehicle=vehicle.name)
+    from auvcas.design.margins import design_margins
+
+    margins = design_margins(plant, res)
     if args.json:
         out = res.to_dict()
-        out.update(scenario=args.scenario, surge=plant.surge)
+        out.update(
+            scenario=args.scenario,
+            surge=plant.surge,
+            vehicle=vehicle.name,
+            point=list(plant.point),
+            margins=margins.to_dict(),
+        )
         print_json(out)
         return 0
     cert = res.certificate
-    print(f"scenario {args.scenario}, surge U = {plant.surge:g} m/s, {res.theorem}")
+    print(
+        f"{vehicle.name}, scenario {args.scenario}, surge U = {plant.surge:g} m/s, point "
+        f"(w, q, theta) = {tuple(round(v, 6) for v in plant.point)}, {res.theorem}"
+    )
     print(f"coordinates: {res.extras.get('coordinates')}")
     print(
         f"solver {res.solver}: status {res.status}, objective {res.objective}, "
@@ -253,6 +268,7 @@ def run(args: argparse.Namespace) -> int:
         eig = ", ".join(f"{e.real:.4g}{e.imag:+.4g}j" for e in chk.eigenvalues)
         print(f"eigenvalues of {name}: {eig}")
     print(f"min LMI margin: {cert.lmi_margin:.3e}")
+    print(margins.summary() + " (python-control; disk margin balanced, sigma = 0)")
     if cert.sampled_delta_worst_hinf is not None:
         print(
             f"worst H-inf norm over {cert.sampled_delta_count} sampled Delta: "

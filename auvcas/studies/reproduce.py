@@ -451,8 +451,16 @@ def _design_line(rep: Reproduction, case: str, d: Any) -> str:
         f"certificate {'passed' if cert.passed else 'FAILED'}: independent closed-loop H∞ "
         f"= {cert.closed_loop_hinf:.4g} ≤ alpha, LMI margin = {cert.lmi_margin:.3g}; "
         f"eig(A + B K T) = {format_values(_loop_eigs(rep, d.K), digits=3)}; with depth and "
-        f"guidance (4 states, not saturated) {format_values(depth_loop_eigenvalues(d.K), 3)}"
+        f"guidance (4 states, not saturated) {format_values(depth_loop_eigenvalues(d.K), 3)}; "
+        f"{_margins(rep, d).summary()}"
     )
+
+
+def _margins(rep: Reproduction, d: Any) -> Any:
+    """Loop margins of a gain in the loop that runs, A + B K T, cut at the plant input."""
+    from auvcas.design.margins import design_margins
+
+    return design_margins(rep.plant, d, T=guidance_transform(3, rep.plant.surge))
 
 
 def depth_loop_eigenvalues(K: Any, z_ref: float = 2.0) -> np.ndarray:
@@ -687,7 +695,10 @@ def results_dict(rep: Reproduction, rows: list[dict[str, Any]]) -> dict[str, Any
         },
         "versions": rep.versions,
         "plant": {"A": rep.plant.A, "B": rep.plant.B, "C": rep.plant.C, "surge": rep.plant.surge},
-        "designs": {name: d.to_dict() for name, d in rep.designs.items()},
+        "designs": {
+            name: {**d.to_dict(), "margins": _margins(rep, d).to_dict()}
+            for name, d in rep.designs.items()
+        },
         "paper_audit": rep.audit.to_dict(),
         "table2": rows,
         "runs": runs,

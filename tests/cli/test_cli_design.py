@@ -218,3 +218,36 @@ def test_solver_failure_exits_1_saying_what_to_change(capsys):
     assert rc == 1 and len(lines) == 1 and lines[0].startswith("error: ")
     assert "status 'solver_error'" in lines[0] and "verbose=True" not in lines[0]
     assert "max_gain = 1e+12" in lines[0] and "here max_gain <=" in lines[0]
+
+
+def test_design_reports_loop_margins_at_the_plant_input(capsys):
+    # truth: |S|, |T| and |S - 1/2| of L(jw) = -K T (jw I - A)^-1 B on a numpy grid built from
+    # the JSON's K, T and the plant linearised here (no python-control, no Hamiltonian)
+    from _cli import run_cli as run_inproc
+
+    from auvcas.model.dynamics import DivingPlaneModel
+    from auvcas.model.presets import remus100
+
+    rc, out, err = run_inproc(
+        ["design", "--scenario", "perturbed", "--vehicle", "remus100", "--json"], capsys
+    )
+    assert rc == 0, err
+    data = json.loads(out)
+    m = data["margins"]
+    assert m["loop_break"].startswith("plant input") and m["loop"] == "A + B K T"
+    assert data["vehicle"] == "remus100" and data["point"] == [0.0, 0.0, 0.0]
+    A = np.array(data["system"]["A_cl"])  # A + B K T
+    Kx = np.array(data["K"]) @ np.array(data["T"])
+    plant = DivingPlaneModel(remus100()).linearize(surge=1.5)
+    np.testing.assert_allclose(A, plant.A + plant.B @ Kx, atol=1e-10)
+    w = np.logspace(-3, 3, 30001)
+    M = 1j * w[:, None, None] * np.eye(3) - plant.A
+    L = -(Kx @ np.linalg.solve(M, np.broadcast_to(plant.B, (len(w), 3, 1))))[:, 0, 0]
+    S = 1 / (1 + L)
+    # 5000 points per decade: a smooth peak is resolved to ~1e-7 relative; 1e-5 is safe
+    assert m["peak_S"] == pytest.approx(np.abs(S).max(), rel=1e-5)
+    assert m["peak_T"] == pytest.approx(np.abs(1 - S).max(), rel=1e-5)
+    assert m["disk_margin"] == pytest.approx(1 / np.abs(S - 0.5).max(), rel=1e-5)
+    rc, text, err = run_inproc(["design", "--scenario", "nominal", "--vehicle", "remus100"], capsys)
+    assert rc == 0 and "at the plant input (stern-plane angle delta)" in text
+    assert text.startswith("remus100, scenario nominal, surge U = 1.5 m/s")

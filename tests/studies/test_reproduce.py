@@ -242,3 +242,16 @@ def test_depth_loop_eigenvalues_against_finite_differences():
     # O(h^2) truncation and eps/h rounding (~1e-10) on O(1) entries: 1e-6 leaves margin
     np.testing.assert_allclose(got, want, atol=1e-6)
     assert np.all(got.real < 0)  # the running loop with depth is stable at rest
+
+
+def test_report_and_results_carry_loop_margins(reproduced):
+    out, _, _ = reproduced
+    report = (out / "report.md").read_text(encoding="utf-8")
+    assert report.count("at the plant input (stern-plane angle delta)") >= 3
+    results = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    for name in SCENARIOS:
+        m = results["designs"][name]["margins"]
+        # the balanced disk margin bounds the classical phase margin from below
+        # (Seiler et al. 2020: a disk margin alpha guarantees +-2 atan(alpha/2) of phase)
+        assert m["phase_margin_deg"] >= m["disk_phase_margin_deg"] - 1e-9
+        assert m["loop"] == "A + B K T"
