@@ -74,6 +74,9 @@ class LoopMargins:
         Where the loop is broken (:data:`LOOP_BREAK`).
     loop : str
         The loop's name, e.g. ``"A + B K T"``.
+    stable : bool
+        Whether ``A + B K_x`` is Hurwitz.  For an unstable loop the figures above describe
+        no robustness (the disk margin is 0 and the peaks are infinite).
     """
 
     gain_margin: float
@@ -88,6 +91,7 @@ class LoopMargins:
     peak_T: float
     loop_break: str
     loop: str
+    stable: bool = True
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict of every field (infinite or NaN values become ``null`` in the
@@ -105,6 +109,7 @@ class LoopMargins:
             "peak_T": self.peak_T,
             "loop_break": self.loop_break,
             "loop": self.loop,
+            "stable": self.stable,
         }
 
     def summary(self) -> str:
@@ -113,6 +118,8 @@ class LoopMargins:
         def num(x: float, fmt: str) -> str:
             return "inf" if math.isinf(x) else format(x, fmt)
 
+        if not self.stable:
+            return f"margins of {self.loop} at the {self.loop_break}: none, the loop is unstable"
         lo, hi = self.disk_gain_margin
         gm = f"{num(self.gain_margin_db, '.3g')} dB"
         if self.gain_margin < 1:  # open-loop unstable: the margin is a gain reduction
@@ -169,6 +176,7 @@ def loop_margins(A: Any, B: Any, K_x: Any, *, loop: str = "A + B K") -> LoopMarg
     if gm > _GM_INF:  # a round-off "crossing" where the phase only tends to -180 deg
         gm, wpc = math.inf, math.nan
     Acl = A + B @ K
+    stable = bool(np.linalg.eigvals(Acl).real.max() < 0)
     S_peak = hinf_norm(Acl, B, K, np.ones((1, 1)))
     T_peak = hinf_norm(Acl, B, -K, np.zeros((1, 1)))
     alpha = 1.0 / hinf_norm(Acl, B, K, np.full((1, 1), 0.5))
@@ -186,6 +194,7 @@ def loop_margins(A: Any, B: Any, K_x: Any, *, loop: str = "A + B K") -> LoopMarg
         peak_T=float(T_peak),
         loop_break=LOOP_BREAK,
         loop=loop,
+        stable=stable,
     )
 
 

@@ -84,3 +84,11 @@ def test_design_margins_against_a_frequency_sweep():
     dm = control.disk_margins(control.ss(plant.A, plant.B, -Kx, 0), w[::10])[0]
     assert m.disk_margin == pytest.approx(float(dm), rel=1e-4)  # its own grid, 1000 / decade
     assert "plant input" in m.summary() and "A + B K T" in m.summary()
+
+
+def test_unstable_loop_says_so():
+    # L = k/(s(s+a)) with k < 0: A + B K has a pole at the right of the axis (by hand: the
+    # characteristic polynomial s^2 + a s + k has a positive root for k < 0)
+    m = loop_margins(*_int_lag(1.0, -1.0))
+    assert not m.stable and "unstable" in m.summary()
+    assert loop_margins(*_int_lag(1.0, 1.0)).stable
