@@ -11,6 +11,7 @@ from typing import Any
 from auvcas.core import _io
 from auvcas.core._validate import finite_float, finite_vector, positive_float
 from auvcas.core.names import SCENARIO_NAMES
+from auvcas.core.units import parse_speed
 from auvcas.model.speed import parse_speed_profile
 
 
@@ -76,14 +77,30 @@ def vector3(text: str) -> tuple[float, float, float]:
     return (float(arr[0]), float(arr[1]), float(arr[2]))
 
 
+def _speed(text: str) -> float:
+    value = parse_speed(text)
+    if not value > 0:
+        raise ValueError(f"a speed must be > 0, got {text!r}")
+    return value
+
+
+def speed(text: str) -> float:
+    """argparse type: a surge speed > 0, bare in m/s or with a unit (``3kn``, ``5 km/h``)."""
+    try:
+        return _speed(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def speed_list(text: str) -> tuple[float, ...]:
-    """argparse type: one or more comma-separated surge speeds ``U[,U...]`` [m/s], each > 0."""
+    """argparse type: comma-separated surge speeds ``U[,U...]`` > 0 (m/s, or ``3kn`` etc.)."""
     parts = [p.strip() for p in text.split(",")]
     try:
-        return tuple(positive_float("speed", p) for p in parts)
-    except ValueError:
+        return tuple(_speed(p) for p in parts)
+    except ValueError as exc:
         raise argparse.ArgumentTypeError(
-            f"expected comma-separated speeds > 0 [m/s], got {text!r}"
+            f"expected comma-separated speeds > 0 [m/s or with a unit, e.g. 3kn], got "
+            f"{text!r} ({exc})"
         ) from None
 
 
@@ -96,7 +113,7 @@ def speed_range(text: str) -> tuple[float, float, int]:
     if len(parts) not in (2, 3):
         raise bad
     try:
-        lo, hi = positive_float("A", parts[0]), positive_float("B", parts[1])
+        lo, hi = _speed(parts[0]), _speed(parts[1])
         n = int(parts[2]) if len(parts) == 3 else 6
     except ValueError:
         raise bad from None

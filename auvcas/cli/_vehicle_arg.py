@@ -10,6 +10,8 @@ from auvcas.model.vehicle_file import get_vehicle
 
 __all__ = [
     "add_design_point_argument",
+    "add_extrapolation_argument",
+    "check_speed_range",
     "add_vehicle_argument",
     "design_point_from_args",
     "vehicle_from_args",
@@ -75,3 +77,35 @@ def design_point_from_args(args: argparse.Namespace, vehicle: Vehicle) -> str | 
     if choice == "auto":
         choice = "origin" if vehicle.name == "paper" else "trim"
     return None if choice == "origin" else "trim"
+
+
+def add_extrapolation_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``--allow-extrapolation``: accept speeds outside the vehicle's ``speed_range``."""
+    parser.add_argument(
+        "--allow-extrapolation",
+        action="store_true",
+        help="accept surge speeds outside the vehicle's speed_range (its coefficients are "
+        "only valid inside it)",
+    )
+
+
+def check_speed_range(
+    args: argparse.Namespace, vehicle: Vehicle, speeds, option: str = "--surge"
+) -> None:
+    """Refuse a speed outside ``vehicle.speed_range`` unless ``--allow-extrapolation``.
+
+    Raises
+    ------
+    ValueError
+        One line naming the option, the speed, the vehicle and its range (exit 2).
+    """
+    if getattr(args, "allow_extrapolation", False):
+        return
+    lo, hi = vehicle.speed_range
+    for U in speeds:
+        if not lo <= U <= hi:
+            raise ValueError(
+                f"{option}: {U:g} m/s is outside the speed range {lo:g}-{hi:g} m/s of vehicle "
+                f"{vehicle.name} (its coefficients hold there); give --allow-extrapolation to "
+                "run it anyway"
+            )

@@ -6,7 +6,12 @@ import argparse
 from pathlib import Path
 
 from auvcas.cli._common import finite_pair_list, positive, print_json, speed_profile, vector3
-from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
+from auvcas.cli._vehicle_arg import (
+    add_extrapolation_argument,
+    add_vehicle_argument,
+    check_speed_range,
+    vehicle_from_args,
+)
 from auvcas.control.scheduled_hinf import ScheduledHinf
 from auvcas.core.names import DEFAULT_DT
 from auvcas.design.schedule import load_schedule
@@ -45,6 +50,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--dt", type=positive, default=0.01, metavar="S", help="time step [s] (default 0.01)"
     )
     add_vehicle_argument(p)
+    add_extrapolation_argument(p)
     p.add_argument(
         "--speed-profile",
         type=speed_profile,
@@ -87,6 +93,7 @@ def run(args: argparse.Namespace) -> int:
     if args.gain is not None:
         overrides["gain"] = args.gain
     if args.speed_profile is not None:
+        check_speed_range(args, vehicle, args.speed_profile.speeds, "--speed-profile")
         overrides["speed"] = args.speed_profile
     sc = scenario("nominal", **overrides)
     controller = None

@@ -11,8 +11,14 @@ from auvcas.cli._common import (
     number,
     positive,
     print_json,
+    speed,
 )
-from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
+from auvcas.cli._vehicle_arg import (
+    add_extrapolation_argument,
+    add_vehicle_argument,
+    check_speed_range,
+    vehicle_from_args,
+)
 from auvcas.design import policy as design
 from auvcas.design.options import OPTION_RANGES, LMIOptions
 from auvcas.model.dynamics import DivingPlaneModel
@@ -78,12 +84,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_scenario_argument(p, unless="--sweep")
     p.add_argument(
         "--surge",
-        type=positive,
+        type=speed,
         default=None,
         metavar="U",
-        help="surge speed U [m/s] (default: the vehicle's nominal speed, 2 for paper)",
+        help="surge speed U: m/s, or with a unit (3kn) (default: the vehicle's nominal "
+        "speed, 2 for paper)",
     )
     add_vehicle_argument(p)
+    add_extrapolation_argument(p)
     p.add_argument(
         "--max-gain",
         type=number,
@@ -202,6 +210,7 @@ def run(args: argparse.Namespace) -> int:
     # Bad combinations raise ValueError: main() prints one line and exits 2.
     vehicle = vehicle_from_args(args)
     args.surge = args.surge or vehicle.nominal_speed
+    check_speed_range(args, vehicle, [args.surge])
     if args.sweep is not None:
         if vehicle.name != "paper":
             raise ValueError("--sweep studies the paper's vehicle; drop --vehicle")

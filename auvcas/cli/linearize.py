@@ -5,7 +5,12 @@ from __future__ import annotations
 import argparse
 
 from auvcas.cli._common import format_matrix, print_json, speed_list, vector3
-from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
+from auvcas.cli._vehicle_arg import (
+    add_extrapolation_argument,
+    add_vehicle_argument,
+    check_speed_range,
+    vehicle_from_args,
+)
 
 HELP = "linearise the diving-plane model (A, B, C of Eq. 12) at surge speeds"
 
@@ -29,9 +34,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=speed_list,
         default=None,
         metavar="U[,U...]",
-        help="surge speed(s) U [m/s], > 0 (default: the vehicle's nominal speed)",
+        help="surge speed(s) U, > 0: m/s, or with a unit (3kn) (default: the vehicle's nominal "
+        "speed)",
     )
     add_vehicle_argument(p)
+    add_extrapolation_argument(p)
     where = p.add_mutually_exclusive_group()
     where.add_argument(
         "--point",
@@ -99,6 +106,7 @@ def run(args: argparse.Namespace) -> int:
 
     vehicle = vehicle_from_args(args)
     speeds = list(args.surge) if args.surge is not None else [vehicle.nominal_speed]
+    check_speed_range(args, vehicle, speeds)
     at = args.at or ("point" if args.point is not None else "origin")
     if args.export is not None:
         from auvcas.export.statespace import EXPORT_SUFFIXES

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
 from pathlib import Path
 
@@ -12,6 +13,7 @@ from auvcas.cli._common import (
     finite_pair_list,
     positive,
     print_json,
+    speed,
     speed_profile,
     vector3,
 )
@@ -20,6 +22,7 @@ from auvcas.cli._replay import run_replay
 from auvcas.cli._vehicle_arg import (
     add_design_point_argument,
     add_vehicle_argument,
+    check_speed_range,
     design_point_from_args,
     vehicle_from_args,
 )
@@ -85,7 +88,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--surge",
-        type=positive,
+        type=speed,
         default=None,
         metavar="U",
         help="design surge speed of the gain, and the run's constant speed unless "
@@ -111,14 +114,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--allow-extrapolation",
         action="store_true",
-        help="with --schedule: let the speed leave the schedule's range (K is clamped; warns)",
+        help="accept surge speeds outside the vehicle's speed_range, and with --schedule let "
+        "the speed leave the schedule's range (K is clamped; warns)",
     )
     p.add_argument(
         "--stern-profile",
         type=finite_pair_list(parse_stern_profile),
         default=None,
         metavar="t:delta,...",
-        help="open-loop stern angle: knots t [s]:delta [rad], held from each knot "
+        help="open-loop stern angle: knots t [s]:delta [rad], held from each knot; units "
+        "allowed, e.g. 0:5deg,100:-5deg "
         "(with --controller open-loop)",
     )
     p.add_argument(
@@ -165,6 +170,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def _warn_stern_profile(knots, vehicle) -> None:
+    """One warning line for the first knot of an open-loop stern profile beyond the limit."""
+    limit = vehicle.stern_limit
+    for i, (t, delta) in enumerate(knots):
+        if abs(delta) > limit:
+            print(
+                f"warning: --stern-profile knot {i} (t = {t:g} s, delta = {delta:.4g} rad = "
+                f"{math.degrees(delta):.3g} deg) is beyond the stern limit "
+                f"{math.degrees(limit):.3g} deg of {vehicle.name}: the stern plane saturates",
+                file=sys.stderr,
+            )
+            return
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas simulate``."""
     if args.replay is not None:
@@ -174,6 +193,11 @@ def run(args: argparse.Namespace) -> int:
     if (args.controller == ControllerName.OPEN_LOOP) != (args.stern_profile is not None):
         raise ValueError("--stern-profile goes with --controller open-loop, and it needs one")
     vehicle = vehicle_from_args(args)
+    check_speed_range(args, vehicle, [args.surge or vehicle.nominal_speed])
+    if args.speed_profile is not None:
+        check_speed_range(args, vehicle, args.speed_profile.speeds, "--speed-profile")
+    if args.stern_profile is not None:
+        _warn_stern_profile(args.stern_profile, vehicle)
     sc = scenario(args.scenario, vehicle=vehicle, surge=args.surge or vehicle.nominal_speed)
     dt = DEFAULT_DT
     if args.mission is not None:

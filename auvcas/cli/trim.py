@@ -6,7 +6,12 @@ import argparse
 import math
 
 from auvcas.cli._common import print_json, speed_list, speed_range
-from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
+from auvcas.cli._vehicle_arg import (
+    add_extrapolation_argument,
+    add_vehicle_argument,
+    check_speed_range,
+    vehicle_from_args,
+)
 
 HELP = "level-flight trim (pitch theta0, stern angle delta0, heave w0) per surge speed"
 
@@ -34,13 +39,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_vehicle_argument(p)
+    add_extrapolation_argument(p)
     group = p.add_mutually_exclusive_group()
     group.add_argument(
         "--surge",
         type=speed_list,
         default=None,
         metavar="U[,U...]",
-        help="surge speed(s) U [m/s], > 0",
+        help="surge speed(s) U, > 0: m/s, or with a unit (3kn)",
     )
     group.add_argument(
         "--surge-range",
@@ -105,7 +111,9 @@ def run(args: argparse.Namespace) -> int:
     """Run ``auvcas trim``."""
 
     vehicle = vehicle_from_args(args)
-    rows = trim_rows(vehicle, _speeds(args, vehicle))
+    speeds = _speeds(args, vehicle)
+    check_speed_range(args, vehicle, speeds, "--surge" if args.surge else "--surge-range")
+    rows = trim_rows(vehicle, speeds)
     limit = vehicle.stern_limit
     if args.json:
         print_json(

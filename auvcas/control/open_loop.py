@@ -25,6 +25,7 @@ from auvcas.control.base import (
     saturate,
 )
 from auvcas.core.layout import Layout
+from auvcas.core.units import parse_angle
 from auvcas.model.speed import parse_knot_pairs
 
 __all__ = ["MAX_KNOTS", "OpenLoop", "open_loop_law", "parse_stern_profile"]
@@ -147,6 +148,8 @@ def _short(value: object, n: int = 60) -> str:
 def parse_stern_profile(text: str) -> tuple[tuple[float, float], ...]:
     """Parse ``"t:delta,t:delta,..."`` (seconds, radians), e.g. ``"0:0,1:0.0873"``.
 
+    A knot may carry units: ``"0:5deg,100:-5deg"`` (:mod:`auvcas.core.units`).
+
     Raises
     ------
     ValueError
@@ -159,4 +162,4 @@ def parse_stern_profile(text: str) -> tuple[tuple[float, float], ...]:
     """
     if not isinstance(text, str) or not text.strip():
         raise ValueError("stern profile must be 't:delta,t:delta,...' (s, rad), e.g. 0:0,1:0.0873")
-    return _check_knots(parse_knot_pairs(text.split(","), "stern", "delta"))
+    return _check_knots(parse_knot_pairs(text.split(","), "stern", "delta", parse_angle))

@@ -9,10 +9,13 @@ used by every backend; :meth:`SpeedProfile.constant` is the paper's case.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
+from auvcas.core.units import parse_speed, parse_time
 
 __all__ = ["SpeedProfile", "parse_knot_pairs", "parse_speed_profile"]
 
@@ -154,14 +157,20 @@ def parse_speed_profile(text: str) -> SpeedProfile:
     parts = [p.strip() for p in text.split(",")]
     if len(parts) == 1 and ":" not in parts[0]:
         try:
-            return SpeedProfile.constant(float(parts[0]))
+            return SpeedProfile.constant(parse_speed(parts[0]))
         except ValueError:
             raise ValueError(f"speed profile: bad speed {parts[0]!r}") from None
-    return SpeedProfile(tuple(parse_knot_pairs(parts, "speed", "U")))
+    return SpeedProfile(tuple(parse_knot_pairs(parts, "speed", "U", parse_speed)))
 
 
-def parse_knot_pairs(parts: list[str], name: str, value: str) -> list[tuple[float, float]]:
+def parse_knot_pairs(
+    parts: list[str], name: str, value: str, parse_value: Callable[[str], float] = float
+) -> list[tuple[float, float]]:
     """The ``(t, value)`` numbers of knot strings ``"t:value"`` (the CLI profile forms).
+
+    ``t`` is a time (bare seconds or with a unit, ``2min``, :func:`auvcas.core.units.parse_time`);
+    ``value`` is read by ``parse_value`` (e.g. :func:`~auvcas.core.units.parse_angle` for
+    ``5deg``).
 
     Raises
     ------
@@ -180,7 +189,7 @@ def parse_knot_pairs(parts: list[str], name: str, value: str) -> list[tuple[floa
         if len(fields) != 2:
             raise ValueError(f"{name} knot {i}: expected 't:{value}', got {part!r}")
         try:
-            knots.append((float(fields[0]), float(fields[1])))
+            knots.append((parse_time(fields[0]), parse_value(fields[1])))
         except ValueError:
             raise ValueError(
                 f"{name} knot {i}: expected numbers 't:{value}', got {part!r}"

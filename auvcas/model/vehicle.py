@@ -78,7 +78,8 @@ class Vehicle:
     Z_uuds, M_uuds : float
         Stern-plane (fin) lift [kg/(m rad)] and moment [kg/rad] per ``u^2 delta``.
     stern_limit : float
-        Stern-plane saturation ``|delta| <= stern_limit`` [rad], > 0.
+        Stern-plane saturation ``|delta| <= stern_limit`` [rad], ``0 < stern_limit < pi/2``
+        (a larger value is taken for degrees given as radians and rejected).
     speed_range : tuple of float
         Surge speeds the coefficients are valid for ``(min, max)`` [m/s].
     nominal_speed : float
@@ -142,6 +143,12 @@ class Vehicle:
         for name in ("mass", "inertia_y", "weight", "buoyancy", "stern_limit", "nominal_speed"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"Vehicle.{name} must be > 0, got {getattr(self, name)!r}")
+        if not self.stern_limit < math.pi / 2:
+            raise ValueError(
+                f"Vehicle.stern_limit = {self.stern_limit!r} rad is >= pi/2 (90 deg): is it in "
+                f"degrees? {self.stern_limit:g} deg = {math.radians(self.stern_limit):.6g} rad "
+                f'(in a vehicle file write stern_limit = "{self.stern_limit:g} deg")'
+            )
         for name in ("mass", "inertia_y", "weight", "buoyancy"):
             if getattr(self, name) < _MIN_MASS:
                 raise ValueError(

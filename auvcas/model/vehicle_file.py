@@ -7,6 +7,7 @@ A file either gives every physical field, or names a preset with ``base = "remus
     base = "remus100"
     name = "remus100-heavy"
     weight = 306.0          # N: neutrally buoyant variant
+    stern_limit = "15 deg"  # angles and speeds may carry a unit; bare numbers are SI
 
 :func:`load_vehicle` / :func:`loads_vehicle` read one (stdlib :mod:`tomllib`); every
 problem is one ``ValueError`` line naming the file, the field and what is wrong.
@@ -25,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from auvcas.core._toml_values import kind, number, one_line, parse, read_text, short
+from auvcas.core.units import Dimension, parse_quantity
 from auvcas.model.presets import GRAVITY, PRESETS, remus100
 from auvcas.model.vehicle import Vehicle, vehicle_coefficients
 
@@ -77,6 +79,25 @@ _REQUIRED = tuple(f for f in FIELD_DOCS if f not in _TEXT)
 
 def _fields() -> tuple[str, ...]:
     return tuple(f.name for f in dataclasses.fields(Vehicle))
+
+
+#: Fields that accept a string with a unit (``stern_limit = "13.6 deg"``), by dimension.
+_WITH_UNITS: dict[str, Dimension] = {
+    "stern_limit": "angle",
+    "speed_range": "speed",
+    "nominal_speed": "speed",
+}
+
+
+def _quantity(where: str, key: str, value: Any) -> float:
+    """A field's number in SI: a TOML number, or for :data:`_WITH_UNITS` a string such as
+    ``"13.6 deg"`` or ``"3 kn"`` (:func:`auvcas.core.units.parse_quantity`)."""
+    if isinstance(value, str) and key in _WITH_UNITS:
+        try:
+            return parse_quantity(value, _WITH_UNITS[key])
+        except ValueError as exc:
+            raise ValueError(f"{where}: {one_line(exc)}") from None
+    return number(where, value)
 
 
 def vehicle_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>") -> Vehicle:
@@ -132,12 +153,12 @@ def vehicle_from_mapping(data: Mapping[str, Any], *, filename: str = "<mapping>"
         elif key == "speed_range":
             if not isinstance(value, list) or len(value) != 2:
                 raise ValueError(f"{where} must be an array [min, max] of two speeds [m/s]")
-            lo, hi = (number(f"{where}[{i}]", v) for i, v in enumerate(value))
+            lo, hi = (_quantity(f"{where}[{i}]", key, v) for i, v in enumerate(value))
             if not 0 < lo < hi:
                 raise ValueError(f"{where} must satisfy 0 < min < max, got [{lo!r}, {hi!r}]")
             values[key] = (lo, hi)
         else:
-            values[key] = number(where, value)
+            values[key] = _quantity(where, key, value)
             if key in _POSITIVE and not values[key] > 0:
                 unit = FIELD_DOCS[key][0]
                 raise ValueError(f"{where} must be > 0 {unit}, got {values[key]!r}")
@@ -241,7 +262,9 @@ def template() -> str:
         nominal_speed="REMUS 100 cruise speed",
     )
     head = [
-        "# auvcas vehicle file (TOML). SI units; angles in rad. Every physical field is given",
+        "# auvcas vehicle file (TOML). Bare numbers are SI (angles in rad); stern_limit,",
+        '# speed_range and nominal_speed may carry a unit: stern_limit = "13.6 deg",',
+        '# nominal_speed = "3 kn" (units: rad, deg; m/s, kn, km/h). Every physical field is given',
         '# below; alternatively write base = "remus100" (or "paper") in [vehicle] and give',
         "# only the fields that differ. Equations: see auvcas.model.vehicle.Vehicle.",
         "# Values: REMUS 100, T. Prestero (2001), 'Verification of a six-degree of freedom",
