@@ -8,38 +8,62 @@ simulation through CasADi integrators and generated C.
 
 from __future__ import annotations
 
-from auvcas import design
-from auvcas.campaign.montecarlo import CampaignResult, CampaignSpec, run_campaign
-from auvcas.control.foftsmc import FOFTSMC
-from auvcas.control.fractional import OustaloupFilter
-from auvcas.control.hinf import HinfController
-from auvcas.control.scheduled_hinf import ScheduledHinf
 from auvcas.core._deprecate import deprecated_getattr
-from auvcas.core._io import write_json
-from auvcas.core._memo import clear_caches
-from auvcas.core.errors import AuvcasError, CodegenError, SimulationError, SynthesisError
-from auvcas.design import lmi
-from auvcas.design.certificate import Certificate, hinf_norm
-from auvcas.design.lmi import AnalysisResult, SynthesisResult, Theorem
-from auvcas.design.options import LMIOptions
-from auvcas.design.schedule import GainSchedule, design_schedule, load_schedule
-from auvcas.export.statespace import to_statespace
-from auvcas.model.actuator import Actuator, Fault
-from auvcas.model.dynamics import STATE_LABELS, DivingPlaneModel, LinearPlant
-from auvcas.model.speed import SpeedProfile
-from auvcas.model.vehicle import Vehicle, paper_vehicle
-from auvcas.sim.controllers import make_controller
-from auvcas.sim.metrics import (
-    MissionMetrics,
-    StepMetrics,
-    mission_metrics,
-    step_metrics,
-)
-from auvcas.sim.sampled import Realism, Sensors, simulate_realistic
-from auvcas.sim.scenarios import DepthCommand, Scenario, resolve_gain, scenario
-from auvcas.sim.simulation import SimulationResult, simulate
-from auvcas.studies import tradeoff
-from auvcas.studies.paper_audit import PaperAudit, audit_paper_results
+from auvcas.core._lazy import lazy_exports
+
+#: Public name -> where it lives; each loads on first access (PEP 562).
+_EXPORTS: dict[str, str] = {
+    "design": "auvcas.design",
+    "CampaignResult": "auvcas.campaign.montecarlo:CampaignResult",
+    "CampaignSpec": "auvcas.campaign.montecarlo:CampaignSpec",
+    "run_campaign": "auvcas.campaign.montecarlo:run_campaign",
+    "FOFTSMC": "auvcas.control.foftsmc:FOFTSMC",
+    "OustaloupFilter": "auvcas.control.fractional:OustaloupFilter",
+    "HinfController": "auvcas.control.hinf:HinfController",
+    "ScheduledHinf": "auvcas.control.scheduled_hinf:ScheduledHinf",
+    "write_json": "auvcas.core._io:write_json",
+    "clear_caches": "auvcas.core._memo:clear_caches",
+    "AuvcasError": "auvcas.core.errors:AuvcasError",
+    "CodegenError": "auvcas.core.errors:CodegenError",
+    "SimulationError": "auvcas.core.errors:SimulationError",
+    "SynthesisError": "auvcas.core.errors:SynthesisError",
+    "lmi": "auvcas.design.lmi",
+    "Certificate": "auvcas.design.certificate:Certificate",
+    "hinf_norm": "auvcas.design.certificate:hinf_norm",
+    "AnalysisResult": "auvcas.design.lmi:AnalysisResult",
+    "SynthesisResult": "auvcas.design.lmi:SynthesisResult",
+    "Theorem": "auvcas.design.lmi:Theorem",
+    "LMIOptions": "auvcas.design.options:LMIOptions",
+    "GainSchedule": "auvcas.design.schedule:GainSchedule",
+    "design_schedule": "auvcas.design.schedule:design_schedule",
+    "load_schedule": "auvcas.design.schedule:load_schedule",
+    "to_statespace": "auvcas.export.statespace:to_statespace",
+    "Actuator": "auvcas.model.actuator:Actuator",
+    "Fault": "auvcas.model.actuator:Fault",
+    "STATE_LABELS": "auvcas.model.dynamics:STATE_LABELS",
+    "DivingPlaneModel": "auvcas.model.dynamics:DivingPlaneModel",
+    "LinearPlant": "auvcas.model.dynamics:LinearPlant",
+    "SpeedProfile": "auvcas.model.speed:SpeedProfile",
+    "Vehicle": "auvcas.model.vehicle:Vehicle",
+    "paper_vehicle": "auvcas.model.vehicle:paper_vehicle",
+    "make_controller": "auvcas.sim.controllers:make_controller",
+    "MissionMetrics": "auvcas.sim.metrics:MissionMetrics",
+    "StepMetrics": "auvcas.sim.metrics:StepMetrics",
+    "mission_metrics": "auvcas.sim.metrics:mission_metrics",
+    "step_metrics": "auvcas.sim.metrics:step_metrics",
+    "Realism": "auvcas.sim.sampled:Realism",
+    "Sensors": "auvcas.sim.sampled:Sensors",
+    "simulate_realistic": "auvcas.sim.sampled:simulate_realistic",
+    "DepthCommand": "auvcas.sim.scenarios:DepthCommand",
+    "Scenario": "auvcas.sim.scenarios:Scenario",
+    "resolve_gain": "auvcas.sim.scenarios:resolve_gain",
+    "scenario": "auvcas.sim.scenarios:scenario",
+    "SimulationResult": "auvcas.sim.simulation:SimulationResult",
+    "simulate": "auvcas.sim.simulation:simulate",
+    "tradeoff": "auvcas.studies.tradeoff",
+    "PaperAudit": "auvcas.studies.paper_audit:PaperAudit",
+    "audit_paper_results": "auvcas.studies.paper_audit:audit_paper_results",
+}
 
 __version__ = "0.1.0"
 
@@ -117,4 +141,6 @@ _DEPRECATED: dict[str, tuple[str, str]] = {
 }
 
 
-__getattr__ = deprecated_getattr("auvcas", _DEPRECATED)
+_deprecated_getattr = deprecated_getattr("auvcas", _DEPRECATED)
+
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, fallback=_deprecated_getattr)

@@ -2,33 +2,27 @@
 
 from __future__ import annotations
 
-from auvcas.bench.ab import (
-    ABResult,
-    ab_c_backend,
-)
-from auvcas.bench.backends import (
-    BackendComparison,
-    BackendRun,
-    BenchResult,
-    compare_backends,
-    run_benchmark,
-)
-from auvcas.bench.lmi import (
-    SolveTiming,
-    time_solves,
-)
-from auvcas.bench.montecarlo import (
-    MonteCarloBench,
-    run_montecarlo_benchmark,
-)
-from auvcas.bench.schedule import (
-    ScheduleTiming,
-    time_schedule,
-)
-from auvcas.bench.scipy_loop import (
-    scipy_mission,
-    scipy_rhs,
-)
+from auvcas.core._lazy import lazy_exports
+
+#: Public name -> where it lives; each loads on first access (PEP 562).
+_EXPORTS: dict[str, str] = {
+    "ABResult": "auvcas.bench.ab:ABResult",
+    "ab_c_backend": "auvcas.bench.ab:ab_c_backend",
+    "BackendComparison": "auvcas.bench.backends:BackendComparison",
+    "BackendRun": "auvcas.bench.backends:BackendRun",
+    "BenchResult": "auvcas.bench.backends:BenchResult",
+    "compare_backends": "auvcas.bench.backends:compare_backends",
+    "run_benchmark": "auvcas.bench.backends:run_benchmark",
+    "SolveTiming": "auvcas.bench.lmi:SolveTiming",
+    "time_solves": "auvcas.bench.lmi:time_solves",
+    "MonteCarloBench": "auvcas.bench.montecarlo:MonteCarloBench",
+    "run_montecarlo_benchmark": "auvcas.bench.montecarlo:run_montecarlo_benchmark",
+    "ScheduleTiming": "auvcas.bench.schedule:ScheduleTiming",
+    "time_schedule": "auvcas.bench.schedule:time_schedule",
+    "scipy_mission": "auvcas.bench.scipy_loop:scipy_mission",
+    "scipy_rhs": "auvcas.bench.scipy_loop:scipy_rhs",
+}
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 
 __all__ = [
     "BackendComparison",

@@ -2,58 +2,51 @@
 
 from __future__ import annotations
 
-from auvcas.campaign.chunks import (
-    ChunkInput,
-    SharedInput,
-)
-from auvcas.campaign.draws import (
-    AMPLITUDE_RANGE,
-    DELTA_FREQ_RANGE,
-    DRAW_NAMES,
-    DRAWN_FIELDS,
-    X0_BOX,
-    CampaignDraws,
-    DrawLaw,
-    draw_campaign,
-    drawn_scenario,
-    run_seeds,
-)
-from auvcas.campaign.engines import (
-    CONNECT_TIMEOUT_S,
-    ChunkStore,
-    run_dask,
-    run_threads,
-)
-from auvcas.campaign.metrics import (
-    RUN_METRICS,
-    finish,
-    result_metrics,
-    segments,
-)
-from auvcas.campaign.montecarlo import (
-    CHUNK_SIZE,
-    CONTROLLERS,
-    CampaignInterrupted,
-    CampaignPlan,
-    CampaignResult,
-    CampaignSpec,
-    ChunkOutput,
-    base_scenario,
-    campaign_digest,
-    connect,
-    plan_campaign,
-    run_campaign,
-    run_chunk,
-    stop_on_signals,
-)
-from auvcas.campaign.report import (
-    HISTOGRAM_METRICS,
-    Replay,
-    load_replay,
-    replay,
-    write_campaign,
-)
 from auvcas.core._deprecate import deprecated_getattr
+from auvcas.core._lazy import lazy_exports
+
+#: Public name -> where it lives; each loads on first access (PEP 562).
+_EXPORTS: dict[str, str] = {
+    "ChunkInput": "auvcas.campaign.chunks:ChunkInput",
+    "SharedInput": "auvcas.campaign.chunks:SharedInput",
+    "AMPLITUDE_RANGE": "auvcas.campaign.draws:AMPLITUDE_RANGE",
+    "DELTA_FREQ_RANGE": "auvcas.campaign.draws:DELTA_FREQ_RANGE",
+    "DRAW_NAMES": "auvcas.campaign.draws:DRAW_NAMES",
+    "DRAWN_FIELDS": "auvcas.campaign.draws:DRAWN_FIELDS",
+    "X0_BOX": "auvcas.campaign.draws:X0_BOX",
+    "CampaignDraws": "auvcas.campaign.draws:CampaignDraws",
+    "DrawLaw": "auvcas.campaign.draws:DrawLaw",
+    "draw_campaign": "auvcas.campaign.draws:draw_campaign",
+    "drawn_scenario": "auvcas.campaign.draws:drawn_scenario",
+    "run_seeds": "auvcas.campaign.draws:run_seeds",
+    "CONNECT_TIMEOUT_S": "auvcas.campaign.engines:CONNECT_TIMEOUT_S",
+    "ChunkStore": "auvcas.campaign.engines:ChunkStore",
+    "run_dask": "auvcas.campaign.engines:run_dask",
+    "run_threads": "auvcas.campaign.engines:run_threads",
+    "RUN_METRICS": "auvcas.campaign.metrics:RUN_METRICS",
+    "finish": "auvcas.campaign.metrics:finish",
+    "result_metrics": "auvcas.campaign.metrics:result_metrics",
+    "segments": "auvcas.campaign.metrics:segments",
+    "CHUNK_SIZE": "auvcas.campaign.montecarlo:CHUNK_SIZE",
+    "CONTROLLERS": "auvcas.campaign.montecarlo:CONTROLLERS",
+    "CampaignInterrupted": "auvcas.campaign.montecarlo:CampaignInterrupted",
+    "CampaignPlan": "auvcas.campaign.montecarlo:CampaignPlan",
+    "CampaignResult": "auvcas.campaign.montecarlo:CampaignResult",
+    "CampaignSpec": "auvcas.campaign.montecarlo:CampaignSpec",
+    "ChunkOutput": "auvcas.campaign.montecarlo:ChunkOutput",
+    "base_scenario": "auvcas.campaign.montecarlo:base_scenario",
+    "campaign_digest": "auvcas.campaign.montecarlo:campaign_digest",
+    "connect": "auvcas.campaign.montecarlo:connect",
+    "plan_campaign": "auvcas.campaign.montecarlo:plan_campaign",
+    "run_campaign": "auvcas.campaign.montecarlo:run_campaign",
+    "run_chunk": "auvcas.campaign.montecarlo:run_chunk",
+    "stop_on_signals": "auvcas.campaign.montecarlo:stop_on_signals",
+    "HISTOGRAM_METRICS": "auvcas.campaign.report:HISTOGRAM_METRICS",
+    "Replay": "auvcas.campaign.report:Replay",
+    "load_replay": "auvcas.campaign.report:load_replay",
+    "replay": "auvcas.campaign.report:replay",
+    "write_campaign": "auvcas.campaign.report:write_campaign",
+}
 
 __all__ = [
     "CHUNK_SIZE",
@@ -98,7 +91,7 @@ __all__ = [
 ]
 
 #: Renamed for one word per concept; the old names warn for one release.
-__getattr__ = deprecated_getattr(
+_deprecated_getattr = deprecated_getattr(
     __name__,
     {
         "SAMPLED_FIELDS": ("auvcas.campaign.draws", "DRAWN_FIELDS"),
@@ -109,3 +102,5 @@ __getattr__ = deprecated_getattr(
         "sampled_scenario": ("auvcas.campaign.draws", "drawn_scenario"),
     },
 )
+
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, fallback=_deprecated_getattr)

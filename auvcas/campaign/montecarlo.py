@@ -55,7 +55,7 @@ from auvcas.campaign.metrics import RUN_METRICS, segments
 from auvcas.codegen import mission_lib as c_backend
 from auvcas.core._io import dumps
 from auvcas.core.errors import AuvcasError
-from auvcas.core.names import DEFAULT_DT, ControllerName, RunStatus
+from auvcas.core.names import CAMPAIGN_CONTROLLERS, DEFAULT_DT, ControllerName, RunStatus
 from auvcas.model.presets import PRESETS
 from auvcas.model.vehicle import Vehicle
 from auvcas.sim.controllers import make_controller
@@ -93,7 +93,7 @@ __all__ = [
 CHUNK_SIZE = 50
 
 #: Controllers a campaign can run.
-CONTROLLERS: tuple[str, ...] = (str(ControllerName.HINF), str(ControllerName.FOFTSMC))
+CONTROLLERS: tuple[str, ...] = CAMPAIGN_CONTROLLERS
 
 
 @dataclass(frozen=True)

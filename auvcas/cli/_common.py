@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import re
 import sys
 from collections.abc import Callable
@@ -132,15 +133,24 @@ def speed_profile(text: str):
 
 
 def finite_pair_list(parse):
-    """argparse type from a parser that raises ``ValueError`` with one line."""
+    """argparse type from a parser that raises ``ValueError`` with one line.
+
+    ``parse`` is a callable, or ``"module:function"`` imported only when an argument is
+    converted (so that building the parser loads no heavy dependency).
+    """
 
     def _type(text: str):
+        fn = parse
+        if isinstance(fn, str):
+            module, _, attr = fn.partition(":")
+            fn = getattr(importlib.import_module(module), attr)
         try:
-            return parse(text)
+            return fn(text)
         except ValueError as exc:
             raise argparse.ArgumentTypeError(" ".join(str(exc).split())) from None
 
-    _type.__name__ = getattr(parse, "__name__", "value")
+    name = parse.partition(":")[2] if isinstance(parse, str) else parse.__name__
+    _type.__name__ = name or "value"
     return _type
 
 

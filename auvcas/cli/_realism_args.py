@@ -6,22 +6,14 @@ import argparse
 
 from auvcas.cli._common import finite_pair_list, positive
 from auvcas.core.names import REALISM_PRESET_NAMES
-from auvcas.export.embedded import CController
-from auvcas.model.actuator import parse_fault
-from auvcas.sim.sampled import (
-    Realism,
-    override_realism,
-    realism_from_mapping,
-    realism_preset,
-    simulate_realistic,
-)
-from auvcas.sim.simulation import build_closed_loop
 
 #: Controller name of software-in-the-loop: the compiled C99 H-inf controller.
 C_SIL = "c-sil"
 
 
 def _fault(text: str):
+
+    from auvcas.model.actuator import parse_fault
 
     return parse_fault(text)
 
@@ -74,6 +66,7 @@ def realism_from_args(args: argparse.Namespace):
     Precedence: the mission file's ``[realism]`` table, replaced by ``--realism NAME``,
     then each flag overrides its part.
     """
+    from auvcas.sim.sampled import Realism, override_realism, realism_from_mapping, realism_preset
 
     mission = getattr(args, "mission", None)
     base = Realism()
@@ -92,6 +85,9 @@ def realism_from_args(args: argparse.Namespace):
 
 def run_realistic(sc, controller, realism, args: argparse.Namespace, dt: float):
     """Simulate with ``realism`` (the C controller for ``--controller c-sil``)."""
+    from auvcas.export.embedded import CController
+    from auvcas.sim.sampled import Realism, simulate_realistic
+    from auvcas.sim.simulation import build_closed_loop
 
     realism = realism or Realism()
     sampler = None

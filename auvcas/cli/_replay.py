@@ -5,10 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from auvcas.campaign.report import replay
 from auvcas.cli._common import print_json
 from auvcas.core.names import RunStatus
-from auvcas.sim.plotting import plot_depth_stern_pitch, save_figure
 
 
 def run_replay(args: argparse.Namespace) -> int:
@@ -16,6 +14,8 @@ def run_replay(args: argparse.Namespace) -> int:
 
     Exit status 0, or 3 when the run is unbounded or diverged (as ``auvcas simulate``).
     """
+    from auvcas.campaign.report import replay
+    from auvcas.sim.plotting import plot_depth_stern_pitch, save_figure
 
     rep = replay(args.replay)
     fig_path = None

@@ -6,11 +6,6 @@ import argparse
 import sys
 import time
 
-from auvcas.bench.ab import ab_c_backend
-from auvcas.bench.backends import run_benchmark
-from auvcas.bench.lmi import time_solves
-from auvcas.bench.montecarlo import run_montecarlo_benchmark
-from auvcas.bench.schedule import time_schedule
 from auvcas.cli._common import print_json, whole_number
 from auvcas.core.names import DEFAULT_DT, MISSION_DURATION
 
@@ -69,6 +64,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas bench``."""
+    from auvcas.bench.backends import run_benchmark
+    from auvcas.bench.schedule import time_schedule
+
     if args.montecarlo is not None:
         return _montecarlo(args)
     if args.against is not None:
@@ -120,6 +118,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _against(args: argparse.Namespace) -> int:
+    from auvcas.bench.ab import ab_c_backend
+
     def say(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
 
@@ -138,10 +138,14 @@ def _against(args: argparse.Namespace) -> int:
 
 def _lmi_timings() -> list:
 
+    from auvcas.bench.lmi import time_solves
+
     return time_solves()
 
 
 def _montecarlo(args: argparse.Namespace) -> int:
+
+    from auvcas.bench.montecarlo import run_montecarlo_benchmark
 
     r = run_montecarlo_benchmark(runs=args.montecarlo, repeats=min(args.repeats, 3))
     if args.json:

@@ -12,14 +12,7 @@ from auvcas.cli._vehicle_arg import (
     check_speed_range,
     vehicle_from_args,
 )
-from auvcas.control.scheduled_hinf import ScheduledHinf
 from auvcas.core.names import DEFAULT_DT
-from auvcas.design.schedule import load_schedule
-from auvcas.export.embedded import vector_plan, write_controller_project
-from auvcas.export.mission import write_mission_project
-from auvcas.sim.sampled import reference_vectors
-from auvcas.sim.scenarios import scenario
-from auvcas.sim.simulation import build_closed_loop
 
 HELP = "write C sources of the dynamics and the closed-loop step, a Makefile and mission.c"
 
@@ -60,7 +53,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--schedule",
-        type=finite_pair_list(load_schedule),
+        type=finite_pair_list("auvcas.design.schedule:load_schedule"),
         default=None,
         metavar="FILE",
         help="gain schedule (schedule.json): the mission evaluates K(U(t)) from its table, "
@@ -85,6 +78,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas codegen``."""
+    from auvcas.control.scheduled_hinf import ScheduledHinf
+    from auvcas.export.mission import write_mission_project
+    from auvcas.sim.scenarios import scenario
 
     if args.controller_only or args.rate is not None:
         return _controller_only(args)
@@ -115,6 +111,11 @@ def run(args: argparse.Namespace) -> int:
 
 def _controller_only(args: argparse.Namespace) -> int:
     """``--controller-only``: the C99 controller library, Makefile and vectors.csv."""
+    from auvcas.control.scheduled_hinf import ScheduledHinf
+    from auvcas.export.embedded import vector_plan, write_controller_project
+    from auvcas.sim.sampled import reference_vectors
+    from auvcas.sim.scenarios import scenario
+    from auvcas.sim.simulation import build_closed_loop
 
     if not args.controller_only or args.rate is None:
         raise ValueError("--rate HZ and --controller-only go together")

@@ -9,7 +9,6 @@ from auvcas.cli._common import (
     format_matrix,
     lmi_options,
     number,
-    positive,
     print_json,
     speed,
 )
@@ -19,10 +18,7 @@ from auvcas.cli._vehicle_arg import (
     check_speed_range,
     vehicle_from_args,
 )
-from auvcas.design import policy as design
-from auvcas.design.options import OPTION_RANGES, LMIOptions
-from auvcas.model.dynamics import DivingPlaneModel
-from auvcas.studies.tradeoff import effort_sweep, parse_sweep
+from auvcas.design.options import OPTION_RANGES, LMIOptions  # light: no solver
 
 HELP = "synthesise a certified H-infinity gain K (LMI of Theorem 3 or 4) for a scenario"
 
@@ -182,6 +178,9 @@ def _lmi_options(args: argparse.Namespace, case: str) -> LMIOptions:
 
 def _sweep(args: argparse.Namespace) -> int:
 
+    from auvcas.design import policy as design
+    from auvcas.studies.tradeoff import effort_sweep, parse_sweep
+
     try:
         weights = parse_sweep(args.sweep)
     except ValueError as exc:
@@ -207,6 +206,9 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas design``."""
+    from auvcas.design import policy as design
+    from auvcas.model.dynamics import DivingPlaneModel
+
     # Bad combinations raise ValueError: main() prints one line and exits 2.
     vehicle = vehicle_from_args(args)
     args.surge = args.surge or vehicle.nominal_speed

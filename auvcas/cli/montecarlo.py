@@ -8,8 +8,6 @@ import sys
 import tempfile
 from pathlib import Path
 
-from auvcas.campaign.montecarlo import CONTROLLERS
-from auvcas.campaign.report import write_campaign
 from auvcas.cli._common import add_scenario_argument, print_json, vector3, whole_number
 from auvcas.cli._vehicle_arg import (
     add_design_point_argument,
@@ -17,7 +15,7 @@ from auvcas.cli._vehicle_arg import (
     design_point_from_args,
     vehicle_from_args,
 )
-from auvcas.core.names import DEFAULT_DT
+from auvcas.core.names import CAMPAIGN_CONTROLLERS, DEFAULT_DT
 
 HELP = "Monte Carlo robustness campaign: sampled coefficients, signals and initial states"
 
@@ -69,7 +67,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_scenario_argument(p, required=True)
     p.add_argument("--runs", type=_runs, required=True, metavar="N", help="missions, > 0")
     p.add_argument("--seed", type=_seed, default=0, metavar="K", help="campaign seed (0)")
-    p.add_argument("--controller", choices=CONTROLLERS, default=CONTROLLERS[0],
+    p.add_argument("--controller", choices=CAMPAIGN_CONTROLLERS, default=CAMPAIGN_CONTROLLERS[0],
                    help="hinf (fixed gain) or foftsmc (default hinf)")  # fmt: skip
     p.add_argument("--gain", type=vector3, default=None, metavar="k1,k2,k3",
                    help="H-inf gain (default: the scenario's LMI gain)")  # fmt: skip
@@ -137,6 +135,7 @@ def run(args: argparse.Namespace) -> int:
         run_campaign,
         stop_on_signals,
     )
+    from auvcas.campaign.report import write_campaign
 
     if args.resume and args.out is None:
         raise ValueError("--resume needs --out DIR (the folder of the interrupted campaign)")

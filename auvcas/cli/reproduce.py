@@ -9,9 +9,6 @@ import time
 from auvcas.cli._common import positive, print_json
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
 from auvcas.core.names import BACKEND_NAMES, MISSION_DURATION
-from auvcas.sim.simulation import check_steps
-from auvcas.studies.extended import run_extended, write_extended
-from auvcas.studies.vehicle import run_vehicle_study, table_rows, write_study
 
 HELP = "reproduce the paper's study: all scenarios x {H-inf, FOFTSMC}, Table 2, figures, report"
 
@@ -74,6 +71,8 @@ def run(args: argparse.Namespace) -> int:
     """Run ``auvcas reproduce``."""
     from pathlib import Path
 
+    from auvcas.sim.simulation import check_steps
+    from auvcas.studies.extended import run_extended, write_extended
     from auvcas.studies.reproduce import (
         ReproduceOptions,
         prepare_output_dir,
@@ -119,6 +118,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _vehicle_study(args: argparse.Namespace, vehicle, out, say) -> int:
     """The study on another vehicle (:mod:`auvcas.studies.vehicle`)."""
+    from auvcas.studies.vehicle import run_vehicle_study, table_rows, write_study
 
     study = run_vehicle_study(vehicle, backend=args.backend, dt=args.dt, progress=say)
     files = write_study(study, out)

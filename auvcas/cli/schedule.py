@@ -14,8 +14,6 @@ from auvcas.cli._common import (
     whole_number,
 )
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
-from auvcas.design.schedule import design_schedule
-from auvcas.sim import plotting
 
 HELP = "design a certified surge-speed gain schedule K(U) (grid or polytopic LMI)"
 
@@ -62,6 +60,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas schedule``."""
     import numpy as np
+
+    from auvcas.design.schedule import design_schedule
+    from auvcas.sim import plotting
 
     if not args.surge_min < args.surge_max:
         raise ValueError(

@@ -26,14 +26,7 @@ from auvcas.cli._vehicle_arg import (
     design_point_from_args,
     vehicle_from_args,
 )
-from auvcas.control.open_loop import parse_stern_profile
 from auvcas.core.names import DEFAULT_DT, BackendName, ControllerName, RunStatus, ScenarioName
-from auvcas.design.schedule import load_schedule
-from auvcas.sim.controllers import make_controller
-from auvcas.sim.metrics import run_status
-from auvcas.sim.mission_file import apply_mission, load_mission
-from auvcas.sim.scenarios import scenario
-from auvcas.sim.simulation import DivergenceError, simulate
 
 HELP = "simulate a mission's closed loop and print settling, overshoot and error per step"
 
@@ -105,7 +98,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--schedule",
-        type=finite_pair_list(load_schedule),
+        type=finite_pair_list("auvcas.design.schedule:load_schedule"),
         default=None,
         metavar="FILE",
         help="gain schedule (schedule.json of 'auvcas schedule'): the controller evaluates "
@@ -119,7 +112,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--stern-profile",
-        type=finite_pair_list(parse_stern_profile),
+        type=finite_pair_list("auvcas.control.open_loop:parse_stern_profile"),
         default=None,
         metavar="t:delta,...",
         help="open-loop stern angle: knots t [s]:delta [rad], held from each knot; units "
@@ -128,7 +121,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--mission",
-        type=finite_pair_list(load_mission),
+        type=finite_pair_list("auvcas.sim.mission_file:load_mission"),
         default=None,
         metavar="FILE.toml",
         help="mission file: depth steps, speed profile, duration, dt, initial state (see "
@@ -186,6 +179,12 @@ def _warn_stern_profile(knots, vehicle) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas simulate``."""
+    from auvcas.sim.controllers import make_controller
+    from auvcas.sim.metrics import run_status
+    from auvcas.sim.mission_file import apply_mission
+    from auvcas.sim.scenarios import scenario
+    from auvcas.sim.simulation import DivergenceError, simulate
+
     if args.replay is not None:
         return run_replay(args)
     if args.gain is not None and args.controller not in (ControllerName.HINF, C_SIL):
@@ -279,7 +278,8 @@ def run(args: argparse.Namespace) -> int:
     return EXIT_RUNAWAY if runaway else 0
 
 
-def _diverged(args: argparse.Namespace, sc, exc: DivergenceError) -> int:
+def _diverged(args: argparse.Namespace, sc, exc: Exception) -> int:
+
     print(f"warning: run {RunStatus.DIVERGED}: {exc}", file=sys.stderr)
     if args.json:
         print_json(

@@ -4,59 +4,49 @@
 
 from __future__ import annotations
 
-from auvcas.control.base import (
-    CONTEXT_LAYOUT,
-    ControlContext,
-    Controller,
-    LawSymbols,
-    context_symbols,
-    controller_layout,
-    hinf_command,
-    law_function,
-    law_symbols,
-    saturate,
-)
-from auvcas.control.foftsmc import (
-    FOFTSMC,
-    FOFTSMC_LAYOUT,
-    GAIN_FIELDS,
-    smooth_sig,
-    smooth_sig_derivative,
-)
-from auvcas.control.fractional import (
-    OustaloupFilter,
-    OustaloupZPK,
-    cascade_output,
-    cascade_step,
-    oustaloup_zpk,
-)
-from auvcas.control.guidance import (
-    Guidance,
-    theta_d_expr,
-)
-from auvcas.control.hinf import (
-    HINF_LAYOUT,
-    HinfController,
-    hinf_law,
-)
-from auvcas.control.open_loop import (
-    MAX_KNOTS,
-    OpenLoop,
-    open_loop_law,
-    parse_stern_profile,
-)
-from auvcas.control.pid import (
-    PID_LAYOUT,
-    PIDAutopilot,
-    PIDDesign,
-    pid_law,
-)
-from auvcas.control.scheduled_hinf import (
-    CAPACITIES,
-    ScheduledHinf,
-    scheduled_law,
-    table_layout,
-)
+from auvcas.core._lazy import lazy_exports
+
+#: Public name -> where it lives; each loads on first access (PEP 562).
+_EXPORTS: dict[str, str] = {
+    "CONTEXT_LAYOUT": "auvcas.control.base:CONTEXT_LAYOUT",
+    "ControlContext": "auvcas.control.base:ControlContext",
+    "Controller": "auvcas.control.base:Controller",
+    "LawSymbols": "auvcas.control.base:LawSymbols",
+    "context_symbols": "auvcas.control.base:context_symbols",
+    "controller_layout": "auvcas.control.base:controller_layout",
+    "hinf_command": "auvcas.control.base:hinf_command",
+    "law_function": "auvcas.control.base:law_function",
+    "law_symbols": "auvcas.control.base:law_symbols",
+    "saturate": "auvcas.control.base:saturate",
+    "FOFTSMC": "auvcas.control.foftsmc:FOFTSMC",
+    "FOFTSMC_LAYOUT": "auvcas.control.foftsmc:FOFTSMC_LAYOUT",
+    "GAIN_FIELDS": "auvcas.control.foftsmc:GAIN_FIELDS",
+    "smooth_sig": "auvcas.control.foftsmc:smooth_sig",
+    "smooth_sig_derivative": "auvcas.control.foftsmc:smooth_sig_derivative",
+    "OustaloupFilter": "auvcas.control.fractional:OustaloupFilter",
+    "OustaloupZPK": "auvcas.control.fractional:OustaloupZPK",
+    "cascade_output": "auvcas.control.fractional:cascade_output",
+    "cascade_step": "auvcas.control.fractional:cascade_step",
+    "oustaloup_zpk": "auvcas.control.fractional:oustaloup_zpk",
+    "Guidance": "auvcas.control.guidance:Guidance",
+    "theta_d_expr": "auvcas.control.guidance:theta_d_expr",
+    "HINF_LAYOUT": "auvcas.control.hinf:HINF_LAYOUT",
+    "HinfController": "auvcas.control.hinf:HinfController",
+    "hinf_law": "auvcas.control.hinf:hinf_law",
+    "MAX_KNOTS": "auvcas.control.open_loop:MAX_KNOTS",
+    "OpenLoop": "auvcas.control.open_loop:OpenLoop",
+    "open_loop_law": "auvcas.control.open_loop:open_loop_law",
+    "parse_stern_profile": "auvcas.control.open_loop:parse_stern_profile",
+    "PID_LAYOUT": "auvcas.control.pid:PID_LAYOUT",
+    "PIDAutopilot": "auvcas.control.pid:PIDAutopilot",
+    "PIDDesign": "auvcas.control.pid:PIDDesign",
+    "pid_law": "auvcas.control.pid:pid_law",
+    "CAPACITIES": "auvcas.control.scheduled_hinf:CAPACITIES",
+    "ScheduledHinf": "auvcas.control.scheduled_hinf:ScheduledHinf",
+    "scheduled_law": "auvcas.control.scheduled_hinf:scheduled_law",
+    "table_layout": "auvcas.control.scheduled_hinf:table_layout",
+}
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 
 __all__ = [
     "CONTEXT_LAYOUT",

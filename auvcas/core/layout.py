@@ -11,11 +11,11 @@ counted by hand on either side of the C boundary.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 __all__ = ["Layout", "Unpacked"]
@@ -145,7 +145,8 @@ class Layout:
         Scalars come back as scalars, vectors as column vectors (CasADi) or 1-D arrays
         (numpy), matrices with their shape, nested layouts as nested :class:`Unpacked`.
         """
-        symbolic = isinstance(vec, ca.SX | ca.MX | ca.DM)
+        ca = sys.modules.get("casadi")  # a CasADi value implies casadi is loaded
+        symbolic = ca is not None and isinstance(vec, ca.SX | ca.MX | ca.DM)
         if not symbolic:
             vec = np.asarray(vec, dtype=float).ravel()
         n = vec.shape[0] if not symbolic else vec.size1()

@@ -40,6 +40,7 @@ from enum import StrEnum
 
 __all__ = [
     "BACKEND_NAMES",
+    "CAMPAIGN_CONTROLLERS",
     "DEFAULT_DT",
     "DEFAULT_K_Z",
     "DEFAULT_SURGE",
@@ -78,6 +79,10 @@ class ControllerName(StrEnum):
     PID = "pid"
     OPEN_LOOP = "open-loop"
     HINF_SCHEDULED = "hinf-scheduled"
+
+
+#: Controllers a Monte Carlo campaign runs (``auvcas.campaign.montecarlo``).
+CAMPAIGN_CONTROLLERS: tuple[str, ...] = (str(ControllerName.HINF), str(ControllerName.FOFTSMC))
 
 
 class RunStatus(StrEnum):

@@ -5,77 +5,68 @@ surge sweep.
 
 from __future__ import annotations
 
-from auvcas.design.blocks import (
-    Bmat,
-    eq18,
-    eq21,
-    eq24,
-    gain_bound,
-)
-from auvcas.design.certificate import (
-    Certificate,
-    ClosedLoopSystem,
-    LoopCheck,
-    closed_loop_system,
-    hinf_norm,
-    lmi_margin,
-    sample_deltas,
-    sampled_delta_hinf,
-    uncontrollable_modes,
-)
-from auvcas.design.lmi import (
-    AnalysisResult,
-    SynthesisResult,
-    Theorem,
-    analyze_nominal,
-    clear_caches,
-    synthesize_nominal,
-    synthesize_perturbed,
-    synthesize_uncertain,
-)
-from auvcas.design.options import (
-    DEFAULT_ALPHA_SLACK,
-    DEFAULT_EFFORT_WEIGHT,
-    DEFAULT_EPS,
-    OPTION_RANGES,
-    SCENARIO_DEFAULTS,
-    LMIOptionError,
-    LMIOptions,
-    Objective,
-    Solver,
-)
-from auvcas.design.policy import (
-    SCENARIOS,
-    design,
-    guidance_transform,
-    scenario_data,
-)
-from auvcas.design.schedule import (
-    DEFAULT_DENSITY,
-    DEFAULT_MAX_POINTS,
-    DEFAULT_REFINEMENTS,
-    DEFAULT_STABILITY_MARGIN,
-    INTERPOLATION,
-    DenseCheck,
-    GainSchedule,
-    PerformanceChannel,
-    PointCertificate,
-    PolytopicDesign,
-    ScheduleError,
-    closed_loop,
-    dense_check,
-    design_schedule,
-    interpolate_gain,
-    load_schedule,
-    performance_channel,
-    polytopic_design,
-)
-from auvcas.design.surge_sweep import (
-    FrequencyPeak,
-    SpeedDesign,
-    SurgeSweep,
-    frequency_peak,
-)
+from auvcas.core._lazy import lazy_exports
+
+#: Public name -> where it lives; each loads on first access (PEP 562).
+_EXPORTS: dict[str, str] = {
+    "Bmat": "auvcas.design.blocks:Bmat",
+    "eq18": "auvcas.design.blocks:eq18",
+    "eq21": "auvcas.design.blocks:eq21",
+    "eq24": "auvcas.design.blocks:eq24",
+    "gain_bound": "auvcas.design.blocks:gain_bound",
+    "Certificate": "auvcas.design.certificate:Certificate",
+    "ClosedLoopSystem": "auvcas.design.certificate:ClosedLoopSystem",
+    "LoopCheck": "auvcas.design.certificate:LoopCheck",
+    "closed_loop_system": "auvcas.design.certificate:closed_loop_system",
+    "hinf_norm": "auvcas.design.certificate:hinf_norm",
+    "lmi_margin": "auvcas.design.certificate:lmi_margin",
+    "sample_deltas": "auvcas.design.certificate:sample_deltas",
+    "sampled_delta_hinf": "auvcas.design.certificate:sampled_delta_hinf",
+    "uncontrollable_modes": "auvcas.design.certificate:uncontrollable_modes",
+    "AnalysisResult": "auvcas.design.lmi:AnalysisResult",
+    "SynthesisResult": "auvcas.design.lmi:SynthesisResult",
+    "Theorem": "auvcas.design.lmi:Theorem",
+    "analyze_nominal": "auvcas.design.lmi:analyze_nominal",
+    "clear_caches": "auvcas.design.lmi:clear_caches",
+    "synthesize_nominal": "auvcas.design.lmi:synthesize_nominal",
+    "synthesize_perturbed": "auvcas.design.lmi:synthesize_perturbed",
+    "synthesize_uncertain": "auvcas.design.lmi:synthesize_uncertain",
+    "DEFAULT_ALPHA_SLACK": "auvcas.design.options:DEFAULT_ALPHA_SLACK",
+    "DEFAULT_EFFORT_WEIGHT": "auvcas.design.options:DEFAULT_EFFORT_WEIGHT",
+    "DEFAULT_EPS": "auvcas.design.options:DEFAULT_EPS",
+    "OPTION_RANGES": "auvcas.design.options:OPTION_RANGES",
+    "SCENARIO_DEFAULTS": "auvcas.design.options:SCENARIO_DEFAULTS",
+    "LMIOptionError": "auvcas.design.options:LMIOptionError",
+    "LMIOptions": "auvcas.design.options:LMIOptions",
+    "Objective": "auvcas.design.options:Objective",
+    "Solver": "auvcas.design.options:Solver",
+    "SCENARIOS": "auvcas.design.policy:SCENARIOS",
+    "design": "auvcas.design.policy:design",
+    "guidance_transform": "auvcas.design.policy:guidance_transform",
+    "scenario_data": "auvcas.design.policy:scenario_data",
+    "DEFAULT_DENSITY": "auvcas.design.schedule:DEFAULT_DENSITY",
+    "DEFAULT_MAX_POINTS": "auvcas.design.schedule:DEFAULT_MAX_POINTS",
+    "DEFAULT_REFINEMENTS": "auvcas.design.schedule:DEFAULT_REFINEMENTS",
+    "DEFAULT_STABILITY_MARGIN": "auvcas.design.schedule:DEFAULT_STABILITY_MARGIN",
+    "INTERPOLATION": "auvcas.design.schedule:INTERPOLATION",
+    "DenseCheck": "auvcas.design.schedule:DenseCheck",
+    "GainSchedule": "auvcas.design.schedule:GainSchedule",
+    "PerformanceChannel": "auvcas.design.schedule:PerformanceChannel",
+    "PointCertificate": "auvcas.design.schedule:PointCertificate",
+    "PolytopicDesign": "auvcas.design.schedule:PolytopicDesign",
+    "ScheduleError": "auvcas.design.schedule:ScheduleError",
+    "closed_loop": "auvcas.design.schedule:closed_loop",
+    "dense_check": "auvcas.design.schedule:dense_check",
+    "design_schedule": "auvcas.design.schedule:design_schedule",
+    "interpolate_gain": "auvcas.design.schedule:interpolate_gain",
+    "load_schedule": "auvcas.design.schedule:load_schedule",
+    "performance_channel": "auvcas.design.schedule:performance_channel",
+    "polytopic_design": "auvcas.design.schedule:polytopic_design",
+    "FrequencyPeak": "auvcas.design.surge_sweep:FrequencyPeak",
+    "SpeedDesign": "auvcas.design.surge_sweep:SpeedDesign",
+    "SurgeSweep": "auvcas.design.surge_sweep:SurgeSweep",
+    "frequency_peak": "auvcas.design.surge_sweep:frequency_peak",
+}
 
 __all__ = [
     "DEFAULT_EPS",
@@ -136,3 +127,5 @@ __all__ = [
     "SurgeSweep",
     "frequency_peak",
 ]
+
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

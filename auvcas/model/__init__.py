@@ -4,61 +4,51 @@ dynamics, trim, disturbances, the stern actuator and the surge-speed profile.
 
 from __future__ import annotations
 
-from auvcas.model.actuator import (
-    ACTUATOR_LAYOUT,
-    DEFAULT_RATE_LIMIT,
-    DEFAULT_TAU,
-    Actuator,
-    Fault,
-    FaultKind,
-    fin_expressions,
-    parse_fault,
-)
-from auvcas.model.disturbance import (
-    DisturbanceModel,
-    UncertaintyModel,
-)
-from auvcas.model.dynamics import (
-    STATE_LABELS,
-    DivingPlaneModel,
-    LinearizationMethod,
-    LinearPlant,
-    ModelFamily,
-    features,
-    model_family,
-)
-from auvcas.model.presets import (
-    GRAVITY,
-    PRESETS,
-    preset_summary,
-    remus100,
-)
-from auvcas.model.speed import (
-    SpeedProfile,
-    parse_knot_pairs,
-    parse_speed_profile,
-)
-from auvcas.model.trim import (
-    RESIDUAL_TOL,
-    Trim,
-    TrimError,
-)
-from auvcas.model.vehicle import (
-    FEATURES,
-    VEHICLE_LAYOUT,
-    Vehicle,
-    paper_vehicle,
-    vehicle_coefficients,
-)
-from auvcas.model.vehicle_file import (
-    FIELD_DOCS,
-    dumps_vehicle,
-    get_vehicle,
-    load_vehicle,
-    loads_vehicle,
-    template,
-    vehicle_from_mapping,
-)
+from auvcas.core._lazy import lazy_exports
+
+#: Public name -> where it lives; each loads on first access (PEP 562).
+_EXPORTS: dict[str, str] = {
+    "ACTUATOR_LAYOUT": "auvcas.model.actuator:ACTUATOR_LAYOUT",
+    "DEFAULT_RATE_LIMIT": "auvcas.model.actuator:DEFAULT_RATE_LIMIT",
+    "DEFAULT_TAU": "auvcas.model.actuator:DEFAULT_TAU",
+    "Actuator": "auvcas.model.actuator:Actuator",
+    "Fault": "auvcas.model.actuator:Fault",
+    "FaultKind": "auvcas.model.actuator:FaultKind",
+    "fin_expressions": "auvcas.model.actuator:fin_expressions",
+    "parse_fault": "auvcas.model.actuator:parse_fault",
+    "DisturbanceModel": "auvcas.model.disturbance:DisturbanceModel",
+    "UncertaintyModel": "auvcas.model.disturbance:UncertaintyModel",
+    "STATE_LABELS": "auvcas.model.dynamics:STATE_LABELS",
+    "DivingPlaneModel": "auvcas.model.dynamics:DivingPlaneModel",
+    "LinearizationMethod": "auvcas.model.dynamics:LinearizationMethod",
+    "LinearPlant": "auvcas.model.dynamics:LinearPlant",
+    "ModelFamily": "auvcas.model.dynamics:ModelFamily",
+    "features": "auvcas.model.dynamics:features",
+    "model_family": "auvcas.model.dynamics:model_family",
+    "GRAVITY": "auvcas.model.presets:GRAVITY",
+    "PRESETS": "auvcas.model.presets:PRESETS",
+    "preset_summary": "auvcas.model.presets:preset_summary",
+    "remus100": "auvcas.model.presets:remus100",
+    "SpeedProfile": "auvcas.model.speed:SpeedProfile",
+    "parse_knot_pairs": "auvcas.model.speed:parse_knot_pairs",
+    "parse_speed_profile": "auvcas.model.speed:parse_speed_profile",
+    "RESIDUAL_TOL": "auvcas.model.trim:RESIDUAL_TOL",
+    "Trim": "auvcas.model.trim:Trim",
+    "TrimError": "auvcas.model.trim:TrimError",
+    "FEATURES": "auvcas.model.vehicle:FEATURES",
+    "VEHICLE_LAYOUT": "auvcas.model.vehicle:VEHICLE_LAYOUT",
+    "Vehicle": "auvcas.model.vehicle:Vehicle",
+    "paper_vehicle": "auvcas.model.vehicle:paper_vehicle",
+    "vehicle_coefficients": "auvcas.model.vehicle:vehicle_coefficients",
+    "FIELD_DOCS": "auvcas.model.vehicle_file:FIELD_DOCS",
+    "dumps_vehicle": "auvcas.model.vehicle_file:dumps_vehicle",
+    "get_vehicle": "auvcas.model.vehicle_file:get_vehicle",
+    "load_vehicle": "auvcas.model.vehicle_file:load_vehicle",
+    "loads_vehicle": "auvcas.model.vehicle_file:loads_vehicle",
+    "template": "auvcas.model.vehicle_file:template",
+    "vehicle_from_mapping": "auvcas.model.vehicle_file:vehicle_from_mapping",
+}
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 
 __all__ = [
     "FEATURES",

@@ -4,55 +4,47 @@ speed ramp, the guidance sensitivity, the effort trade-off and the paper audit.
 
 from __future__ import annotations
 
-from auvcas.studies.extended import (
-    CONTROLLERS,
-    TAIL,
-    ExtendedRow,
-    run_extended,
-    write_extended,
-)
-from auvcas.studies.paper_audit import (
-    CaseAudit,
-    LMICheck,
-    PaperAudit,
-    audit_paper_results,
-    format_values,
-)
-from auvcas.studies.ramp import (
-    RAMP_PROFILE,
-    FrozenSpeedLoop,
-    RampComparison,
-    RampRun,
-    compare_on_ramp,
-)
-from auvcas.studies.reproduce import (
-    SCENARIOS,
-    ReproduceOptions,
-    Reproduction,
-    RunRecord,
-    prepare_output_dir,
-    run_reproduction,
-    write_outputs,
-)
-from auvcas.studies.sensitivity import (
-    SensitivityRow,
-    sensitivity_markdown,
-    settling_sensitivity,
-)
-from auvcas.studies.tradeoff import (
-    EffortRow,
-    EffortSweep,
-    effort_sweep,
-    input_margins,
-    parse_sweep,
-)
-from auvcas.studies.vehicle import (
-    StudyRun,
-    VehicleStudy,
-    run_vehicle_study,
-    scaled_uncertainty,
-    write_study,
-)
+from auvcas.core._lazy import lazy_exports
+
+#: Public name -> where it lives; each loads on first access (PEP 562).
+_EXPORTS: dict[str, str] = {
+    "CONTROLLERS": "auvcas.studies.extended:CONTROLLERS",
+    "TAIL": "auvcas.studies.extended:TAIL",
+    "ExtendedRow": "auvcas.studies.extended:ExtendedRow",
+    "run_extended": "auvcas.studies.extended:run_extended",
+    "write_extended": "auvcas.studies.extended:write_extended",
+    "CaseAudit": "auvcas.studies.paper_audit:CaseAudit",
+    "LMICheck": "auvcas.studies.paper_audit:LMICheck",
+    "PaperAudit": "auvcas.studies.paper_audit:PaperAudit",
+    "audit_paper_results": "auvcas.studies.paper_audit:audit_paper_results",
+    "format_values": "auvcas.studies.paper_audit:format_values",
+    "RAMP_PROFILE": "auvcas.studies.ramp:RAMP_PROFILE",
+    "FrozenSpeedLoop": "auvcas.studies.ramp:FrozenSpeedLoop",
+    "RampComparison": "auvcas.studies.ramp:RampComparison",
+    "RampRun": "auvcas.studies.ramp:RampRun",
+    "compare_on_ramp": "auvcas.studies.ramp:compare_on_ramp",
+    "SCENARIOS": "auvcas.studies.reproduce:SCENARIOS",
+    "ReproduceOptions": "auvcas.studies.reproduce:ReproduceOptions",
+    "Reproduction": "auvcas.studies.reproduce:Reproduction",
+    "RunRecord": "auvcas.studies.reproduce:RunRecord",
+    "prepare_output_dir": "auvcas.studies.reproduce:prepare_output_dir",
+    "run_reproduction": "auvcas.studies.reproduce:run_reproduction",
+    "write_outputs": "auvcas.studies.reproduce:write_outputs",
+    "SensitivityRow": "auvcas.studies.sensitivity:SensitivityRow",
+    "sensitivity_markdown": "auvcas.studies.sensitivity:sensitivity_markdown",
+    "settling_sensitivity": "auvcas.studies.sensitivity:settling_sensitivity",
+    "EffortRow": "auvcas.studies.tradeoff:EffortRow",
+    "EffortSweep": "auvcas.studies.tradeoff:EffortSweep",
+    "effort_sweep": "auvcas.studies.tradeoff:effort_sweep",
+    "input_margins": "auvcas.studies.tradeoff:input_margins",
+    "parse_sweep": "auvcas.studies.tradeoff:parse_sweep",
+    "StudyRun": "auvcas.studies.vehicle:StudyRun",
+    "VehicleStudy": "auvcas.studies.vehicle:VehicleStudy",
+    "run_vehicle_study": "auvcas.studies.vehicle:run_vehicle_study",
+    "scaled_uncertainty": "auvcas.studies.vehicle:scaled_uncertainty",
+    "write_study": "auvcas.studies.vehicle:write_study",
+}
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 
 __all__ = [
     "SCENARIOS",
