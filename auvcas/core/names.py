@@ -77,6 +77,7 @@ class ControllerName(StrEnum):
     HINF = "hinf"
     FOFTSMC = "foftsmc"
     PID = "pid"
+    LQR = "lqr"
     OPEN_LOOP = "open-loop"
     HINF_SCHEDULED = "hinf-scheduled"
 

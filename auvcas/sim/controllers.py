@@ -11,6 +11,7 @@ from typing import Any
 from auvcas.control.base import Controller
 from auvcas.control.foftsmc import FOFTSMC
 from auvcas.control.hinf import HinfController
+from auvcas.control.lqr import LQRDepth
 from auvcas.control.open_loop import OpenLoop
 from auvcas.control.pid import PIDAutopilot
 from auvcas.control.scheduled_hinf import ScheduledHinf
@@ -28,13 +29,15 @@ def make_controller(name: str, scenario: Scenario, gain: Any = None, **options: 
 
     Parameters
     ----------
-    name : {"hinf", "hinf-scheduled", "foftsmc", "pid", "open-loop"}
+    name : {"hinf", "hinf-scheduled", "foftsmc", "pid", "lqr", "open-loop"}
         ``"hinf"``: :class:`HinfController` with ``gain`` or the scenario's LMI gain.
         ``"hinf-scheduled"``: :class:`auvcas.control.scheduled_hinf.ScheduledHinf`
         ``(schedule=...)``.
         ``"foftsmc"``: :class:`auvcas.control.foftsmc.FOFTSMC` ``(**options)``.
         ``"pid"``: :meth:`auvcas.control.pid.PIDAutopilot.tuned` for the scenario's controller
         vehicle at its design speed ``(**options)``.
+        ``"lqr"``: :meth:`auvcas.control.lqr.LQRDepth.tuned` (LQI by ``control.lqr``) for the
+        scenario's controller vehicle at its design speed ``(**options)``.
         ``"open-loop"``: :class:`auvcas.control.open_loop.OpenLoop` ``(knots=...)``, the stern
         angle held piecewise-constant from each knot.
     scenario : Scenario
@@ -63,6 +66,8 @@ def make_controller(name: str, scenario: Scenario, gain: Any = None, **options: 
         return FOFTSMC(**options)
     if name == ControllerName.PID:
         return PIDAutopilot.tuned(scenario.controller_vehicle, scenario.surge, **options)
+    if name == ControllerName.LQR:
+        return LQRDepth.tuned(scenario.controller_vehicle, scenario.surge, **options)
     if "knots" not in options:
         raise ValueError("controller 'open-loop' needs a stern profile (knots=...)")
     return OpenLoop(options.pop("knots"), **options)
