@@ -255,13 +255,28 @@ def run(args: argparse.Namespace) -> int:
         if realism is not None:
             out["realism"] = realism.describe()
             out["controller"] = args.controller
+        lqr = _lqr_evidence(controller)
+        if lqr is not None:
+            out["lqr"] = lqr
         print_json(out)
         return EXIT_RUNAWAY if runaway else 0
     gain = "" if res.gain is None else f", K = {_fmt_list(res.gain)}"
+    shown = res.controller
+    if args.controller == C_SIL:
+        shown = f"c-sil (the compiled C99 {res.controller} controller)"
     print(
-        f"scenario {sc.name}, vehicle {sc.vehicle.name}, controller {res.controller}{gain}, "
+        f"scenario {sc.name}, vehicle {sc.vehicle.name}, controller {shown}{gain}, "
         f"backend {res.backend}"
     )
+    lqr = _lqr_evidence(controller)
+    if lqr is not None:
+        eig = ", ".join(f"{re:.4g}{im:+.4g}j" for re, im in lqr["closed_loop_eigenvalues"])
+        print(
+            f"LQI design at U = {lqr['surge']:g} m/s about the trim (delta0 = "
+            f"{lqr['delta0']:.4g} rad): running loop A_a - B_a K "
+            f"{'Hurwitz' if lqr['stable'] else 'NOT Hurwitz'}, eigenvalues {eig}"
+        )
+        print(lqr["margins_summary"])
     print(f"status: {status}" + (f" ({why})" if why else ""))
     if metrics is not None:
         print(f"{'step':<14}{'settling [s]':>14}{'overshoot [%]':>15}{'SSE [%]':>10}")
@@ -276,6 +291,24 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None:
         print(f"wrote {args.out / 'trajectory.csv'}")
     return EXIT_RUNAWAY if runaway else 0
+
+
+def _lqr_evidence(controller) -> dict | None:
+    """The LQI design's own checks (running loop eigenvalues, margins), or None."""
+    design = getattr(controller, "design", None)
+    if getattr(controller, "name", None) != "lqr" or design is None:
+        return None
+    m = design.margins()
+    return {
+        "K": design.K.ravel().tolist(),
+        "surge": design.surge,
+        "point": list(design.point),
+        "delta0": design.delta0,
+        "stable": design.stable,
+        "closed_loop_eigenvalues": [[float(e.real), float(e.imag)] for e in design.closed_loop],
+        "margins": m.to_dict(),
+        "margins_summary": m.summary(),
+    }
 
 
 def _diverged(args: argparse.Namespace, sc, exc: Exception) -> int:

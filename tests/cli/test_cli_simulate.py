@@ -201,3 +201,21 @@ def test_design_point_auto_is_the_trim_for_real_vehicles_and_the_origin_for_the_
     np.testing.assert_array_equal(
         json.loads(out)["final_state"], simulate(scenario("perturbed", duration=250.0)).x[-1]
     )
+
+
+def test_simulate_lqr_reports_its_loop_and_margins(capsys):
+    # truth: Kalman's inequality |1 + L| >= 1 of any single-input LQR loop (peak |S| <= 1,
+    # phase margin >= 60 deg), and the eigenvalues' signs
+    from _cli import run_cli as run_inproc
+
+    rc, out, err = run_inproc(
+        ["simulate", "--controller", "lqr", "--vehicle", "remus100", "--duration", "5",
+         "--backend", "rk4", "--json"],
+        capsys,
+    )  # fmt: skip
+    assert rc == 0, err
+    lqr = json.loads(out)["lqr"]
+    assert lqr["stable"] and all(re < 0 for re, _ in lqr["closed_loop_eigenvalues"])
+    assert lqr["margins"]["peak_S"] <= 1 + 1e-6
+    assert lqr["margins"]["phase_margin_deg"] >= 60 - 1e-6
+    assert lqr["margins"]["loop_break"].startswith("plant input")
