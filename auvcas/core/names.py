@@ -83,7 +83,11 @@ class ControllerName(StrEnum):
 
 
 #: Controllers a Monte Carlo campaign runs (``auvcas.campaign.montecarlo``).
-CAMPAIGN_CONTROLLERS: tuple[str, ...] = (str(ControllerName.HINF), str(ControllerName.FOFTSMC))
+CAMPAIGN_CONTROLLERS: tuple[str, ...] = (
+    str(ControllerName.HINF),
+    str(ControllerName.FOFTSMC),
+    str(ControllerName.LQR),
+)
 
 
 class RunStatus(StrEnum):

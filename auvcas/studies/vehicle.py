@@ -3,8 +3,9 @@
 The paper's printed gains belong to its normalised vehicle, so on a real vehicle the study
 designs its own: the three scenarios (nominal, perturbed, uncertain) at the vehicle's
 nominal speed, with our H-inf design (:func:`auvcas.design.policy.design`), the FOFTSMC
-comparison and a classical successive-loop PID autopilot (:mod:`auvcas.control.pid`, Fossen 2021)
-as the baseline practitioners know.  The disturbance and uncertainty are scaled to the
+comparison, a classical successive-loop PID autopilot (:mod:`auvcas.control.pid`, Fossen 2021)
+and an LQR/LQI depth controller (:mod:`auvcas.control.lqr`) as the baselines practitioners
+know.  The disturbance and uncertainty are scaled to the
 vehicle (:func:`scaled_uncertainty`), and the report says how.
 """
 
@@ -21,6 +22,7 @@ import numpy as np
 
 from auvcas.control.foftsmc import FOFTSMC
 from auvcas.control.hinf import HinfController
+from auvcas.control.lqr import LQRDepth
 from auvcas.control.pid import PIDAutopilot
 from auvcas.core import _io
 from auvcas.core._deprecate import renamed_keyword
@@ -94,6 +96,20 @@ class VehicleStudy:
     runs: list[StudyRun]
     seconds: float
     backend: str
+    lqr: dict[str, Any] = field(default_factory=dict)
+
+
+def _lqr_line(info: dict[str, Any]) -> str:
+    """K, the running loop and its margins at the plant input, in one line."""
+    if "error" in info or not info:
+        return info.get("error", "not designed")
+    m = info["margins"]
+    return (
+        f"K = {[round(k, 4) for k in info['K']]}, running loop "
+        f"{'Hurwitz' if info['stable_linear_loop'] else 'NOT Hurwitz'}; at the "
+        f"{m['loop_break']}: phase margin {m['phase_margin_deg']:.3g} deg, disk margin "
+        f"{m['disk_margin']:.3g}, peak |S| {m['peak_S']:.3g}, peak |T| {m['peak_T']:.3g}"
+    )
 
 
 def _saturated_s(res: SimulationResult, limit: float) -> float:
@@ -108,7 +124,7 @@ def run_vehicle_study(
     dt: float = DEFAULT_DT,
     progress: Callable[[str], None] | None = None,
 ) -> VehicleStudy:
-    """Design and fly H-inf, FOFTSMC and PID on ``vehicle`` in the three scenarios.
+    """Design and fly H-inf, FOFTSMC, PID and LQR/LQI on ``vehicle`` in the three scenarios.
 
     Parameters
     ----------
@@ -133,6 +149,16 @@ def run_vehicle_study(
         }  # fmt: skip
     except (AuvcasError, ValueError) as exc:
         pid, pid_info = None, {"error": " ".join(str(exc).split())}
+    try:
+        lqr = LQRDepth.tuned(vehicle, U)
+        assert lqr.design is not None
+        lqr_info = {
+            "K": lqr.design.K.ravel().tolist(),
+            "stable_linear_loop": lqr.design.stable,
+            "margins": lqr.design.margins().to_dict(),
+        }
+    except (AuvcasError, ValueError) as exc:
+        lqr, lqr_info = None, {"error": " ".join(str(exc).split())}
     for name in ScenarioName:
         kw: dict[str, Any] = {"vehicle": vehicle, "surge": U}
         if vehicle.weight != vehicle.buoyancy or vehicle.x_G != vehicle.x_B:
@@ -160,6 +186,8 @@ def run_vehicle_study(
         controllers.append(("foftsmc", FOFTSMC()))
         if pid is not None:
             controllers.append(("pid", pid))
+        if lqr is not None:
+            controllers.append(("lqr", lqr))
         for cname, ctrl in controllers:
             try:
                 r = simulate(sc, ctrl, backend=backend, dt=dt)
@@ -173,7 +201,8 @@ def run_vehicle_study(
                                  _saturated_s(r, vehicle.stern_limit), r))  # fmt: skip
             say(f"{name:9s} {cname:8s} {status}")
     return VehicleStudy(vehicle=vehicle, surge=U, factors=factors, gains=gains, alphas=alphas,
-                        pid=pid_info, runs=runs, seconds=time.perf_counter() - t0,
+                        pid=pid_info, lqr=lqr_info, runs=runs,
+                        seconds=time.perf_counter() - t0,
                         backend=backend)  # fmt: skip
 
 
@@ -240,7 +269,8 @@ def write_study(study: VehicleStudy, out: str | Path, *, dpi: int = 110) -> list
             "report.md": _report(study, rows, names),
             "results.json": _io.dumps({
                 "vehicle": dataclasses.asdict(v), "surge": study.surge, "factors": study.factors,
-                "gains": study.gains, "alphas": study.alphas, "pid": study.pid, "rows": rows,
+                "gains": study.gains, "alphas": study.alphas, "pid": study.pid, "lqr": study.lqr,
+                "rows": rows,
                 "backend": study.backend, "seconds": study.seconds,
             }) + "\n",
         }  # fmt: skip
@@ -282,6 +312,9 @@ H-inf (guidance coordinates, effort channel, defaults of auvcas.design.policy):
 {gains}
 
 PID (successive loop closure, auvcas.control.pid): {study.pid}
+
+LQR/LQI (control.lqr on the trim linearisation with depth and its integral,
+auvcas.control.lqr): {_lqr_line(study.lqr)}
 
 ## Results (worst of the three depth steps; overshoot and SSE in % of the step size)
 {_markdown(rows)}

@@ -43,8 +43,12 @@ def test_study_writes_a_complete_set_with_the_pid_baseline(remus_out):
     for f in ("table.md", "report.md", "results.json", "perturbed_comparison.png"):
         assert (out / f).is_file()
     rows = data["table"]
-    assert {r["controller"] for r in rows} == {"hinf", "foftsmc", "pid"}
-    assert len(rows) == 9  # 3 scenarios x 3 controllers, every one reported
+    assert {r["controller"] for r in rows} == {"hinf", "foftsmc", "pid", "lqr"}
+    assert len(rows) == 12  # 3 scenarios x 4 controllers, every one reported
+    # the LQI baseline's loop: Kalman's |S| <= 1 of any single-input LQR loop
+    res = json.loads((out / "results.json").read_text())
+    assert res["lqr"]["stable_linear_loop"] and res["lqr"]["margins"]["peak_S"] <= 1 + 1e-6
+    assert "LQR/LQI" in (out / "report.md").read_text()
     assert "scaled to the vehicle" in (out / "report.md").read_text()
 
 
