@@ -9,9 +9,12 @@ bad arguments or values -> exit 2 with a one-line message; domain failures
 
 from __future__ import annotations
 
+import argparse
+import difflib
 import importlib
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 
 from auvcas import __version__
@@ -55,11 +58,36 @@ def build_parser() -> ArgumentParser:
     return parser
 
 
+def _unrecognized(parser: ArgumentParser, args, extra: list[str]) -> str:
+    """argparse's 'unrecognized arguments' message, with a did-you-mean for options."""
+    options: list[str] = []
+    for action in parser._actions:
+        options += action.option_strings
+        if isinstance(action, argparse._SubParsersAction) and getattr(args, "command", None):
+            sub = action.choices[args.command]
+            options += [s for a in sub._actions for s in a.option_strings]
+    msg = f"unrecognized arguments: {' '.join(extra)}"
+    for word in extra:
+        if word.startswith("--"):
+            near = difflib.get_close_matches(word.split("=")[0], options, n=1, cutoff=0.6)
+            if near:
+                return f"{msg} (did you mean {near[0]}?)"
+    return msg
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Warnings during a command: one ``warning: ...`` line on stderr, no source line."""
+    print(f"warning: {' '.join(str(message).split())}", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``auvcas`` console script; returns the exit status."""
 
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        parser.error(_unrecognized(parser, args, extra))
+    warnings.showwarning = _one_line_warning
     if getattr(args, "func", None) is None:
         parser.print_help()
         return 2

@@ -44,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
             "Simulate a depth mission (default: the paper's 2 m, 8 m, 6 m steps at 0, 200, "
             "400 s) with the backstepping guidance and a depth controller, and print the run "
             "status (settled / not settled / unbounded / diverged), per-step settling time "
-            "(2 %% band), overshoot and steady-state error (both in %% of the step size), "
+            "(2 % band), overshoot and steady-state error (both in % of the step size), "
             "plus IAE, control energy and total variation of the stern angle. A run that is "
             f"unbounded or diverged prints a warning on stderr and exits {EXIT_RUNAWAY}."
         ),
@@ -191,6 +191,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--gain applies to --controller hinf only, not {args.controller!r}")
     if (args.controller == ControllerName.OPEN_LOOP) != (args.stern_profile is not None):
         raise ValueError("--stern-profile goes with --controller open-loop, and it needs one")
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        raise ValueError(f"--out {str(args.out)!r} is an existing file, not a folder")
     vehicle = vehicle_from_args(args)
     check_speed_range(args, vehicle, [args.surge or vehicle.nominal_speed])
     if args.speed_profile is not None:

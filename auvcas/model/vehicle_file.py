@@ -288,8 +288,8 @@ def get_vehicle(name_or_path: str | Path) -> Vehicle:
     ValueError
         One line: unknown preset (listing the valid ones), missing file, or a bad file.
     """
-    if isinstance(name_or_path, str) and name_or_path in PRESETS:
-        return PRESETS[name_or_path]()
+    if isinstance(name_or_path, str) and name_or_path.strip().lower() in PRESETS:
+        return PRESETS[name_or_path.strip().lower()]()  # preset names are case-insensitive
     if not isinstance(name_or_path, str | Path):
         raise ValueError(f"vehicle must be a preset name or a .toml path, got {name_or_path!r}")
     path = Path(name_or_path)
