@@ -300,7 +300,9 @@ def _lqr_evidence(controller) -> dict | None:
     design = getattr(controller, "design", None)
     if getattr(controller, "name", None) != "lqr" or design is None:
         return None
-    m = design.margins()
+    from auvcas.design.margins import lqi_margins
+
+    m = lqi_margins(design.A_a, design.B_a, design.K)
     return {
         "K": design.K.ravel().tolist(),
         "surge": design.surge,

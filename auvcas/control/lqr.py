@@ -95,12 +95,6 @@ class LQRDesign:
         """True if ``A_a - B_a K`` is Hurwitz."""
         return bool(np.all(self.closed_loop.real < 0))
 
-    def margins(self):
-        """Loop margins at the plant input (:func:`auvcas.design.margins.loop_margins`)."""
-        from auvcas.design.margins import loop_margins
-
-        return loop_margins(self.A_a, self.B_a, -self.K, loop="A_a - B_a K (LQI)")
-
 
 def augmented_plant(plant) -> tuple[np.ndarray, np.ndarray]:
     """``(A_a, B_a)`` of the module docstring from a :class:`LinearPlant` at its point."""

@@ -31,7 +31,7 @@ import numpy as np
 
 from auvcas.design.certificate import hinf_norm
 
-__all__ = ["LOOP_BREAK", "LoopMargins", "design_margins", "loop_margins"]
+__all__ = ["LOOP_BREAK", "LoopMargins", "design_margins", "lqi_margins", "loop_margins"]
 
 #: Gain margins above this (a factor of 1e9, 180 dB) are round-off crossings found by
 #: python-control where the phase of L only tends to -180 deg as w -> inf: reported as inf.
@@ -217,3 +217,13 @@ def design_margins(plant: Any, result: Any, *, T: Any = None) -> LoopMargins:
     if T is None:
         return loop_margins(plant.A, plant.B, K, loop="A + B K")
     return loop_margins(plant.A, plant.B, K @ np.asarray(T, dtype=float), loop="A + B K T")
+
+
+def lqi_margins(A_a: Any, B_a: Any, K: Any) -> LoopMargins:
+    """Margins of an LQR/LQI loop ``u = -K s`` on ``s' = A_a s + B_a u``, cut at ``u``.
+
+    ``A_a, B_a, K`` as in :class:`auvcas.control.lqr.LQRDesign` (the sign convention of
+    ``control.lqr``).
+    """
+    return loop_margins(A_a, B_a, -np.atleast_2d(np.asarray(K, dtype=float)),
+                        loop="A_a - B_a K (LQI)")  # fmt: skip

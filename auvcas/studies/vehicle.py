@@ -28,6 +28,7 @@ from auvcas.core import _io
 from auvcas.core._deprecate import renamed_keyword
 from auvcas.core.errors import AuvcasError, SimulationError
 from auvcas.core.names import DEFAULT_DT, RunStatus, ScenarioName
+from auvcas.design.margins import lqi_margins
 from auvcas.design.policy import design
 from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
 from auvcas.model.dynamics import DivingPlaneModel
@@ -155,7 +156,7 @@ def run_vehicle_study(
         lqr_info = {
             "K": lqr.design.K.ravel().tolist(),
             "stable_linear_loop": lqr.design.stable,
-            "margins": lqr.design.margins().to_dict(),
+            "margins": lqi_margins(lqr.design.A_a, lqr.design.B_a, lqr.design.K).to_dict(),
         }
     except (AuvcasError, ValueError) as exc:
         lqr, lqr_info = None, {"error": " ".join(str(exc).split())}

@@ -43,7 +43,10 @@ def test_gain_is_the_riccati_solution(ctl):
 
 
 def test_lqr_guaranteed_margins(ctl):
-    m = ctl.design.margins()
+    from auvcas.design.margins import lqi_margins
+
+    d = ctl.design
+    m = lqi_margins(d.A_a, d.B_a, d.K)
     assert m.stable and m.loop_break.startswith("plant input")
     # Kalman: |S| <= 1 at every frequency; 1e-6 for the Hamiltonian's relative accuracy
     assert m.peak_S <= 1 + 1e-6
