@@ -260,6 +260,8 @@ def run(args: argparse.Namespace) -> int:
         lqr = _lqr_evidence(controller)
         if lqr is not None:
             out["lqr"] = lqr
+        if args.controller == ControllerName.OPEN_LOOP:
+            out["open_loop_extremes"] = open_loop_extremes(res)
         print_json(out)
         return EXIT_RUNAWAY if runaway else 0
     gain = "" if res.gain is None else f", K = {_fmt_list(res.gain)}"
@@ -280,7 +282,16 @@ def run(args: argparse.Namespace) -> int:
         )
         print(lqr["margins_summary"])
     print(f"status: {status}" + (f" ({why})" if why else ""))
-    if metrics is not None:
+    open_loop = args.controller == ControllerName.OPEN_LOOP
+    if open_loop:  # no law tracks the steps: report the excursions, not step metrics
+        ex = open_loop_extremes(res)
+        print(
+            f"open loop: depth {ex['depth_min_m']:.4g} to {ex['depth_max_m']:.4g} m, pitch "
+            f"{ex['pitch_min_deg']:.3g} to {ex['pitch_max_deg']:.3g} deg, pitch rate "
+            f"{ex['pitch_rate_min_deg_s']:.3g} to {ex['pitch_rate_max_deg_s']:.3g} deg/s, "
+            f"heave {ex['heave_min_m_s']:.3g} to {ex['heave_max_m_s']:.3g} m/s"
+        )
+    if metrics is not None and not open_loop:
         print(f"{'step':<14}{'settling [s]':>14}{'overshoot [%]':>15}{'SSE [%]':>10}")
         for s in metrics.steps:
             st = "not settled" if s.settling_time_s is None else f"{s.settling_time_s:.2f}"
@@ -293,6 +304,24 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None:
         print(f"wrote {args.out / 'trajectory.csv'}")
     return EXIT_RUNAWAY if runaway else 0
+
+
+def open_loop_extremes(res) -> dict[str, float]:
+    """Depth [m], pitch [deg], pitch-rate [deg/s] and heave [m/s] extremes of a run."""
+    import numpy as np
+
+    x = np.asarray(res.x, dtype=float)
+    pairs = {
+        "depth": (x[:, 3], 1.0, "m"),
+        "pitch": (x[:, 2], 180 / np.pi, "deg"),
+        "pitch_rate": (x[:, 1], 180 / np.pi, "deg_s"),
+        "heave": (x[:, 0], 1.0, "m_s"),
+    }
+    out: dict[str, float] = {}
+    for name, (v, scale, unit) in pairs.items():
+        out[f"{name}_min_{unit}"] = float(v.min() * scale)
+        out[f"{name}_max_{unit}"] = float(v.max() * scale)
+    return out
 
 
 def _lqr_evidence(controller) -> dict | None:

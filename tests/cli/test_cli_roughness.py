@@ -41,3 +41,32 @@ def test_warnings_are_one_line(capsys):
                       RuntimeWarning, "x.py", 1)  # fmt: skip
     err = capsys.readouterr().err
     assert err == "warning: C backend unavailable (no compiler); falling back\n"
+
+
+def test_open_loop_reports_extremes_not_step_metrics(tmp_path, capsys):
+    # truth: the run's own trajectory.csv, read back with numpy
+    import json
+
+    import numpy as np
+
+    rc, out, err = run_cli(
+        ["simulate", "--controller", "open-loop", "--stern-profile", "0:0,5:2deg",
+         "--vehicle", "remus100", "--duration", "20", "--backend", "rk4", "--json",
+         "--out", str(tmp_path)],
+        capsys,
+    )  # fmt: skip
+    assert rc == 0, err
+    ex = json.loads(out)["open_loop_extremes"]
+    data = np.genfromtxt(tmp_path / "trajectory.csv", delimiter=",", names=True)
+    # the csv keeps full float precision (repr): agreement to round-off
+    assert (
+        ex["depth_max_m"] == np.float64(data["z"].max()).item()
+        or abs(ex["depth_max_m"] - data["z"].max()) < 1e-12
+    )
+    assert abs(ex["pitch_min_deg"] - np.degrees(data["theta"].min())) < 1e-9
+    rc, text, _ = run_cli(
+        ["simulate", "--controller", "open-loop", "--stern-profile", "0:0,5:2deg",
+         "--vehicle", "remus100", "--duration", "20", "--backend", "rk4"],
+        capsys,
+    )  # fmt: skip
+    assert "open loop: depth" in text and "overshoot" not in text
