@@ -59,10 +59,7 @@ def test_open_loop_reports_extremes_not_step_metrics(tmp_path, capsys):
     ex = json.loads(out)["open_loop_extremes"]
     data = np.genfromtxt(tmp_path / "trajectory.csv", delimiter=",", names=True)
     # the csv keeps full float precision (repr): agreement to round-off
-    assert (
-        ex["depth_max_m"] == np.float64(data["z"].max()).item()
-        or abs(ex["depth_max_m"] - data["z"].max()) < 1e-12
-    )
+    assert abs(ex["depth_max_m"] - data["z"].max()) < 1e-12
     assert abs(ex["pitch_min_deg"] - np.degrees(data["theta"].min())) < 1e-9
     rc, text, _ = run_cli(
         ["simulate", "--controller", "open-loop", "--stern-profile", "0:0,5:2deg",
