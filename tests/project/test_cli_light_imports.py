@@ -72,3 +72,15 @@ def test_every_public_name_still_resolves():
     missing = [n for n in auvcas.__all__ if getattr(auvcas, n, None) is None]
     assert missing == []
     assert set(auvcas.__all__) <= set(dir(auvcas))
+
+
+@pytest.mark.parametrize(
+    "package",
+    ["model", "codegen", "control", "design", "sim", "export", "campaign", "studies", "bench"],
+)
+def test_every_subpackage_name_still_resolves(package):
+    import importlib
+
+    mod = importlib.import_module(f"auvcas.{package}")
+    missing = [n for n in mod.__all__ if getattr(mod, n, None) is None]
+    assert missing == []
