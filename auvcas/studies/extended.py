@@ -1,8 +1,8 @@
 """The extended study: the paper's controllers with a real servo, ZOH, noise and faults.
 
 For each realism variant of :data:`auvcas.sim.sampled.REALISM_PRESETS` (plus the ideal loop
-as the baseline) and each controller (H-inf, FOFTSMC, the PID baseline) it runs the nominal
-600-s mission and measures: run status (a lost loop is reported as such), worst settling
+as the baseline) and each controller (H-inf, FOFTSMC, the PID and LQR/LQI baselines) it
+runs the nominal 600-s mission and measures: run status (a lost loop is reported as such), worst settling
 time (2 % band), the largest steady tracking error ``max |z - z_ref|`` over the last
 :data:`TAIL` seconds of each depth step, the time the command spends on the stern limit,
 and the fin travel ``sum |delta_(k+1) - delta_k|`` of the fin angle.  It writes
@@ -30,7 +30,7 @@ from auvcas.sim.scenarios import scenario
 __all__ = ["CONTROLLERS", "TAIL", "ExtendedRow", "run_extended", "write_extended"]
 
 #: Controllers of the study.
-CONTROLLERS: tuple[str, ...] = ("hinf", "foftsmc", "pid")
+CONTROLLERS: tuple[str, ...] = ("hinf", "foftsmc", "pid", "lqr")
 #: Length of the end of each depth step over which the steady tracking error is taken [s].
 TAIL = 50.0
 #: Variants: the ideal loop, then the named realism presets.

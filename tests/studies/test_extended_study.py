@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from auvcas.studies.extended import VARIANTS, ExtendedRow, _verdict, run_extended, write_extended
 
@@ -57,3 +58,17 @@ def test_report_prints_the_sigmas_and_their_sources(tmp_path):
     for line in VARIANTS["noisy"].sensors.describe():
         assert f"- {line}" in text
     assert "MTi-300" in text and "Bar30" in text and "no DVL manufacturer figure" in text
+
+
+@pytest.mark.slow
+def test_lqr_baseline_runs_in_the_sampled_loop():
+    # truth: the runs' own stern traces (fin travel is their total variation) and the
+    # reference (the first 2 m step, settled before 200 s, within 2 % of 2 m at 195 s)
+    variants = {k: VARIANTS[k] for k in ("ideal", "sampled")}
+    rows, results = run_extended(duration=250.0, variants=variants, controllers=("lqr",))
+    for r in rows:
+        assert r.status == "settled", r
+        res = results[(r.variant, "lqr")]
+        assert r.fin_travel_rad == float(np.sum(np.abs(np.diff(res.delta))))
+        i = int(np.searchsorted(res.t, 195.0))
+        assert abs(res.x[i, 3] - 2.0) <= 0.04
