@@ -2,9 +2,9 @@
 
 For each realism variant of :data:`auvcas.sim.sampled.REALISM_PRESETS` (plus the ideal loop
 as the baseline) and each controller (H-inf, FOFTSMC, the PID and LQR/LQI baselines) it
-runs the nominal 600-s mission and measures: run status (a lost loop is reported as such), worst settling
-time (2 % band), the largest steady tracking error ``max |z - z_ref|`` over the last
-:data:`TAIL` seconds of each depth step, the time the command spends on the stern limit,
+runs the nominal 600-s mission and measures: run status (a lost loop is reported as such),
+worst settling time (2 % band), the largest steady tracking error ``max |z - z_ref|`` over
+the last :data:`TAIL` seconds of each depth step, the time the command spends on the stern limit,
 and the fin travel ``sum |delta_(k+1) - delta_k|`` of the fin angle.  It writes
 ``extended.csv``, ``extended.md`` (the table and, per variant, which controller degrades
 least) and ``extended_<variant>.png`` (depth of every controller) into the output folder.
