@@ -100,13 +100,14 @@ def test_registry():
     np.testing.assert_array_equal(c.K, paper_gain("perturbed"))
     c2 = make_controller("hinf", sc, gain=(1.0, 2.0, 3.0))
     np.testing.assert_array_equal(c2.K, [1.0, 2.0, 3.0])
-    with pytest.raises(ValueError, match="hinf, foftsmc, pid, open-loop"):
-        make_controller("lqr", sc)
+    with pytest.raises(ValueError, match="hinf, foftsmc, pid, lqr, open-loop"):
+        make_controller("lqg", sc)
     with pytest.raises(ValueError, match="'hinf' only"):
         make_controller("foftsmc", sc, gain=(1.0, 2.0, 3.0))
     with pytest.raises(ValueError, match="stern profile"):
         make_controller("open-loop", sc)
     assert make_controller("pid", sc).name == "pid"
+    assert make_controller("lqr", sc).name == "lqr"
     assert make_controller("open-loop", sc, knots=((0.0, 0.05),)).name == "open-loop"
     try:
         import auvcas.control.foftsmc  # noqa: F401
