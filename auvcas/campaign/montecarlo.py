@@ -57,7 +57,14 @@ from auvcas.campaign.metrics import RUN_METRICS, segments
 from auvcas.codegen import mission_lib as c_backend
 from auvcas.core._io import check_output_folder, dumps, output_lock
 from auvcas.core.errors import AuvcasError
-from auvcas.core.names import DEFAULT_DT, ControllerName, RunStatus
+from auvcas.core.names import (
+    CAMPAIGN_CONTROLLERS,
+    DEFAULT_DT,
+    MAX_RUNS,
+    MAX_WORKERS,
+    ControllerName,
+    RunStatus,
+)
 from auvcas.model.presets import PRESETS
 from auvcas.model.vehicle import Vehicle
 from auvcas.sim.controllers import make_controller
@@ -96,15 +103,9 @@ __all__ = [
 #: interrupted campaign fit any number of workers.
 CHUNK_SIZE = 50
 
-#: Most runs of one campaign: its draws and results are held in memory (~2 kB per run
-#: plus the depth envelope).
-MAX_RUNS = 10_000_000
-
-#: Most threads or LocalCluster worker processes.
-MAX_WORKERS = 1024
 
 #: Controllers a campaign can run.
-CONTROLLERS: tuple[str, ...] = (str(ControllerName.HINF), str(ControllerName.FOFTSMC))
+CONTROLLERS: tuple[str, ...] = CAMPAIGN_CONTROLLERS
 
 
 @dataclass(frozen=True)

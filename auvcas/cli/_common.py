@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import importlib
+import re
 import sys
 from collections.abc import Callable
 from typing import Any
@@ -10,6 +12,7 @@ from typing import Any
 from auvcas.core import _io
 from auvcas.core._validate import finite_float, finite_vector, positive_float
 from auvcas.core.names import SCENARIO_NAMES
+from auvcas.core.units import parse_speed
 from auvcas.model.speed import parse_speed_profile
 
 
@@ -17,6 +20,9 @@ class ArgumentParser(argparse.ArgumentParser):
     """An ``argparse.ArgumentParser`` whose errors are one line on stderr and exit 2."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
+        m = re.fullmatch(r"argument (--[\w-]+)(?:/[^:]*)?: expected one argument", message)
+        if m:  # argparse reads a value starting with '-' (e.g. -0.068,0,0) as an option
+            message += f" (a value starting with '-' is written {m.group(1)}=VALUE)"
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
@@ -99,6 +105,51 @@ def vector3(text: str) -> tuple[float, float, float]:
     return (float(arr[0]), float(arr[1]), float(arr[2]))
 
 
+def _speed(text: str) -> float:
+    value = parse_speed(text)
+    if not value > 0:
+        raise ValueError(f"a speed must be > 0, got {text!r}")
+    return value
+
+
+def speed(text: str) -> float:
+    """argparse type: a surge speed > 0, bare in m/s or with a unit (``3kn``, ``5 km/h``)."""
+    try:
+        return _speed(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def speed_list(text: str) -> tuple[float, ...]:
+    """argparse type: comma-separated surge speeds ``U[,U...]`` > 0 (m/s, or ``3kn`` etc.)."""
+    parts = [p.strip() for p in text.split(",")]
+    try:
+        return tuple(_speed(p) for p in parts)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated speeds > 0 [m/s or with a unit, e.g. 3kn], got "
+            f"{text!r} ({exc})"
+        ) from None
+
+
+def speed_range(text: str) -> tuple[float, float, int]:
+    """argparse type: ``A:B[:N]``, N speeds from A to B [m/s] (0 < A <= B, N >= 1, default 6)."""
+    parts = [p.strip() for p in text.split(":")]
+    bad = argparse.ArgumentTypeError(
+        f"expected A:B[:N] with speeds 0 < A <= B [m/s] and a whole N >= 1, got {text!r}"
+    )
+    if len(parts) not in (2, 3):
+        raise bad
+    try:
+        lo, hi = _speed(parts[0]), _speed(parts[1])
+        n = int(parts[2]) if len(parts) == 3 else 6
+    except ValueError:
+        raise bad from None
+    if hi < lo or n < 1 or (n == 1 and hi != lo):
+        raise bad
+    return lo, hi, n
+
+
 def speed_profile(text: str):
     """argparse type: a surge-speed profile ``t:U,t:U,...`` [s:m/s] (or one speed ``U``)."""
 
@@ -109,15 +160,24 @@ def speed_profile(text: str):
 
 
 def finite_pair_list(parse):
-    """argparse type from a parser that raises ``ValueError`` with one line."""
+    """argparse type from a parser that raises ``ValueError`` with one line.
+
+    ``parse`` is a callable, or ``"module:function"`` imported only when an argument is
+    converted (so that building the parser loads no heavy dependency).
+    """
 
     def _type(text: str):
+        fn = parse
+        if isinstance(fn, str):
+            module, _, attr = fn.partition(":")
+            fn = getattr(importlib.import_module(module), attr)
         try:
-            return parse(text)
+            return fn(text)
         except ValueError as exc:
             raise argparse.ArgumentTypeError(" ".join(str(exc).split())) from None
 
-    _type.__name__ = getattr(parse, "__name__", "value")
+    name = parse.partition(":")[2] if isinstance(parse, str) else parse.__name__
+    _type.__name__ = name or "value"
     return _type
 
 

@@ -13,16 +13,14 @@ from auvcas.cli._common import (
     speed_profile,
     vector3,
 )
-from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
-from auvcas.control.scheduled_hinf import ScheduledHinf
+from auvcas.cli._vehicle_arg import (
+    add_extrapolation_argument,
+    add_vehicle_argument,
+    check_speed_range,
+    vehicle_from_args,
+)
 from auvcas.core._io import prepare_dir
 from auvcas.core.names import CONTROL_RATE_RANGE_HZ, DEFAULT_DT
-from auvcas.design.schedule import load_schedule
-from auvcas.export.embedded import vector_plan, write_controller_project
-from auvcas.export.mission import write_mission_project
-from auvcas.sim.sampled import reference_vectors
-from auvcas.sim.scenarios import scenario
-from auvcas.sim.simulation import build_closed_loop, check_steps
 
 HELP = "write C sources of the dynamics and the closed-loop step, a Makefile and mission.c"
 
@@ -53,6 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--dt", type=positive, default=0.01, metavar="S", help="time step [s] (default 0.01)"
     )
     add_vehicle_argument(p)
+    add_extrapolation_argument(p)
     p.add_argument(
         "--speed-profile",
         type=speed_profile,
@@ -62,7 +61,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--schedule",
-        type=finite_pair_list(load_schedule),
+        type=finite_pair_list("auvcas.design.schedule:load_schedule"),
         default=None,
         metavar="FILE",
         help="gain schedule (schedule.json): the mission evaluates K(U(t)) from its table, "
@@ -87,6 +86,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas codegen``."""
+    from auvcas.control.scheduled_hinf import ScheduledHinf
+    from auvcas.export.mission import write_mission_project
+    from auvcas.sim.scenarios import scenario
+    from auvcas.sim.simulation import check_steps
 
     if args.controller_only or args.rate is not None:
         return _controller_only(args)
@@ -95,6 +98,7 @@ def run(args: argparse.Namespace) -> int:
     if args.gain is not None:
         overrides["gain"] = args.gain
     if args.speed_profile is not None:
+        check_speed_range(args, vehicle, args.speed_profile.speeds, "--speed-profile")
         overrides["speed"] = args.speed_profile
     sc = scenario("nominal", **overrides)
     controller = None
@@ -117,6 +121,11 @@ def run(args: argparse.Namespace) -> int:
 
 def _controller_only(args: argparse.Namespace) -> int:
     """``--controller-only``: the C99 controller library, Makefile and vectors.csv."""
+    from auvcas.control.scheduled_hinf import ScheduledHinf
+    from auvcas.export.embedded import vector_plan, write_controller_project
+    from auvcas.sim.sampled import reference_vectors
+    from auvcas.sim.scenarios import scenario
+    from auvcas.sim.simulation import build_closed_loop
 
     if not args.controller_only or args.rate is None:
         raise ValueError("--rate HZ and --controller-only go together")

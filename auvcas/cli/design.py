@@ -9,15 +9,17 @@ from auvcas.cli._common import (
     format_matrix,
     lmi_options,
     number,
-    positive,
     print_json,
+    speed,
 )
-from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
+from auvcas.cli._vehicle_arg import (
+    add_extrapolation_argument,
+    add_vehicle_argument,
+    check_speed_range,
+    vehicle_from_args,
+)
 from auvcas.core._io import prepare_dir
-from auvcas.design import policy as design
-from auvcas.design.options import OPTION_RANGES, LMIOptions
-from auvcas.model.dynamics import DivingPlaneModel
-from auvcas.studies.tradeoff import effort_sweep, parse_sweep
+from auvcas.design.options import OPTION_RANGES, LMIOptions  # light: no solver
 
 HELP = "synthesise a certified H-infinity gain K (LMI of Theorem 3 or 4) for a scenario"
 
@@ -27,7 +29,10 @@ u = K e, alpha (and its split into the dynamic part and the feedthrough floor), 
 system the certificate is about (A_cl, B_w, C_z, D_zw) and the certificate recomputed in
 numpy (LMI margins, eigenvalues of both loops A + B K and A + B K T, ||K||_2, closed-loop
 H-infinity norm by an independent Hamiltonian method, and for 'uncertain' the norm on
-sampled Delta).
+sampled Delta), and the classical loop margins with the loop broken at the plant input
+(the stern-plane angle delta): gain and phase margins (python-control
+stability_margins), the balanced disk margin alpha = 1/||S - 1/2||_inf (Seiler, Packard
+and Gahinet 2020) and the peaks of |S| and |T|, S = 1/(1 + L), L = -K T (sI - A)^-1 B.
 
   nominal    Theorem-3 LMI (Eq. 21) with D_i = B, D_o = 0
   perturbed  Theorem 3, Eq. 21, with our D_i, D_o (g1 = g2 = 0.01, eps = 0.001, W_u = 0.01)
@@ -76,12 +81,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_scenario_argument(p, unless="--sweep")
     p.add_argument(
         "--surge",
-        type=positive,
+        type=speed,
         default=None,
         metavar="U",
-        help="surge speed U [m/s] (default: the vehicle's nominal speed, 2 for paper)",
+        help="surge speed U: m/s, or with a unit (3kn) (default: the vehicle's nominal "
+        "speed, 2 for paper)",
     )
     add_vehicle_argument(p)
+    add_extrapolation_argument(p)
     p.add_argument(
         "--max-gain",
         type=number,
@@ -129,6 +136,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", default=None, metavar="DIR", help="with --sweep: write tradeoff.*")
     p.add_argument(
+        "--export",
+        default=None,
+        metavar="FILE.npz|FILE.mat",
+        help="write the plant (A, B, C, D), the gain (K, T, K_x = K T) and the certified "
+        "system (A_cl, B_w, C_z, D_zw) to FILE (.npz for numpy.load, .mat for MATLAB)",
+    )
+    p.add_argument(
         "--solver",
         choices=("CLARABEL", "SCS"),
         default="CLARABEL",
@@ -165,6 +179,9 @@ def _lmi_options(args: argparse.Namespace, case: str) -> LMIOptions:
 
 def _sweep(args: argparse.Namespace) -> int:
 
+    from auvcas.design import policy as design
+    from auvcas.studies.tradeoff import effort_sweep, parse_sweep
+
     try:
         weights = parse_sweep(args.sweep)
     except ValueError as exc:
@@ -190,9 +207,13 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas design``."""
+    from auvcas.design import policy as design
+    from auvcas.model.dynamics import DivingPlaneModel
+
     # Bad combinations raise ValueError: main() prints one line and exits 2.
     vehicle = vehicle_from_args(args)
     args.surge = args.surge or vehicle.nominal_speed
+    check_speed_range(args, vehicle, [args.surge])
     if args.sweep is not None:
         if vehicle.name != "paper":
             raise ValueError("--sweep studies the paper's vehicle; drop --vehicle")
@@ -201,6 +222,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("the following arguments are required: --scenario (or give --sweep)")
     if args.out is not None or args.simulate:
         raise ValueError("--out and --simulate go with --sweep")
+    if args.export is not None and not args.export.lower().endswith((".npz", ".mat")):
+        raise ValueError(f"--export must end in .npz or .mat, got {args.export!r}")
     options = _lmi_options(args, args.scenario)  # before any solve
 
     plant = DivingPlaneModel(vehicle).linearize(surge=args.surge)
@@ -212,13 +235,29 @@ def run(args: argparse.Namespace) -> int:
         guidance=not args.plain,
         coordinates="x" if paper_mode else "e",
     )
+    if args.export is not None:
+        from auvcas.export.statespace import write_statespace
+
+        write_statespace(args.export, plant, res, vehicle=vehicle.name)
+    from auvcas.design.margins import design_margins
+
+    margins = design_margins(plant, res)
     if args.json:
         out = res.to_dict()
-        out.update(scenario=args.scenario, surge=plant.surge)
+        out.update(
+            scenario=args.scenario,
+            surge=plant.surge,
+            vehicle=vehicle.name,
+            point=list(plant.point),
+            margins=margins.to_dict(),
+        )
         print_json(out)
         return 0
     cert = res.certificate
-    print(f"scenario {args.scenario}, surge U = {plant.surge:g} m/s, {res.theorem}")
+    print(
+        f"{vehicle.name}, scenario {args.scenario}, surge U = {plant.surge:g} m/s, point "
+        f"(w, q, theta) = {tuple(round(v, 6) for v in plant.point)}, {res.theorem}"
+    )
     print(f"coordinates: {res.extras.get('coordinates')}")
     print(
         f"solver {res.solver}: status {res.status}, objective {res.objective}, "
@@ -241,9 +280,12 @@ def run(args: argparse.Namespace) -> int:
         eig = ", ".join(f"{e.real:.4g}{e.imag:+.4g}j" for e in chk.eigenvalues)
         print(f"eigenvalues of {name}: {eig}")
     print(f"min LMI margin: {cert.lmi_margin:.3e}")
+    print(margins.summary() + " (python-control; disk margin balanced, sigma = 0)")
     if cert.sampled_delta_worst_hinf is not None:
         print(
             f"worst H-inf norm over {cert.sampled_delta_count} sampled Delta: "
             f"{cert.sampled_delta_worst_hinf:.6g}"
         )
+    if args.export is not None:
+        print(f"wrote {args.export}")
     return 0

@@ -9,9 +9,6 @@ import time
 from auvcas.cli._common import positive, print_json
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
 from auvcas.core.names import BACKEND_NAMES, MISSION_DURATION
-from auvcas.sim.simulation import check_steps
-from auvcas.studies.extended import run_extended, write_extended
-from auvcas.studies.vehicle import run_vehicle_study, table_rows, write_study
 
 HELP = "reproduce the paper's study: all scenarios x {H-inf, FOFTSMC}, Table 2, figures, report"
 
@@ -75,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from auvcas.core._io import output_lock
+    from auvcas.sim.simulation import check_steps
     from auvcas.studies.reproduce import prepare_output_dir
 
     check_steps(args.dt, MISSION_DURATION)  # before any design or run: a clear exit 2
@@ -84,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace, out) -> int:
+    from auvcas.studies.extended import run_extended, write_extended
     from auvcas.studies.reproduce import (
         ReproduceOptions,
         run_reproduction,
@@ -130,6 +129,7 @@ def _run(args: argparse.Namespace, out) -> int:
 
 def _vehicle_study(args: argparse.Namespace, vehicle, out, say) -> int:
     """The study on another vehicle (:mod:`auvcas.studies.vehicle`)."""
+    from auvcas.studies.vehicle import run_vehicle_study, table_rows, write_study
 
     study = run_vehicle_study(vehicle, backend=args.backend, dt=args.dt, progress=say)
     files = write_study(study, out)

@@ -15,8 +15,7 @@ from auvcas.cli._common import (
 )
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
 from auvcas.core._io import prepare_dir
-from auvcas.design.schedule import DEFAULT_MAX_POINTS, design_schedule
-from auvcas.sim import plotting
+from auvcas.core.names import MAX_SCHEDULE_POINTS as DEFAULT_MAX_POINTS
 
 HELP = "design a certified surge-speed gain schedule K(U) (grid or polytopic LMI)"
 
@@ -69,6 +68,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas schedule``."""
     import numpy as np
+
+    from auvcas.design.schedule import design_schedule
+    from auvcas.sim import plotting
 
     if not args.surge_min < args.surge_max:
         raise ValueError(

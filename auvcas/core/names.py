@@ -40,6 +40,10 @@ from enum import StrEnum
 
 __all__ = [
     "BACKEND_NAMES",
+    "CAMPAIGN_CONTROLLERS",
+    "MAX_RUNS",
+    "MAX_WORKERS",
+    "MAX_SCHEDULE_POINTS",
     "DEFAULT_DT",
     "DEFAULT_K_Z",
     "DEFAULT_SURGE",
@@ -76,8 +80,27 @@ class ControllerName(StrEnum):
     HINF = "hinf"
     FOFTSMC = "foftsmc"
     PID = "pid"
+    LQR = "lqr"
     OPEN_LOOP = "open-loop"
     HINF_SCHEDULED = "hinf-scheduled"
+
+
+#: Controllers a Monte Carlo campaign runs (``auvcas.campaign.montecarlo``).
+CAMPAIGN_CONTROLLERS: tuple[str, ...] = (
+    str(ControllerName.HINF),
+    str(ControllerName.FOFTSMC),
+    str(ControllerName.LQR),
+)
+
+#: Most runs of one campaign: its draws and results are held in memory (~2 kB per run
+#: plus the depth envelope).
+MAX_RUNS = 10_000_000
+
+#: Most threads or LocalCluster worker processes of a campaign.
+MAX_WORKERS = 1024
+
+#: Largest grid of a gain schedule (the capacity of the runtime table, ``hinf_sched_64``).
+MAX_SCHEDULE_POINTS = 64
 
 
 class RunStatus(StrEnum):

@@ -33,7 +33,7 @@ from auvcas.core import _io
 from auvcas.core._deprecate import renamed_keyword
 from auvcas.core._validate import positive_float
 from auvcas.core.errors import SynthesisError
-from auvcas.core.names import ScenarioName
+from auvcas.core.names import MAX_SCHEDULE_POINTS, ScenarioName
 from auvcas.design.certificate import HINF_RTOL, hinf_norm, lmi_margin
 from auvcas.design.options import LMIOptions
 from auvcas.design.policy import SCENARIOS, design, guidance_transform
@@ -75,7 +75,7 @@ DEFAULT_STABILITY_MARGIN = 0.05
 #: Refinement rounds of the grid (midpoints of the failed intervals) before giving up.
 DEFAULT_REFINEMENTS = 4
 #: Largest grid a schedule may have (the capacity of the runtime table, ``hinf_sched_64``).
-DEFAULT_MAX_POINTS = 64
+DEFAULT_MAX_POINTS = MAX_SCHEDULE_POINTS
 #: Format tag of ``schedule.json``.
 SCHEDULE_FORMAT = "auvcas-gain-schedule/1"
 
