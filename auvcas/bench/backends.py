@@ -32,8 +32,10 @@ from auvcas.core._validate import positive_float
 from auvcas.core.errors import SimulationError
 from auvcas.core.names import BACKEND_NAMES, DEFAULT_DT
 from auvcas.core.paper import paper_gain
+from auvcas.sim.backends import BACKENDS
+from auvcas.sim.closed_loop import DIVERGED_LIMIT, build_closed_loop, scenario_controller
 from auvcas.sim.scenarios import Scenario, resolve_gain, scenario
-from auvcas.sim.simulation import BACKENDS, DIVERGED_LIMIT, build_closed_loop, simulate
+from auvcas.sim.simulation import simulate
 
 __all__ = ["BackendComparison", "BackendRun", "BenchResult", "compare_backends", "run_benchmark"]
 
@@ -87,10 +89,11 @@ t0 = time.perf_counter()
 from auvcas.codegen.mission_lib import compiled_mission
 from auvcas.core.paper import paper_gain
 from auvcas.sim.scenarios import scenario
-from auvcas.sim.simulation import DIVERGED_LIMIT, build_closed_loop, simulate
+from auvcas.sim.closed_loop import DIVERGED_LIMIT, build_closed_loop, scenario_controller
+from auvcas.sim.simulation import simulate
 sc = scenario("perturbed", gain=paper_gain("perturbed"))
 t1 = time.perf_counter()
-cl = build_closed_loop(sc)
+cl = build_closed_loop(sc, scenario_controller(sc))
 compiled_mission(cl.key, cl.step, cl.output, DIVERGED_LIMIT, cl.signals)
 t2 = time.perf_counter()
 simulate(sc, backend="c")
@@ -120,7 +123,7 @@ def run_benchmark(
     K = paper_gain("perturbed")
     sc = scenario("perturbed", gain=K)
     with tempfile.TemporaryDirectory(prefix="auvcas-bench-") as tmp:
-        cl = build_closed_loop(sc)
+        cl = build_closed_loop(sc, scenario_controller(sc))
         t0 = time.perf_counter()
         files = c_backend.closed_loop_sources(cl.step, cl.output, DIVERGED_LIMIT, cl.signals)
         codegen.build_library(files, cache=Path(tmp))
@@ -293,7 +296,8 @@ def compare_backends(
     scenario : Scenario
         The mission (:func:`auvcas.scenario`); its gain is resolved once, before timing.
     backends : sequence of str
-        Backends of :func:`auvcas.sim.simulation` (default all three), at least one, no repeats.
+        Backends of :func:`auvcas.sim.simulation.simulate` (default all three), at least one,
+        no repeats.
     dt : float
         Step / sampling interval [s].
     duration : float, optional

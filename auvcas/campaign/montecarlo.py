@@ -31,7 +31,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import math
 import threading
 import time
 from collections.abc import Callable
@@ -58,18 +57,16 @@ from auvcas.core.errors import AuvcasError
 from auvcas.core.names import DEFAULT_DT, ControllerName, RunStatus
 from auvcas.model.presets import PRESETS
 from auvcas.model.vehicle import Vehicle
-from auvcas.sim.controllers import make_controller
-from auvcas.sim.scenarios import Scenario, resolve_gain, scenario
-from auvcas.sim.simulation import (
+from auvcas.sim.closed_loop import (
     DIVERGED_LIMIT,
     build_closed_loop,
-    check_steps,
     check_structure,
     plant_parameters,
     plant_structure,
-    speed_samples,
-    time_grid,
+    prepare_run,
 )
+from auvcas.sim.controllers import make_controller
+from auvcas.sim.scenarios import Scenario, resolve_gain, scenario
 
 __all__ = [
     "CHUNK_SIZE",
@@ -264,16 +261,10 @@ def plan_campaign(spec: CampaignSpec) -> CampaignPlan:
         No gain given and the LMI layer fails.
     """
     base = base_scenario(spec)
-    duration = float(base.duration)
-    dt = float(spec.dt)
-    if not (math.isfinite(dt) and 0 < dt <= duration):
-        raise ValueError(f"dt must be in (0, duration = {duration:g} s], got {spec.dt!r}")
-    check_steps(dt, duration)
     hinf = spec.controller == ControllerName.HINF
     controller = make_controller(spec.controller, base, gain=base.gain if hinf else None)
-    cl = build_closed_loop(base, controller)
-    grid = time_grid(base, dt, duration)
-    Us = np.asarray(speed_samples(base.profile, dt, duration))
+    run = prepare_run(base, controller, dt=spec.dt, duration=float(base.duration))
+    cl, grid, Us, dt, duration = run.loop, run.grid, np.asarray(run.speeds), run.dt, run.duration
     files = c_backend.closed_loop_sources(cl.step, cl.output, DIVERGED_LIMIT, cl.signals)
     decim = max(1, round(spec.envelope_step_s / dt))
     common = SharedInput(

@@ -34,10 +34,11 @@ from auvcas.core._io import atomic_write_text, dumps
 from auvcas.core.errors import SimulationError
 from auvcas.core.names import RunStatus
 from auvcas.model.vehicle import Vehicle
+from auvcas.sim.closed_loop import DivergenceError
 from auvcas.sim.controllers import make_controller
 from auvcas.sim.metrics import run_status
 from auvcas.sim.plotting import save_figure
-from auvcas.sim.simulation import DivergenceError, SimulationResult, simulate
+from auvcas.sim.simulation import SimulationResult, simulate
 
 __all__ = ["HISTOGRAM_METRICS", "Replay", "load_replay", "replay", "write_campaign"]
 

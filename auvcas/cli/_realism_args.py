@@ -8,6 +8,7 @@ from auvcas.cli._common import finite_pair_list, positive
 from auvcas.core.names import REALISM_PRESET_NAMES
 from auvcas.export.embedded import CController
 from auvcas.model.actuator import parse_fault
+from auvcas.sim.closed_loop import build_closed_loop, scenario_controller
 from auvcas.sim.sampled import (
     Realism,
     override_realism,
@@ -15,15 +16,9 @@ from auvcas.sim.sampled import (
     realism_preset,
     simulate_realistic,
 )
-from auvcas.sim.simulation import build_closed_loop
 
 #: Controller name of software-in-the-loop: the compiled C99 H-inf controller.
 C_SIL = "c-sil"
-
-
-def _fault(text: str):
-
-    return parse_fault(text)
 
 
 def add_realism_arguments(p: argparse.ArgumentParser) -> None:
@@ -63,7 +58,8 @@ def add_realism_arguments(p: argparse.ArgumentParser) -> None:
         help="sensor noise with the default sigmas (needs --control-rate)",
     )
     g.add_argument("--seed", type=int, default=None, metavar="N", help="noise seed (default 0)")
-    g.add_argument("--fault", type=finite_pair_list(_fault), default=None, metavar="KIND:T[:VALUE]",
+    g.add_argument("--fault", type=finite_pair_list(parse_fault), default=None,
+                   metavar="KIND:T[:VALUE]",
                    help="stern fault: loe:T:KEPT_FRACTION, stuck:T, hardover:T[:+-1], bias:T:RAD "
                    "(adds the servo)")  # fmt: skip
 
@@ -96,7 +92,7 @@ def run_realistic(sc, controller, realism, args: argparse.Namespace, dt: float):
     realism = realism or Realism()
     sampler = None
     if args.controller == C_SIL:
-        cl = build_closed_loop(sc, controller)
+        cl = build_closed_loop(sc, controller or scenario_controller(sc))
         sampler = CController(cl.controller, cl.ctx, realism.control_rate)
     return simulate_realistic(sc, controller, realism, backend=args.backend, dt=dt,
                               sampler=sampler)  # fmt: skip

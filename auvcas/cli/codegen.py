@@ -12,9 +12,9 @@ from auvcas.core.names import DEFAULT_DT
 from auvcas.design.schedule import load_schedule
 from auvcas.export.embedded import vector_plan, write_controller_project
 from auvcas.export.mission import write_mission_project
+from auvcas.sim.closed_loop import build_closed_loop, scenario_controller
 from auvcas.sim.sampled import reference_vectors
 from auvcas.sim.scenarios import scenario
-from auvcas.sim.simulation import build_closed_loop
 
 HELP = "write C sources of the dynamics and the closed-loop step, a Makefile and mission.c"
 
@@ -132,7 +132,7 @@ def _controller_only(args: argparse.Namespace) -> int:
     speeds = None
     if controller is not None:  # the mission ramps over the schedule; nodes, ends, beyond
         sc, speeds = vector_plan(sc, controller)
-    cl = build_closed_loop(sc, controller)
+    cl = build_closed_loop(sc, controller or scenario_controller(sc))
     vectors = reference_vectors(sc, cl.controller, args.rate, speeds=speeds)
     proj = write_controller_project(args.out, cl.controller, cl.ctx, args.rate, vectors)
     if args.json:

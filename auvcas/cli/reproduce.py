@@ -8,8 +8,8 @@ import time
 
 from auvcas.cli._common import positive, print_json
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
-from auvcas.core.names import BACKEND_NAMES, MISSION_DURATION
-from auvcas.sim.simulation import check_steps
+from auvcas.core.names import BACKEND_NAMES, DEFAULT_BACKEND, MISSION_DURATION
+from auvcas.sim.closed_loop import check_steps
 from auvcas.studies.extended import run_extended, write_extended
 from auvcas.studies.vehicle import run_vehicle_study, table_rows, write_study
 
@@ -42,7 +42,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--backend",
         choices=BACKEND_NAMES,
-        default="c",
+        default=str(DEFAULT_BACKEND),
         help="simulation backend (default c: generated, compiled C)",
     )
     p.add_argument(

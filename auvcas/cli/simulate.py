@@ -24,13 +24,21 @@ from auvcas.cli._vehicle_arg import (
     vehicle_from_args,
 )
 from auvcas.control.open_loop import parse_stern_profile
-from auvcas.core.names import DEFAULT_DT, BackendName, ControllerName, RunStatus, ScenarioName
+from auvcas.core.names import (
+    DEFAULT_BACKEND,
+    DEFAULT_DT,
+    BackendName,
+    ControllerName,
+    RunStatus,
+    ScenarioName,
+)
 from auvcas.design.schedule import load_schedule
+from auvcas.sim.closed_loop import DivergenceError
 from auvcas.sim.controllers import make_controller
 from auvcas.sim.metrics import run_status
 from auvcas.sim.mission_file import apply_mission, load_mission
 from auvcas.sim.scenarios import scenario
-from auvcas.sim.simulation import DivergenceError, simulate
+from auvcas.sim.simulation import simulate
 
 HELP = "simulate a mission's closed loop and print settling, overshoot and error per step"
 
@@ -132,7 +140,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--backend",
         choices=[str(n) for n in BackendName],
-        default=str(BackendName.C),
+        default=str(DEFAULT_BACKEND),
         help="c (generated C, default; rk4 when no C compiler), rk4 (CasADi) or cvodes "
         "(reference); with --control-rate the plant between samples runs on it too",
     )

@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from auvcas.codegen import compiler as codegen
-from auvcas.codegen.mission_lib import library_sizes
+from auvcas.codegen.library import DOUBLE_P, LONG_P, CompiledLibrary
+from auvcas.codegen.mission_lib import LIBRARY_SIZES
 from auvcas.core._deprecate import deprecated_getattr
 from auvcas.core._memo import Memo
 from auvcas.core.errors import CodegenError
@@ -35,8 +36,7 @@ BATCH_METRICS: tuple[str, ...] = (
     "max_abs_theta_rad",
 )  # fmt: skip
 
-_D = ctypes.POINTER(ctypes.c_double)
-_L = ctypes.POINTER(ctypes.c_longlong)
+_D, _L, _LL = DOUBLE_P, LONG_P, ctypes.c_longlong
 
 
 @dataclass(frozen=True)
@@ -95,8 +95,8 @@ class BatchOutput:
     z: np.ndarray | None
 
 
-@dataclass(frozen=True)
-class CompiledBatch:
+@dataclass(frozen=True, kw_only=True)
+class CompiledBatch(CompiledLibrary):
     """A loaded closed-loop library's batch entry point.
 
     Attributes
@@ -106,11 +106,23 @@ class CompiledBatch:
         Closed-loop state, controller- and plant-parameter lengths.
     """
 
-    path: Path
+    ENTRY = "auvcas_batch"
+    ARGTYPES = (
+        _LL, _D, _D, _D, _D, _LL, _D, _D, _D, _D, _LL, _L, _L, _D, _D, _D, _LL,
+        _D, _D, _L, _D, _L,
+    )  # fmt: skip
+    SIZES = LIBRARY_SIZES
+    WHAT = "batched missions"
+
     n_x: int
     n_pc: int
     n_pp: int
-    _lib: ctypes.CDLL
+
+    @classmethod
+    def _check(cls, lib: ctypes.CDLL, path: Path) -> None:
+        lib.auvcas_batch_nmetrics.restype = ctypes.c_longlong
+        if lib.auvcas_batch_nmetrics() != len(BATCH_METRICS):
+            raise CodegenError(f"{path}: batch library has an unexpected metric count")
 
     def run(
         self,
@@ -146,40 +158,42 @@ class CompiledBatch:
         auvcas.CodegenError
             A generated function failed or memory ran out.
         """
-        c = np.ascontiguousarray
-        X0, pc, pp = (c(np.atleast_2d(a), float) for a in (X0, pc, pp))
-        R = X0.shape[0]
-        n = int(dt.size)
-        limit, t, dt, z_ref, U = (c(a, float) for a in (limit, t, dt, z_ref, U))
-        for name, arr, shape in (
-            ("X0", X0, (R, self.n_x)), ("pc", pc, (R, self.n_pc)), ("pp", pp, (R, self.n_pp)),
-            ("limit", limit, (R,)), ("t", t, (n + 1,)), ("z_ref", z_ref, (n + 1,)),
-            ("U", U, (2 * n + 1,)),
-        ):  # fmt: skip
-            if arr.shape != shape:
-                raise ValueError(f"{name} has shape {arr.shape}, the library expects {shape}")
+        R = np.atleast_2d(X0).shape[0]
+        n = int(np.size(dt))
+        X0, pc, pp = (
+            self._input(name, np.atleast_2d(a), (R, size))
+            for name, a, size in (("X0", X0, self.n_x), ("pc", pc, self.n_pc),
+                                  ("pp", pp, self.n_pp))
+        )  # fmt: skip
+        limit, t, dt, z_ref, U = (
+            self._input(name, a, shape)
+            for name, a, shape in (
+                ("limit", limit, (R,)), ("t", t, (n + 1,)), ("dt", dt, (n,)),
+                ("z_ref", z_ref, (n + 1,)), ("U", U, (2 * n + 1,)),
+            )
+        )  # fmt: skip
         S = segments.n
-        first, last = (c(a, np.int64) for a in (segments.first, segments.last))
-        target, band, direction = (
-            c(a, float) for a in (segments.target, segments.band, segments.direction)
+        first, last = (
+            self._input(name, a, (S,), np.int64)
+            for name, a in (("first", segments.first), ("last", segments.last))
         )
+        target, band, direction = (
+            self._input(name, a, (S,))
+            for name, a in (("target", segments.target), ("band", segments.band),
+                            ("direction", segments.direction))
+        )  # fmt: skip
         decim = int(decim)
         z = np.empty((R, n // decim + 1)) if decim > 0 else None
         metrics = np.empty((R, len(BATCH_METRICS)))
         seg_out = np.empty((R, max(S, 1)), dtype=np.int64)
         seg_vals = np.empty((R, max(S, 1), 2))
         bad = np.empty(R, dtype=np.int64)
-
-        def p(a: np.ndarray) -> ctypes._Pointer:
-            return a.ctypes.data_as(_L if a.dtype == np.int64 else _D)
-
-        rc = self._lib.auvcas_batch(
+        p = self._ptr
+        self._call(
             R, p(X0), p(pc), p(pp), p(limit), n, p(t), p(dt), p(z_ref), p(U), S,
             p(first), p(last), p(target), p(band), p(direction), decim,
             None if z is None else p(z), p(metrics), p(seg_out), p(seg_vals), p(bad),
         )  # fmt: skip
-        if rc != 0:
-            raise CodegenError(f"batched missions failed with status {rc}")
         return BatchOutput(
             metrics=metrics,
             seg_out=seg_out[:, :S],
@@ -188,19 +202,6 @@ class CompiledBatch:
             bad=bad,
             z=z,
         )
-
-
-def _load(path: Path) -> CompiledBatch:
-    lib = codegen.load_library(path)
-    f = lib.auvcas_batch
-    f.restype = ctypes.c_int
-    ll = ctypes.c_longlong
-    f.argtypes = [ll, _D, _D, _D, _D, ll, _D, _D, _D, _D, ll, _L, _L, _D, _D, _D, ll]
-    f.argtypes += [_D, _D, _L, _D, _L]
-    lib.auvcas_batch_nmetrics.restype = ctypes.c_longlong
-    if lib.auvcas_batch_nmetrics() != len(BATCH_METRICS):
-        raise CodegenError(f"{path}: batch library has an unexpected metric count")
-    return CompiledBatch(path=Path(path).resolve(), _lib=lib, **library_sizes(lib))
 
 
 _BATCHES: Memo[CompiledBatch] = Memo("compiled batch libraries", maxsize=16)
@@ -220,7 +221,7 @@ def compiled_batch(files: dict[str, str]) -> CompiledBatch:
     for name in sorted(files):
         h.update(name.encode() + b"\0" + files[name].encode() + b"\0")
     key = (h.hexdigest(), str(codegen.cache_dir()))
-    return _BATCHES.get(key, lambda: codegen.build_and_load(files, _load))
+    return _BATCHES.get(key, lambda: codegen.build_and_load(files, CompiledBatch.load))
 
 
 #: Renamed for one word per concept; the old names warn for one release.

@@ -15,12 +15,12 @@ from __future__ import annotations
 import ctypes
 from dataclasses import dataclass
 from importlib import resources
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from auvcas.codegen import compiler as codegen
+from auvcas.codegen.library import DOUBLE_P, LONG_P, CompiledLibrary, read_sizes
 from auvcas.codegen.vector_step import VECTOR_FILE, vector_step_source
 from auvcas.core._memo import Memo
 from auvcas.core.errors import CodegenError
@@ -28,6 +28,7 @@ from auvcas.core.errors import CodegenError
 __all__ = [
     "CL_NAME",
     "LOOP_FILES",
+    "LIBRARY_SIZES",
     "CompiledMission",
     "closed_loop_sources",
     "compiled_mission",
@@ -39,7 +40,8 @@ __all__ = [
 #: Base name of the generated closed-loop C file (``auvcas_cl.c`` / ``auvcas_cl.h``).
 CL_NAME = "auvcas_cl"
 
-_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+#: Size functions of a closed-loop library: ``{field: C function}``.
+LIBRARY_SIZES = {"n_x": "auvcas_nx", "n_pc": "auvcas_npc", "n_pp": "auvcas_npp"}
 
 #: Hand-written C files (package data ``auvcas/c``) compiled with every closed loop: the
 #: mission loop, the incremental signal trig, the batched Monte Carlo entry point and the
@@ -96,12 +98,8 @@ def closed_loop_sources(
     return files
 
 
-def _dptr(a: np.ndarray) -> ctypes._Pointer:
-    return a.ctypes.data_as(_DOUBLE_P)
-
-
-@dataclass(frozen=True)
-class CompiledMission:
+@dataclass(frozen=True, kw_only=True)
+class CompiledMission(CompiledLibrary):
     """A loaded closed-loop library.
 
     Attributes
@@ -112,11 +110,18 @@ class CompiledMission:
         Closed-loop state, controller-parameter and plant-parameter lengths it takes.
     """
 
-    path: Path
+    ENTRY = "auvcas_mission"
+    ARGTYPES = (
+        *[DOUBLE_P] * 5, ctypes.c_double, ctypes.c_double, ctypes.c_longlong, *[DOUBLE_P] * 5,
+        LONG_P,
+    )  # fmt: skip
+    SIZES = LIBRARY_SIZES
+    OK = (0, 3)
+    WHAT = "compiled mission"
+
     n_x: int
     n_pc: int
     n_pp: int
-    _lib: ctypes.CDLL
 
     def run(
         self,
@@ -142,55 +147,29 @@ class CompiledMission:
         auvcas.CodegenError
             A generated function failed or the loop ran out of memory.
         """
-        n = int(dt.size)
-        c = np.ascontiguousarray
-        X0, pc, pp = c(X0, float), c(pc, float), c(pp, float)
-        t, dt, zs, U = c(t, float), c(dt, float), c(z_step, float), c(U, float)
-        for name, arr, size in (
-            ("X0", X0, self.n_x), ("pc", pc, self.n_pc), ("pp", pp, self.n_pp),
-            ("t", t, n), ("z_step", zs, n), ("U", U, 2 * n + 1),
-        ):  # fmt: skip
-            if arr.size != size:
-                raise ValueError(f"{name} has {arr.size} entries, the library expects {size}")
+        n = int(np.size(dt))
+        X0, pc, pp, t, dt, zs, U = (
+            self._input(name, np.reshape(a, -1), (size,))
+            for name, a, size in (
+                ("X0", X0, self.n_x), ("pc", pc, self.n_pc), ("pp", pp, self.n_pp),
+                ("t", t, n), ("dt", dt, n), ("z_step", z_step, n), ("U", U, 2 * n + 1),
+            )
+        )  # fmt: skip
         X = np.empty((n + 1, self.n_x))
         delta = np.empty(n + 1)
         theta_d = np.empty(n + 1)
         bad = ctypes.c_longlong(-1)
-        rc = self._lib.auvcas_mission(
-            _dptr(X0), _dptr(t), _dptr(dt), _dptr(zs), _dptr(U),
-            ctypes.c_double(t_end), ctypes.c_double(z_end), ctypes.c_longlong(n),
-            _dptr(pc), _dptr(pp), _dptr(X), _dptr(delta), _dptr(theta_d), ctypes.byref(bad),
+        p = self._ptr
+        rc = self._call(
+            p(X0), p(t), p(dt), p(zs), p(U), ctypes.c_double(t_end), ctypes.c_double(z_end),
+            ctypes.c_longlong(n), p(pc), p(pp), p(X), p(delta), p(theta_d), ctypes.byref(bad),
         )  # fmt: skip
-        if rc not in (0, 3):
-            raise CodegenError(f"compiled mission failed with status {rc}")
         return X, delta, theta_d, int(bad.value) if rc == 3 else -1
-
-
-def _load(path: Path) -> CompiledMission:
-    lib = codegen.load_library(path)
-    lib.auvcas_mission.restype = ctypes.c_int
-    lib.auvcas_mission.argtypes = (
-        [_DOUBLE_P] * 5
-        + [ctypes.c_double, ctypes.c_double, ctypes.c_longlong]
-        + [_DOUBLE_P] * 5
-        + [ctypes.POINTER(ctypes.c_longlong)]
-    )
-    return CompiledMission(path=Path(path).resolve(), _lib=lib, **library_sizes(lib))
-
-
-def read_sizes(lib: ctypes.CDLL, symbols: dict[str, str]) -> dict[str, int]:
-    """``{field: value}`` of the ``long long f(void)`` size functions ``symbols[field]``."""
-    out = {}
-    for field, name in symbols.items():
-        fn = getattr(lib, name)
-        fn.restype = ctypes.c_longlong
-        out[field] = int(fn())
-    return out
 
 
 def library_sizes(lib: ctypes.CDLL) -> dict[str, int]:
     """``n_x, n_pc, n_pp`` of a closed-loop library (``auvcas_nx/npc/npp`` of the loop)."""
-    return read_sizes(lib, {"n_x": "auvcas_nx", "n_pc": "auvcas_npc", "n_pp": "auvcas_npp"})
+    return read_sizes(lib, LIBRARY_SIZES)
 
 
 _MISSIONS: Memo[CompiledMission] = Memo("compiled closed-loop libraries", maxsize=16)
@@ -212,7 +191,7 @@ def compiled_mission(
 
     def make() -> CompiledMission:
         return codegen.build_and_load(
-            closed_loop_sources(step, output, diverged_limit, signals), _load
+            closed_loop_sources(step, output, diverged_limit, signals), CompiledMission.load
         )
 
     return _MISSIONS.get((key, str(codegen.cache_dir())), make)

@@ -17,15 +17,14 @@ from __future__ import annotations
 import ctypes
 from dataclasses import dataclass
 from importlib import resources
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from auvcas.codegen import compiler as codegen
-from auvcas.codegen.mission_lib import config_header, read_sizes
+from auvcas.codegen.library import DOUBLE_P, LONG_P, CompiledLibrary
+from auvcas.codegen.mission_lib import config_header
 from auvcas.core._memo import Memo
-from auvcas.core.errors import CodegenError
 
 __all__ = ["PERIOD_FILES", "PLANT_NAME", "CompiledPeriod", "compiled_period", "period_sources"]
 
@@ -34,8 +33,6 @@ PLANT_NAME = "auvcas_plant"
 
 #: Hand-written C files (package data ``auvcas/c``) compiled with the plant step.
 PERIOD_FILES = ("auvcas_period.c", "auvcas_period.h", "auvcas_work.h")
-
-_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 
 
 def period_sources(plant_step: ca.Function, diverged_limit: float) -> dict[str, str]:
@@ -55,19 +52,8 @@ def period_sources(plant_step: ca.Function, diverged_limit: float) -> dict[str, 
     return files
 
 
-def _dptr(a: np.ndarray) -> ctypes._Pointer:
-    return a.ctypes.data_as(_DOUBLE_P)
-
-
-def _input(name: str, a: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
-    a = np.ascontiguousarray(a, dtype=float)
-    if a.shape != shape:
-        raise ValueError(f"{name} has shape {a.shape}, the library expects {shape}")
-    return a
-
-
-@dataclass(frozen=True)
-class CompiledPeriod:
+@dataclass(frozen=True, kw_only=True)
+class CompiledPeriod(CompiledLibrary):
     """A loaded plant-period library.
 
     Attributes
@@ -78,11 +64,19 @@ class CompiledPeriod:
         Plant state, plant-parameter and per-step trig lengths it takes.
     """
 
-    path: Path
+    ENTRY = "auvcas_period"
+    ARGTYPES = (
+        DOUBLE_P, DOUBLE_P, ctypes.c_double, DOUBLE_P, DOUBLE_P, DOUBLE_P, ctypes.c_longlong,
+        DOUBLE_P, LONG_P,
+    )  # fmt: skip
+    SIZES = {"n_x": "auvcas_period_nx", "n_pp": "auvcas_period_npp",
+             "n_trig": "auvcas_period_ntrig"}  # fmt: skip
+    OK = (0, 3)
+    WHAT = "compiled plant period"
+
     n_x: int
     n_pp: int
     n_trig: int
-    _lib: ctypes.CDLL
 
     def run(
         self,
@@ -131,29 +125,16 @@ class CompiledPeriod:
             raise ValueError(
                 f"X must be a writable C-contiguous float64 array of shape {(m + 1, self.n_x)}"
             )
-        t, dt = _input("t", t, (m,)), _input("dt", dt, (m,))
-        U, pp = _input("U", U, (m, 3)), _input("pp", pp, (self.n_pp,))
-        trig = _input("trig", trig, (m, self.n_trig))
+        t, dt = self._input("t", t, (m,)), self._input("dt", dt, (m,))
+        U, pp = self._input("U", U, (m, 3)), self._input("pp", pp, (self.n_pp,))
+        trig = self._input("trig", trig, (m, self.n_trig))
         bad = ctypes.c_longlong(-1)
-        rc = self._lib.auvcas_period(
-            _dptr(t), _dptr(dt), ctypes.c_double(u), _dptr(U), _dptr(pp), _dptr(trig),
-            ctypes.c_longlong(m), _dptr(X), ctypes.byref(bad),
+        p = self._ptr
+        rc = self._call(
+            p(t), p(dt), ctypes.c_double(u), p(U), p(pp), p(trig), ctypes.c_longlong(m), p(X),
+            ctypes.byref(bad),
         )  # fmt: skip
-        if rc not in (0, 3):
-            raise CodegenError(f"compiled plant period failed with status {rc}")
         return int(bad.value) if rc == 3 else -1
-
-
-def _load(path: Path) -> CompiledPeriod:
-    lib = codegen.load_library(path)
-    lib.auvcas_period.restype = ctypes.c_int
-    lib.auvcas_period.argtypes = [
-        _DOUBLE_P, _DOUBLE_P, ctypes.c_double, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P,
-        ctypes.c_longlong, _DOUBLE_P, ctypes.POINTER(ctypes.c_longlong),
-    ]  # fmt: skip
-    sizes = read_sizes(lib, {"n_x": "auvcas_period_nx", "n_pp": "auvcas_period_npp",
-                             "n_trig": "auvcas_period_ntrig"})  # fmt: skip
-    return CompiledPeriod(path=Path(path).resolve(), _lib=lib, **sizes)
 
 
 _PERIODS: Memo[CompiledPeriod] = Memo("compiled plant-period libraries", maxsize=8)
@@ -172,6 +153,8 @@ def compiled_period(key: tuple, plant_step: ca.Function, diverged_limit: float) 
     """
 
     def make() -> CompiledPeriod:
-        return codegen.build_and_load(period_sources(plant_step, diverged_limit), _load)
+        return codegen.build_and_load(
+            period_sources(plant_step, diverged_limit), CompiledPeriod.load
+        )
 
     return _PERIODS.get((key, str(codegen.cache_dir())), make)

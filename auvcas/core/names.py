@@ -40,6 +40,7 @@ from enum import StrEnum
 
 __all__ = [
     "BACKEND_NAMES",
+    "DEFAULT_BACKEND",
     "DEFAULT_DT",
     "DEFAULT_K_Z",
     "DEFAULT_SURGE",
@@ -63,7 +64,10 @@ class ScenarioName(StrEnum):
 
 
 class BackendName(StrEnum):
-    """Simulation backends: generated C, CasADi RK4, CVODES reference."""
+    """Simulation backends: generated C, CasADi RK4, CVODES reference.
+
+    The names of the backend registry ``auvcas.sim.backends.BACKENDS``, in its order.
+    """
 
     C = "c"
     RK4 = "rk4"
@@ -98,6 +102,8 @@ REALISM_PRESET_NAMES: tuple[str, ...] = (
     "sampled", "noisy", "fault-loe", "fault-stuck", "fault-hardover",
 )  # fmt: skip
 
+#: Backend of ``simulate`` and ``simulate_realistic`` (and the CLI) when none is named.
+DEFAULT_BACKEND = BackendName.C
 #: Integration step of the fixed-step backends [s].
 DEFAULT_DT = 0.01
 #: Maximum approach angle theta_I of the guidance [rad] (not printed in the paper).

@@ -1,18 +1,21 @@
 """A standalone C project of one mission: generated sources, a ``main`` and a Makefile.
 
 :func:`write_mission_project` writes the closed-loop C of :mod:`auvcas.codegen.mission_lib`, the
-model family's dynamics, and a ``mission.c`` whose numbers (initial state, controller and
-plant parameter vectors, depth command, speed-profile knots) are the run's; ``make``
-builds ``mission``, which prints the final state.  It equals ``auvcas.simulate(...,
+model family's dynamics, the ``mission.c`` and Makefile templates (package data
+``auvcas/export/c``) and a generated ``mission_data.h`` with the run's numbers (initial
+state, controller and plant parameter vectors, depth command, speed-profile knots);
+``make`` builds ``mission``, which prints the final state.  It equals ``auvcas.simulate(...,
 backend="rk4")`` of the same scenario; :func:`build_standalone_mission` writes, builds
 (``make``) and runs it and compares its final state with the Python RK4 backend.
 """
 
 from __future__ import annotations
 
+import json
 import shutil
 import subprocess
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -26,15 +29,10 @@ from auvcas.core._validate import positive_float
 from auvcas.core.errors import CodegenError
 from auvcas.core.names import DEFAULT_DT
 from auvcas.model.dynamics import model_family
+from auvcas.sim.closed_loop import _SNAP, DIVERGED_LIMIT, ClosedLoop, check_steps, prepare_run
 from auvcas.sim.scenarios import Scenario
 from auvcas.sim.scenarios import scenario as make_scenario
-from auvcas.sim.simulation import (
-    DIVERGED_LIMIT,
-    ClosedLoop,
-    build_closed_loop,
-    check_steps,
-    simulate,
-)
+from auvcas.sim.simulation import simulate
 
 __all__ = [
     "MissionProject",
@@ -67,21 +65,29 @@ def _c_array(name: str, values: np.ndarray) -> str:
     return f"static const double {name}[{max(np.size(values), 1)}] = {{{vals or '0.0'}}};"
 
 
-def _mission_main(cl: ClosedLoop, dt: float, n: int) -> str:
+#: Package data of the project (``auvcas/export/c``): the mission's ``main`` and its Makefile.
+_TEMPLATES = {"mission.c": "mission.c", "Makefile": "mission.mk"}
+
+
+def _templates() -> dict[str, str]:
+    pkg = resources.files("auvcas.export") / "c"
+    return {name: (pkg / src).read_text() for name, src in _TEMPLATES.items()}
+
+
+def _mission_data(cl: ClosedLoop, dt: float, n: int) -> str:
+    """``mission_data.h``: the run's numbers, read by the ``mission.c`` template."""
     sc = cl.scenario
     return f"""\
-/* mission.c: the {sc.name} mission of auvcas as a standalone program (generated).
- * {n} RK4 steps of dt = {dt!r} s from x0 = {list(sc.x0)!r}; prints the final state
- * "w q theta z" (m/s, rad/s, rad, m) on its last line. */
-#include <stdio.h>
-#include <stdlib.h>
+/* mission_data.h: the {sc.name} mission of auvcas (generated).
+ * {n} RK4 steps of dt = {dt!r} s from x0 = {list(sc.x0)!r}. */
+#ifndef AUVCAS_MISSION_DATA_H
+#define AUVCAS_MISSION_DATA_H
 
-#include "auvcas_loop.h"
-
+#define MISSION_NAME {json.dumps(sc.name)}
 #define N_STEPS {n}LL
 #define N_SEG {len(sc.depth_steps.times)}
 #define N_KNOTS {len(sc.profile.knots)}
-#define SNAP 1e-06
+#define SNAP {_SNAP!r}
 static const double DT = {dt!r};
 {_c_array("X0", cl.X0)}
 {_c_array("PC", cl.pc)}
@@ -91,85 +97,7 @@ static const double DT = {dt!r};
 {_c_array("TIMES", np.array(sc.depth_steps.times))}
 {_c_array("DEPTHS", np.array(sc.depth_steps.depths))}
 
-/* surge speed U(t): piecewise-linear through the knots, constant outside (auvcas.SpeedProfile) */
-static double speed_at(double t) {{
-  int i;
-  if (t <= U_TIMES[0]) return U_SPEEDS[0];
-  for (i = 1; i < N_KNOTS; ++i)
-    if (t < U_TIMES[i])
-      return U_SPEEDS[i - 1] + (U_SPEEDS[i] - U_SPEEDS[i - 1]) * (t - U_TIMES[i - 1]) /
-                                   (U_TIMES[i] - U_TIMES[i - 1]);
-  return U_SPEEDS[N_KNOTS - 1];
-}}
-
-static double depth_at(double t) {{
-  int i, idx = 0;
-  for (i = 0; i < N_SEG; ++i)
-    if (TIMES[i] <= t) idx = i;
-  return DEPTHS[idx];
-}}
-
-int main(void) {{
-  long long k, nx = auvcas_nx();
-  double *t = malloc(sizeof(double) * (size_t)N_STEPS);
-  double *dt = malloc(sizeof(double) * (size_t)N_STEPS);
-  double *zs = malloc(sizeof(double) * (size_t)N_STEPS);
-  double *U = malloc(sizeof(double) * (size_t)(2 * N_STEPS + 1));
-  double *X = malloc(sizeof(double) * (size_t)((N_STEPS + 1) * nx));
-  double *delta = malloc(sizeof(double) * (size_t)(N_STEPS + 1));
-  double *theta_d = malloc(sizeof(double) * (size_t)(N_STEPS + 1));
-  double t_end = (double)N_STEPS * DT;
-  long long bad;
-  int rc;
-  if (!t || !dt || !zs || !U || !X || !delta || !theta_d) return 2;
-  for (k = 0; k < N_STEPS; ++k) {{
-    t[k] = (double)k * DT;
-    dt[k] = DT;
-    zs[k] = depth_at(t[k] + SNAP * DT);
-    U[2 * k] = speed_at(t[k]);
-    U[2 * k + 1] = speed_at(t[k] + DT / 2);
-  }}
-  U[2 * N_STEPS] = speed_at(t_end);
-  rc = auvcas_mission(X0, t, dt, zs, U, t_end, depth_at(t_end + SNAP * DT), N_STEPS, PC, PP, X,
-                      delta, theta_d, &bad);
-  if (rc) {{
-    fprintf(stderr, "mission failed (%d, sample %lld)\\n", rc, bad);
-    return 1;
-  }}
-  printf("auvcas {sc.name} mission: %lld steps, t_end = %.17g s, final delta = %.17g rad\\n",
-         N_STEPS, t_end, delta[N_STEPS]);
-  printf("w q theta z\\n");
-  printf("%.17g %.17g %.17g %.17g\\n", X[N_STEPS * nx], X[N_STEPS * nx + 1],
-         X[N_STEPS * nx + 2], X[N_STEPS * nx + 3]);
-  free(t);
-  free(dt);
-  free(zs);
-  free(U);
-  free(X);
-  free(delta);
-  free(theta_d);
-  return 0;
-}}
-"""
-
-
-_MAKEFILE = """\
-# Build the auvcas standalone mission: `make` -> ./mission (prints the final state last).
-CFLAGS ?= -O2 -Wall -Wextra
-LDLIBS = -lm
-
-all: mission dynamics.o
-
-mission: mission.c auvcas_loop.c auvcas_cl.c auvcas_loop.h auvcas_cl.h auvcas_config.h
-\t$(CC) $(CFLAGS) -o $@ mission.c auvcas_loop.c auvcas_cl.c $(LDLIBS)
-
-dynamics.o: dynamics.c dynamics.h
-\t$(CC) $(CFLAGS) -c -o $@ dynamics.c
-
-clean:
-\trm -f mission dynamics.o
-
-.PHONY: all clean
+#endif
 """
 
 
@@ -184,8 +112,9 @@ def write_mission_project(
     Files: ``dynamics.c/.h`` (the model family, ``dynamics(x, delta, U, v)`` with the
     vehicle coefficients ``v`` an input), ``auvcas_cl.c/.h`` (closed-loop RK4 step and
     output), ``auvcas_loop.c/.h`` and ``auvcas_config.h`` (the mission loop),
-    ``mission.c`` (``main`` with the run's numbers: vehicle coefficients and gains in
-    ``PC``/``PP``, the speed profile ``U(t)`` as knots) and a ``Makefile``.
+    ``mission.c`` (the ``main`` template) with ``mission_data.h`` (the run's numbers:
+    vehicle coefficients and gains in ``PC``/``PP``, the speed profile ``U(t)`` as knots)
+    and a ``Makefile``.
     ``make -C out`` builds ``out/mission``, which prints ``w q theta z`` of the final
     state as its last line (``%.17g``); it equals
     ``auvcas.simulate(scenario, backend="rk4", dt=dt)``.
@@ -203,14 +132,14 @@ def write_mission_project(
     n = round(sc.duration / dt)
     if n < 1 or abs(n - sc.duration / dt) > 1e-9 * n:
         raise ValueError(f"duration {sc.duration:g} s must be a whole number of steps dt={dt!r}")
-    cl = build_closed_loop(sc, controller)
+    cl = prepare_run(sc, controller, dt=dt).loop
     folder = Path(out)
     try:
         folder.mkdir(parents=True, exist_ok=True)
         files = closed_loop_sources(cl.step, cl.output, DIVERGED_LIMIT, cl.signals)
         files.update(codegen.generate([model_family().dynamics], "dynamics"))
-        files["mission.c"] = _mission_main(cl, dt, n)
-        files["Makefile"] = _MAKEFILE
+        files.update(_templates())
+        files["mission_data.h"] = _mission_data(cl, dt, n)
         for name, text in files.items():
             atomic_write_bytes(folder / name, text.encode())
     except OSError as exc:

@@ -35,22 +35,19 @@ from auvcas.control.base import Controller
 from auvcas.core._deprecate import deprecated_getattr
 from auvcas.core._memo import Memo
 from auvcas.core._validate import positive_float
-from auvcas.core.names import DEFAULT_DT
+from auvcas.core.names import DEFAULT_DT, BackendName
 from auvcas.model.actuator import Actuator, Fault, parse_fault
-from auvcas.sim.sampled_plant import plant_periods
-from auvcas.sim.scenarios import Scenario
-from auvcas.sim.simulation import (
-    BACKENDS,
-    Backend,
+from auvcas.sim.backends import DEFAULT_BACKEND, Backend
+from auvcas.sim.backends import backend as backend_named
+from auvcas.sim.closed_loop import (
     ClosedLoop,
-    SimulationResult,
+    PreparedRun,
     build_closed_loop,
-    check_steps,
     divergence_error,
-    simulate,
-    speed_samples,
-    time_grid,
+    prepare_run,
 )
+from auvcas.sim.scenarios import Scenario
+from auvcas.sim.simulation import SimulationResult, simulate
 
 __all__ = [
     "CONTROLLER_SUBSTEP",
@@ -61,7 +58,6 @@ __all__ = [
     "SIGMA_SOURCES",
     "Sensors",
     "SigmaSource",
-    "control_steps",
     "override_realism",
     "realism_from_mapping",
     "realism_preset",
@@ -306,24 +302,6 @@ class SampledResult(SimulationResult):
     u_sample: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
-def control_steps(control_rate: float, dt: float) -> int:
-    """Plant steps per control period, ``m = (1 / f_s) / dt``; ValueError if not whole.
-
-    Examples
-    --------
-    >>> control_steps(10.0, 0.01)
-    10
-    """
-    h = 1.0 / positive_float("control rate", control_rate)
-    m = round(h / dt)
-    if m < 1 or abs(m * dt - h) > 1e-9 * h:
-        raise ValueError(
-            f"control period 1/{control_rate:g} Hz = {h:g} s is not a whole multiple of "
-            f"dt = {dt:g} s; choose dt = h / m"
-        )
-    return m
-
-
 @dataclass(frozen=True)
 class _SampledGraph:
     ctrl_substep: ca.Function
@@ -387,7 +365,7 @@ def simulate_realistic(
     scenario: Scenario,
     controller: Controller | None = None,
     realism: Realism | None = None,
-    backend: Backend = "rk4",
+    backend: str | Backend = DEFAULT_BACKEND,
     dt: float = DEFAULT_DT,
     duration: float | None = None,
     sampler: Any = None,
@@ -400,13 +378,14 @@ def simulate_realistic(
         As :func:`auvcas.sim.simulation.simulate`.
     realism : Realism, optional
         Default: the ideal loop (exactly :func:`~auvcas.sim.simulation.simulate`).
-    backend : {"rk4", "c", "cvodes"}
-        Integrator of the plant.  The continuous loop (no control rate) is
-        :func:`~auvcas.sim.simulation.simulate`'s.  The sampled loop integrates the plant between
-        samples (:mod:`auvcas.sim.sampled_plant`): ``"rk4"`` (default) RK4 steps of ``dt`` as
-        a CasADi ``mapaccum``; ``"c"`` the same steps as generated C, one call per control
-        period (falls back to ``"rk4"`` with a ``RuntimeWarning`` when no C compiler is
-        found or the library cannot be built); ``"cvodes"`` CVODES (rtol 1e-10) restarted
+    backend : {"c", "rk4", "cvodes"}
+        Integrator of the plant (:mod:`auvcas.sim.backends`).  The continuous loop (no
+        control rate) is :func:`~auvcas.sim.simulation.simulate`'s.  The sampled loop
+        integrates the plant between samples (:mod:`auvcas.sim.sampled_plant`): ``"c"``
+        (default) RK4 steps of ``dt`` as generated C, one call per control period (falls
+        back to ``"rk4"`` with a ``RuntimeWarning`` when no C compiler is found or the
+        library cannot be built); ``"rk4"`` the same steps as a CasADi ``mapaccum``;
+        ``"cvodes"`` CVODES (rtol 1e-10) restarted
         at each sample, speed knot and fault time, sampled every ``dt``.  The controller
         (``sampler``) runs in Python between periods on every backend.  The result's
         ``backend`` is the one actually used.
@@ -433,28 +412,20 @@ def simulate_realistic(
             raise ValueError("a sampled controller needs a control rate")
         return simulate(scenario, controller, backend=backend, dt=dt, duration=duration,
                         actuator=realism.actuator)  # fmt: skip
-    if backend not in BACKENDS:
-        raise ValueError(f"unknown backend {backend!r}; valid backends: {', '.join(BACKENDS)}")
-    duration = scenario.duration if duration is None else positive_float("duration", duration)
-    dt = positive_float("dt", dt)
-    if dt > duration:
-        raise ValueError(f"dt must be <= duration ({duration:g} s), got {dt!r}")
-    check_steps(dt, duration)
-    m = control_steps(realism.control_rate, dt)
-    return _run_sampled(scenario, controller, realism, dt, duration, m, sampler, backend)
+    be = backend_named(backend)
+    run = prepare_run(scenario, controller, dt=dt, duration=duration,
+                      actuator=realism.actuator, control_rate=realism.control_rate)  # fmt: skip
+    return _run_sampled(run, be, realism, sampler)
 
 
-def _run_sampled(sc, controller, realism, dt, duration, m, sampler, backend) -> SampledResult:
-    act = realism.actuator
-    cl = build_closed_loop(sc, controller, act)
+def _run_sampled(run: PreparedRun, be: Backend, realism: Realism, sampler: Any) -> SampledResult:
+    act, cl, grid, Us, m = run.loop.actuator, run.loop, run.grid, run.speeds, run.control_steps
     n_c = int(cl.controller.n_states())
     law = cl.controller.law()
     graph = _SAMPLED.get((law.name(), n_c), lambda: _build_sampled(law, n_c))
-    h = m * dt
-    grid = time_grid(sc, dt, duration)
-    Us = speed_samples(sc.profile, dt, duration)
+    h = m * run.dt
     n = grid.n_steps
-    plant = plant_periods(backend, cl, grid, Us)
+    plant = be.periods(run)
     n_samples = math.ceil(n / m) + (1 if n % m == 0 else 0)  # a sample at t_N if on the grid
     noise = (
         np.zeros((n_samples, 4)) if realism.sensors is None else realism.sensors.table(n_samples)
@@ -484,8 +455,9 @@ def _run_sampled(sc, controller, realism, dt, duration, m, sampler, backend) -> 
     gain = getattr(cl.controller, "K", None)
     return SampledResult(
         t=grid.t, x=x, delta=delta, z_ref=grid.z_ref, theta_d=th_rec, U=Us[0::2],
-        xc=np.zeros((n + 1, 0)), backend=plant.backend, scenario=sc, controller=cl.controller.name,
-        gain=None if gain is None else np.asarray(gain, dtype=float), dt=dt,
+        xc=np.zeros((n + 1, 0)), backend=plant.backend, scenario=run.scenario,
+        controller=cl.controller.name, gain=None if gain is None else np.asarray(gain, dtype=float),
+        dt=run.dt,
         delta_cmd=delta_cmd, control_rate=float(realism.control_rate), t_sample=t_s[: k + 1],
         y_sample=y_s[: k + 1], u_sample=u_s[: k + 1],
     )  # fmt: skip
@@ -607,7 +579,8 @@ def reference_vectors(
     """
     realism = Realism(control_rate=rate_hz, sensors=Sensors(seed=seed))
     h = 1.0 / positive_float("control rate", rate_hz)
-    res = simulate_realistic(sc, controller, realism, dt=h / max(1, math.ceil(h / 0.01 - 1e-9)))
+    res = simulate_realistic(sc, controller, realism, backend=BackendName.RK4,
+                             dt=h / max(1, math.ceil(h / DEFAULT_DT - 1e-9)))  # fmt: skip
     k = np.round(res.t_sample / res.dt).astype(int)
     rows = [np.column_stack([res.y_sample, res.z_ref[k], res.U[k], res.u_sample])]
     rng = np.random.default_rng(np.random.SeedSequence(seed))
@@ -630,11 +603,6 @@ def reference_vectors(
     u = [sampler.sample(0.0, r[:4], r[4], r[5])[0] for r in X]
     rows.append(np.column_stack([X, u]))
     return np.vstack(rows)
-
-
-def with_realism(realism: Realism, **changes: Any) -> Realism:
-    """``dataclasses.replace`` of a :class:`Realism` (for CLI overrides)."""
-    return dataclasses.replace(realism, **changes)
 
 
 #: Renamed for one word per concept; the old names warn for one release.

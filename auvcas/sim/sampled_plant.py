@@ -9,12 +9,14 @@ with the scenario's disturbance and uncertainty, optionally the stern servo
 * ``"c"``: the same ``plant_step`` as generated C, the period's steps looped in C
   (:mod:`auvcas.codegen.period_lib`), one ctypes call per period: the same arithmetic as ``"rk4"``
   up to round-off and contraction (FMA);
-* ``"cvodes"``: CasADi CVODES (:data:`~auvcas.sim.simulation.CVODES_OPTIONS`) with ``u`` a
+* ``"cvodes"``: CasADi CVODES (:data:`~auvcas.sim.closed_loop.CVODES_OPTIONS`) with ``u`` a
   parameter, the signals and ``U(t)`` functions of time in the right-hand side as in the
   continuous ``"cvodes"`` backend, restarted at every sample, speed knot and fault time
   inside a period, and sampled on the ``dt`` grid.
 
-:func:`plant_periods` returns the integrator of a run as a :class:`PlantPeriods`.
+:func:`rk4_periods`, :func:`c_periods` and :func:`cvodes_periods` return the integrator of
+a run as a :class:`PlantPeriods`; the backend registry :mod:`auvcas.sim.backends` picks one
+(and falls back from ``"c"`` to ``"rk4"``).
 """
 
 from __future__ import annotations
@@ -25,12 +27,10 @@ from typing import Protocol
 import casadi as ca
 import numpy as np
 
-from auvcas.codegen import compiler as codegen
 from auvcas.codegen import period_lib as c_sampled
 from auvcas.core._memo import Memo
-from auvcas.core.errors import CodegenError
 from auvcas.model.actuator import ACTUATOR_LAYOUT
-from auvcas.sim.simulation import (
+from auvcas.sim.closed_loop import (
     CVODES_OPTIONS,
     DIVERGED_LIMIT,
     N_OSC,
@@ -45,10 +45,15 @@ from auvcas.sim.simulation import (
     stage_signals,
     stage_speeds,
     step_trig,
-    warn_c_fallback,
 )
 
-__all__ = ["PlantPeriods", "plant_periods", "plant_step_function"]
+__all__ = [
+    "PlantPeriods",
+    "c_periods",
+    "cvodes_periods",
+    "plant_step_function",
+    "rk4_periods",
+]
 
 _STEPS: Memo[ca.Function] = Memo("sampled-data plant steps", maxsize=4)
 _MAPS: Memo[ca.Function] = Memo("sampled-data plant maps", maxsize=64)
@@ -96,9 +101,9 @@ def plant_step_function(actuated: bool) -> ca.Function:
     """``plant_step(Xp, t, dt, u, U[3], pp, trig) -> Xp_next``: one RK4 step, ``u`` held.
 
     ``Xp = (w, q, theta, z)``, plus the fin angle [rad] when ``actuated``; ``U`` the surge
-    speeds [m/s] at ``t, t + dt/2, t + dt``; ``pp`` :data:`~auvcas.sim.simulation.PLANT_LAYOUT`
+    speeds [m/s] at ``t, t + dt/2, t + dt``; ``pp`` :data:`~auvcas.sim.closed_loop.PLANT_LAYOUT`
     (then :data:`~auvcas.model.actuator.ACTUATOR_LAYOUT`); ``trig`` as ``cl_step``'s
-    (:func:`~auvcas.sim.simulation.step_trig`).  The fault flag is ``t + dt/2 >= t_fault`` for
+    (:func:`~auvcas.sim.closed_loop.step_trig`).  The fault flag is ``t + dt/2 >= t_fault`` for
     all four stages, as in the continuous actuated loop.  Built once per variant.
     """
     return _STEPS.get(bool(actuated), lambda: _build_plant_step(bool(actuated)))
@@ -112,7 +117,7 @@ class PlantPeriods(Protocol):
 
     def advance(self, X: np.ndarray, j0: int, j1: int, u: float) -> None:
         """Fill ``X[j0+1 : j1+1]`` from ``X[j0]`` with ``u`` [rad] held on grid steps
-        ``j0..j1-1``; raises :class:`~auvcas.sim.simulation.DivergenceError` (first bad sample)
+        ``j0..j1-1``; raises :class:`~auvcas.sim.closed_loop.DivergenceError` (first bad sample)
         or :class:`~auvcas.SimulationError` (CVODES failed)."""
         ...
 
@@ -224,40 +229,37 @@ class _CvodesPeriods:
             raise divergence_error(float(g.t[j0 + 1 + _first_bad(X[j0 + 1 : j1 + 1])]))
 
 
-def plant_periods(backend: str, cl: ClosedLoop, grid: TimeGrid, Us: np.ndarray) -> PlantPeriods:
-    """The plant integrator of a sampled-data run of ``cl`` on ``grid``.
+def rk4_periods(cl: ClosedLoop, grid: TimeGrid, Us: np.ndarray) -> PlantPeriods:
+    """The ``"rk4"`` plant integrator of a sampled-data run of ``cl`` on ``grid``.
 
-    Parameters
-    ----------
-    backend : {"c", "rk4", "cvodes"}
-        ``"c"`` falls back to ``"rk4"`` with the continuous loop's ``RuntimeWarning``
-        when no C compiler is found or the library cannot be built (the result's
-        ``backend`` says which ran).
-    cl : ClosedLoop
-        The run (its plant parameters ``pp``, actuator and scenario).
-    grid : TimeGrid
-        The run's ``dt`` grid.
-    Us : numpy.ndarray, shape (2N+1,)
-        Surge speeds at the RK4 stage times [m/s] (:func:`~auvcas.sim.simulation.speed_samples`).
+    ``Us``: surge speeds at the RK4 stage times, ``2N + 1`` values [m/s]
+    (:func:`~auvcas.sim.closed_loop.speed_samples`).
     """
     actuated = cl.actuator is not None
-    if backend == "cvodes":
-        f = None if cl.actuator is None else cl.actuator.fault
-        return _CvodesPeriods(cl=cl, grid=grid, fault_time=None if f is None else float(f.time))
-    if backend not in ("c", "rk4"):
-        raise ValueError(f"unknown backend {backend!r}; valid backends: c, rk4, cvodes")
-    step = plant_step_function(actuated)
-    U3 = stage_speeds(Us)
     trig = step_trig(grid.t[:-1], grid.dt, cl.pp)
-    if backend == "c":
-        reason = "no C compiler found (gcc/cc, or CC)"
-        if codegen.find_compiler() is not None:
-            try:
-                lib = c_sampled.compiled_period(("plant", actuated), step, DIVERGED_LIMIT)
-                c = np.ascontiguousarray
-                return _CPeriods(lib=lib, grid=grid, pp=c(cl.pp, dtype=float), U3=c(U3.T),
-                                 trig=c(trig.T))  # fmt: skip
-            except CodegenError as exc:
-                reason = str(exc)
-        warn_c_fallback(reason, stacklevel=5)
-    return _RK4Periods(step=step, key=actuated, grid=grid, pp=cl.pp, U3=U3, trig=trig)
+    return _RK4Periods(step=plant_step_function(actuated), key=actuated, grid=grid, pp=cl.pp,
+                       U3=stage_speeds(Us), trig=trig)  # fmt: skip
+
+
+def c_periods(cl: ClosedLoop, grid: TimeGrid, Us: np.ndarray) -> PlantPeriods:
+    """The ``"c"`` plant integrator (arguments as :func:`rk4_periods`).
+
+    Raises
+    ------
+    auvcas.CodegenError
+        The library cannot be generated, built or loaded (the backend registry then falls
+        back to ``"rk4"``, :mod:`auvcas.sim.backends`).
+    """
+    actuated = cl.actuator is not None
+    step = plant_step_function(actuated)
+    lib = c_sampled.compiled_period(("plant", actuated), step, DIVERGED_LIMIT)
+    trig = step_trig(grid.t[:-1], grid.dt, cl.pp)
+    c = np.ascontiguousarray
+    return _CPeriods(lib=lib, grid=grid, pp=c(cl.pp, dtype=float), U3=c(stage_speeds(Us).T),
+                     trig=c(trig.T))  # fmt: skip
+
+
+def cvodes_periods(cl: ClosedLoop, grid: TimeGrid) -> PlantPeriods:
+    """The ``"cvodes"`` plant integrator of a sampled-data run of ``cl`` on ``grid``."""
+    f = None if cl.actuator is None else cl.actuator.fault
+    return _CvodesPeriods(cl=cl, grid=grid, fault_time=None if f is None else float(f.time))

@@ -32,11 +32,12 @@ from auvcas.core.names import DEFAULT_DT, SCENARIO_NAMES
 from auvcas.core.paper import load_paper_values, paper_gain
 from auvcas.design.options import LMIOptions
 from auvcas.design.policy import design, guidance_transform
+from auvcas.sim.closed_loop import build_closed_loop
 from auvcas.sim.metrics import MAX_DEPTH_ERROR_M, MAX_PITCH_RAD, run_status
 from auvcas.sim.plotting import plot_comparison, plot_side_by_side, save_figure
 from auvcas.sim.scenarios import scenario
 from auvcas.sim.scenarios import scenario as _scenario
-from auvcas.sim.simulation import build_closed_loop, simulate
+from auvcas.sim.simulation import simulate
 from auvcas.studies.paper_audit import audit_paper_results, format_values
 from auvcas.studies.ramp import compare_on_ramp
 from auvcas.studies.sensitivity import plot_sensitivity, sensitivity_markdown, settling_sensitivity

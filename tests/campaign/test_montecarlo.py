@@ -183,7 +183,7 @@ def test_diverged_runs_are_data():
     assert list(out.status) == [good.status[0], "diverged", "diverged"]
     np.testing.assert_array_equal(out.metrics[0], good.metrics[0])
     from auvcas.codegen import mission_lib as c_backend
-    from auvcas.sim.simulation import DIVERGED_LIMIT, build_closed_loop
+    from auvcas.sim.closed_loop import DIVERGED_LIMIT, build_closed_loop
 
     cl = build_closed_loop(plan.base, plan.controller)
     lib = c_backend.compiled_mission(cl.key, cl.step, cl.output, DIVERGED_LIMIT, cl.signals)

@@ -19,8 +19,9 @@ from hypothesis import strategies as st
 import auvcas
 from auvcas.cli import main
 from auvcas.cli._common import finite, positive, speed_profile, vector3
+from auvcas.sim.closed_loop import MAX_STEPS, DivergenceError
 from auvcas.sim.scenarios import scenario
-from auvcas.sim.simulation import MAX_STEPS, DivergenceError, simulate
+from auvcas.sim.simulation import simulate
 
 
 @pytest.mark.parametrize(
@@ -89,7 +90,7 @@ def test_broken_pipe_is_quiet():
 
 
 def test_foftsmc_runs_do_not_grow_caches():
-    from auvcas.sim.simulation import _GRAPHS
+    from auvcas.sim.closed_loop import _GRAPHS
 
     sc = scenario("perturbed", duration=0.2)
     simulate(sc, auvcas.FOFTSMC(), backend="rk4")

@@ -45,9 +45,9 @@ def schedule_file(tmp_path_factory):
     # hand-made: the nominal LMI gain scaled on an uneven grid (no LMI design: fast); the
     # tests compare C with Python on it, not its quality
     from auvcas.design.schedule import GainSchedule
-    from auvcas.sim.simulation import build_closed_loop
+    from auvcas.sim.closed_loop import scenario_controller
 
-    K = np.asarray(build_closed_loop(scenario("nominal")).controller.K)
+    K = np.asarray(scenario_controller(scenario("nominal")).K)
     s = GainSchedule(grid=[1.0, 1.7, 2.3, 3.1], K=np.outer([0.8, 1.0, 1.1, 1.3], K),
                      alpha=np.ones(4), bound=1.0, vehicle="paper")  # fmt: skip
     return s.save(tmp_path_factory.mktemp("sched") / "schedule.json")

@@ -14,14 +14,16 @@ import pytest
 
 from auvcas.codegen import compiler as codegen
 from auvcas.codegen import mission_lib as c_backend
+from auvcas.control.hinf import HinfController
 from auvcas.core.errors import CodegenError
 from auvcas.core.paper import paper_gain
 from auvcas.export.mission import write_mission_project
 from auvcas.model.dynamics import model_family
 from auvcas.model.speed import SpeedProfile
 from auvcas.model.vehicle import vehicle_coefficients
+from auvcas.sim.closed_loop import DIVERGED_LIMIT, build_closed_loop, step_trig
 from auvcas.sim.scenarios import scenario
-from auvcas.sim.simulation import DIVERGED_LIMIT, build_closed_loop, simulate, step_trig
+from auvcas.sim.simulation import simulate
 
 pytestmark = pytest.mark.skipif(codegen.find_compiler() is None, reason="no C compiler")
 
@@ -30,7 +32,7 @@ K2 = paper_gain("perturbed")
 
 @pytest.fixture(scope="module")
 def closed_loop():
-    return build_closed_loop(scenario("uncertain", gain=K2))
+    return build_closed_loop(scenario("uncertain", gain=K2), HinfController(K2))
 
 
 @pytest.fixture(scope="module")

@@ -17,9 +17,9 @@ import pytest
 from auvcas.codegen import compiler as codegen
 from auvcas.codegen.vector_step import LANES, VECTOR_FILE, VMATH_FILE, vector_step_source
 from auvcas.core.paper import paper_gain
+from auvcas.sim.closed_loop import build_closed_loop, scenario_controller, step_trig
 from auvcas.sim.controllers import make_controller
 from auvcas.sim.scenarios import scenario
-from auvcas.sim.simulation import build_closed_loop, step_trig
 
 pytestmark = pytest.mark.skipif(codegen.find_compiler() is None, reason="needs a C compiler")
 
@@ -64,7 +64,8 @@ def _lanes(lib, step: ca.Function, inputs: list[list[np.ndarray]]) -> list[list[
 @pytest.mark.parametrize("controller", ["hinf", "foftsmc", "pid"])
 def test_lanes_equal_the_closed_loop_step(controller, tmp_path):
     sc = scenario("uncertain", gain=paper_gain("uncertain"))
-    cl = build_closed_loop(sc, make_controller(controller, sc) if controller != "hinf" else None)
+    ctrl = make_controller(controller, sc) if controller != "hinf" else scenario_controller(sc)
+    cl = build_closed_loop(sc, ctrl)
     lib, step, src = _library(cl.step, tmp_path)
     assert "&& 1" in src  # the vector path, not the fallback
     rng = np.random.default_rng(2)

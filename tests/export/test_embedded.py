@@ -29,8 +29,8 @@ from auvcas.export.embedded import (
     vector_plan,
 )
 from auvcas.model.speed import SpeedProfile
+from auvcas.sim.closed_loop import build_closed_loop, scenario_controller
 from auvcas.sim.sampled import Realism, Sensors, reference_vectors, simulate_realistic
-from auvcas.sim.simulation import build_closed_loop
 
 CC = codegen.find_compiler()
 needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler")
@@ -39,7 +39,7 @@ needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler")
 @pytest.fixture(scope="module")
 def loop():
     sc = auvcas.scenario("nominal")
-    return sc, build_closed_loop(sc)
+    return sc, build_closed_loop(sc, scenario_controller(sc))
 
 
 GRID = np.array([1.0, 1.7, 2.3, 3.1])
@@ -100,7 +100,8 @@ def test_c_gain_table_matches_python(schedule, sched_loop):
     np.testing.assert_array_equal(c.gain(0.1), schedule.K[0])  # clamped below
     np.testing.assert_array_equal(c.gain(9.0), schedule.K[-1])  # clamped above
     # a fixed gain is a one-row table: K(U) = K exactly at every speed
-    cl0 = build_closed_loop(auvcas.scenario("nominal"))
+    sc0 = auvcas.scenario("nominal")
+    cl0 = build_closed_loop(sc0, scenario_controller(sc0))
     c0 = CController(cl0.controller, cl0.ctx, 10.0)
     for u in (0.2, 2.0, 7.0):
         np.testing.assert_array_equal(c0.gain(u), cl0.controller.K)

@@ -13,7 +13,13 @@ import auvcas
 from auvcas.control.open_loop import OpenLoop
 from auvcas.model.actuator import ACTUATOR_LAYOUT, Actuator, Fault, parse_fault
 from auvcas.model.dynamics import model_family
-from auvcas.sim.simulation import PLANT_LAYOUT, build_closed_loop, simulate
+from auvcas.sim.closed_loop import (
+    PLANT_LAYOUT,
+    build_closed_loop,
+    plant_parameters,
+    scenario_controller,
+)
+from auvcas.sim.simulation import simulate
 
 TAU = 0.1
 
@@ -75,7 +81,7 @@ def test_ideal_loop_unchanged(sc):
     b = simulate_realistic(sc, backend="rk4")
     np.testing.assert_array_equal(a.x, b.x)
     np.testing.assert_array_equal(a.delta, b.delta)
-    cl = build_closed_loop(sc)
+    cl = build_closed_loop(sc, scenario_controller(sc))
     assert (
         cl.actuator is None
         and cl.key[:2] == ("hinf_law", 0)
@@ -107,7 +113,7 @@ def _rhs_at(sc, fault, fin, u):
 
 
 def _plant(sc, x, delta):
-    v = PLANT_LAYOUT.unpack(build_closed_loop(sc).pp).vehicle.vector
+    v = PLANT_LAYOUT.unpack(plant_parameters(sc)).vehicle.vector
     return np.asarray(model_family().dynamics(x, delta, 2.0, v)).ravel()
 
 

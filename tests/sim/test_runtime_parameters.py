@@ -275,10 +275,16 @@ def test_structural_zeros_drop_from_the_graph_and_change_nothing():
     the CasADi VM).  A vector with a non-zero where the graph has a structural zero is
     refused, never silently ignored.
     """
-    from auvcas.sim.simulation import build_closed_loop, check_structure, plant_structure, step_trig
+    from auvcas.control.hinf import HinfController
+    from auvcas.sim.closed_loop import (
+        build_closed_loop,
+        check_structure,
+        plant_structure,
+        step_trig,
+    )
 
-    loops = {n: build_closed_loop(scenario(n, gain=K2)) for n in ("nominal", "perturbed",
-                                                                  "uncertain")}  # fmt: skip
+    names = ("nominal", "perturbed", "uncertain")
+    loops = {n: build_closed_loop(scenario(n, gain=K2), HinfController(K2)) for n in names}
     s = {n: plant_structure(cl.pp) for n, cl in loops.items()}
     assert not any(s["nominal"]) and any(s["perturbed"][:3]) and not any(s["perturbed"][3:])
     assert any(s["uncertain"][3:])

@@ -11,12 +11,12 @@ import auvcas
 from auvcas.control.foftsmc import FOFTSMC
 from auvcas.control.open_loop import OpenLoop
 from auvcas.model.actuator import Actuator
+from auvcas.sim.closed_loop import control_steps
 from auvcas.sim.sampled import (
     REALISM_PRESETS,
     Realism,
     SampledResult,
     Sensors,
-    control_steps,
     realism_preset,
     simulate_realistic,
 )

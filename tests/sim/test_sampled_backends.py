@@ -23,8 +23,8 @@ from auvcas.core.paper import paper_gain
 from auvcas.export.embedded import CController
 from auvcas.model.actuator import Actuator, Fault
 from auvcas.model.speed import SpeedProfile
+from auvcas.sim.closed_loop import DivergenceError, build_closed_loop, scenario_controller
 from auvcas.sim.sampled import Realism, SampledResult, Sensors, simulate_realistic
-from auvcas.sim.simulation import DivergenceError, build_closed_loop
 
 needs_cc = pytest.mark.skipif(codegen.find_compiler() is None, reason="no C compiler")
 
@@ -103,7 +103,7 @@ def test_c_sil_on_every_backend(sc, backend):
     # rad on cvodes, whose adaptive steps carry it; depth 2e-16 and 8e-15 m); 1e-10 m
     # leaves four orders of magnitude for the loop's amplification of round-off
     real = REALISMS["servo"]
-    cl = build_closed_loop(sc)
+    cl = build_closed_loop(sc, scenario_controller(sc))
     sil = CController(cl.controller, cl.ctx, real.control_rate)
     res = simulate_realistic(sc, realism=real, backend=backend, sampler=sil)
     ref = simulate_realistic(sc, realism=real, backend=backend)

@@ -11,8 +11,9 @@ from auvcas.bench.scipy_loop import scipy_mission
 from auvcas.core.errors import SimulationError
 from auvcas.core.paper import paper_gain
 from auvcas.model.speed import SpeedProfile
+from auvcas.sim.closed_loop import build_closed_loop, scenario_controller, step_trig, time_grid
 from auvcas.sim.scenarios import DepthCommand, scenario
-from auvcas.sim.simulation import build_closed_loop, simulate, step_trig, time_grid
+from auvcas.sim.simulation import simulate
 
 K2 = paper_gain(
     "perturbed"
@@ -79,7 +80,8 @@ def test_c_matches_rk4(dt, duration):
 def test_step_is_classical_rk4_of_rhs(dt):
     """cl_step (stage sin/cos by angle addition from its trig input) vs the textbook RK4
     formula on cl_rhs, which evaluates sin(t), cos(t) itself at every stage time."""
-    cl = build_closed_loop(_sc("uncertain", speed=SpeedProfile(((0.0, 1.2), (600.0, 2.6)))))
+    sc = _sc("uncertain", speed=SpeedProfile(((0.0, 1.2), (600.0, 2.6))))
+    cl = build_closed_loop(sc, scenario_controller(sc))
     U = cl.scenario.profile.at  # a ramp: the stages see U at their own times
     rng = np.random.default_rng(3)
     for _ in range(10):
@@ -116,13 +118,16 @@ def test_one_library_serves_other_numbers():
     r = simulate(sc, backend="rk4")
     assert np.max(np.abs(rc.x - r.x)) <= 1e-9  # same bound as above
     other = scenario("uncertain", gain=(1.0, 0.4, 2.0), surge=2.4, duration=5.0)
-    assert build_closed_loop(sc).step is build_closed_loop(other).step
+    assert (
+        build_closed_loop(sc, scenario_controller(sc)).step
+        is build_closed_loop(other, scenario_controller(other)).step
+    )
 
 
 def test_outputs_are_law_at_samples():
     sc = _sc("perturbed")
     r = simulate(sc, backend="rk4")
-    cl = build_closed_loop(sc)
+    cl = build_closed_loop(sc, scenario_controller(sc))
     for k in (0, 1, 299, 300, 301, r.t.size - 1):
         d, th = cl.output(r.t[k], r.x[k], r.z_ref[k], r.U[k], cl.pc, cl.pp)
         assert float(d) == pytest.approx(r.delta[k], abs=1e-15)  # identical evaluation
@@ -209,7 +214,7 @@ def test_rk4_chunks_equal_one_mapaccum(monkeypatch):
     """The rk4 backend runs a mission as mapaccum chunks of RK4_CHUNK steps: the same step
     Function applied in the same order, so a split into 7-step chunks (with a remainder)
     equals one 53-step mapaccum bit for bit."""
-    S = sys.modules["auvcas.sim.simulation"]
+    S = sys.modules["auvcas.sim.backends"]
 
     sc = scenario("uncertain", gain=paper_gain("uncertain"), duration=0.53)
     whole = simulate(sc, backend="rk4")

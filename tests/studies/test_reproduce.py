@@ -225,12 +225,12 @@ def test_sensitivity_table_recomputes(reproduced):
 def test_depth_loop_eigenvalues_against_finite_differences():
     """The 4-state loop (with depth and guidance) by CasADi vs central differences."""
     import auvcas
-    from auvcas.sim.simulation import build_closed_loop
+    from auvcas.sim.closed_loop import build_closed_loop, scenario_controller
     from auvcas.studies.reproduce import depth_loop_eigenvalues
 
     K = np.array([5.171, 2.139, 3.777])
     sc = auvcas.scenario("nominal", gain=K)
-    cl = build_closed_loop(sc)
+    cl = build_closed_loop(sc, scenario_controller(sc))
     x0, h = np.array([0.0, 0.0, 0.0, 2.0]), 1e-6
 
     def f(x):

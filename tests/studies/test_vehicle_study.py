@@ -71,7 +71,7 @@ def test_hinf_about_the_trim_holds_the_trim():
     trim fin angle, so the trim is an equilibrium of the closed loop (truth: the trim
     solver's residual, 1e-10, and its delta)."""
     from auvcas.model.trim import trim
-    from auvcas.sim.simulation import build_closed_loop
+    from auvcas.sim.closed_loop import build_closed_loop
 
     v = remus100()
     tr = trim(v, 1.5)
@@ -83,6 +83,8 @@ def test_hinf_about_the_trim_holds_the_trim():
     assert float(delta[0]) == pytest.approx(tr.delta, abs=1e-12)  # same sums, round-off
     np.testing.assert_allclose(xdot, 0.0, atol=1e-10)  # the trim residual bound
     # about the origin (the paper's law) the same state is not held
-    plain = build_closed_loop(auvcas.scenario("nominal", vehicle=v, surge=1.5, gain=K))
+    plain = build_closed_loop(
+        auvcas.scenario("nominal", vehicle=v, surge=1.5, gain=K), auvcas.HinfController(K)
+    )
     d2 = float(np.asarray(plain.rhs(0.0, x, 4.0, 1.5, plain.pc, plain.pp)[1]).ravel()[0])
     assert abs(d2 - tr.delta) > 1e-3
