@@ -74,13 +74,8 @@ def run(args: argparse.Namespace) -> int:
     """Run ``auvcas reproduce``."""
     from pathlib import Path
 
-    from auvcas.studies.reproduce import (
-        ReproduceOptions,
-        prepare_output_dir,
-        run_reproduction,
-        table_rows,
-        write_outputs,
-    )
+    from auvcas.studies.reproduce import ReproduceOptions, run_reproduction
+    from auvcas.studies.reproduce_report import prepare_output_dir, table_rows, write_outputs
 
     check_steps(args.dt, MISSION_DURATION)  # before any design or run: a clear exit 2
     out = prepare_output_dir(Path(args.out))

@@ -30,10 +30,9 @@ from auvcas.studies.reproduce import (
     ReproduceOptions,
     Reproduction,
     RunRecord,
-    prepare_output_dir,
     run_reproduction,
-    write_outputs,
 )
+from auvcas.studies.reproduce_report import prepare_output_dir, write_outputs
 from auvcas.studies.sensitivity import (
     SensitivityRow,
     sensitivity_markdown,

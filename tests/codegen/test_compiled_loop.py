@@ -114,7 +114,7 @@ def test_rejected_native_flags_fall_back_once(files, tmp_path, monkeypatch):
     info = json.loads(lib.with_suffix(".json").read_text())
     assert info["flags"] == list(codegen.PORTABLE_CFLAGS)
     assert len(list(cache.glob("*.rejected"))) == 1
-    assert c_backend._load(lib).n_x == 4
+    assert c_backend.CompiledMission.load(lib).n_x == 4
 
     def no_compile(*args, **kwargs):
         raise AssertionError("compiler called after the rejection was recorded")
@@ -140,7 +140,7 @@ def test_corrupt_cache_is_rebuilt(files, tmp_path, damage):
     assert again == lib
     info = json.loads(meta.read_text())
     assert info["size"] == again.stat().st_size == len(good)
-    mission = c_backend._load(again)  # loads: a valid shared library again
+    mission = c_backend.CompiledMission.load(again)  # loads: a valid shared library again
     assert mission.n_x == 4
 
 
@@ -153,7 +153,8 @@ def test_concurrent_builds(files, tmp_path):
         "import json, sys; from pathlib import Path;"
         "from auvcas.codegen import mission_lib as c_backend, compiler as codegen;"
         "f = json.loads(Path(sys.argv[1]).read_text());"
-        "p = codegen.build_library(f, cache=Path(sys.argv[2])); c_backend._load(p); print(p)"
+        "p = codegen.build_library(f, cache=Path(sys.argv[2]));"
+        "c_backend.CompiledMission.load(p); print(p)"
     )
     procs = [
         subprocess.Popen(

@@ -159,7 +159,7 @@ def test_bad_argument_exits_2(tmp_path):
 def test_output_set_is_swapped_in_whole(tmp_path, monkeypatch):
     """A run that dies while writing leaves the earlier set as it was."""
     from auvcas.core import _io
-    from auvcas.studies.reproduce import write_outputs
+    from auvcas.studies.reproduce_report import write_outputs
 
     out = tmp_path / "out"
     with _io.atomic_folder(out) as tmp:
@@ -173,8 +173,8 @@ def test_output_set_is_swapped_in_whole(tmp_path, monkeypatch):
     def fail(*a, **k):
         raise Boom
 
-    monkeypatch.setattr("auvcas.studies.reproduce.table_rows", lambda rep: [])
-    monkeypatch.setattr("auvcas.studies.reproduce.write_figures", fail)
+    monkeypatch.setattr("auvcas.studies.reproduce_report.table_rows", lambda rep: [])
+    monkeypatch.setattr("auvcas.studies.reproduce_report.write_figures", fail)
     with pytest.raises(Boom):
         write_outputs(object(), out)  # dies before any file of the new set is complete
     assert sorted(p.name for p in out.iterdir()) == before
@@ -226,7 +226,7 @@ def test_depth_loop_eigenvalues_against_finite_differences():
     """The 4-state loop (with depth and guidance) by CasADi vs central differences."""
     import auvcas
     from auvcas.sim.closed_loop import build_closed_loop, scenario_controller
-    from auvcas.studies.reproduce import depth_loop_eigenvalues
+    from auvcas.studies.reproduce_report import depth_loop_eigenvalues
 
     K = np.array([5.171, 2.139, 3.777])
     sc = auvcas.scenario("nominal", gain=K)
