@@ -522,20 +522,20 @@ class TimeGrid:
         return int(self.dt.size)
 
 
-def check_steps(dt: float, duration: float, limit: int = MAX_STEPS) -> int:
-    """Number of steps of a run, checked against ``limit`` before anything is allocated.
+def check_steps(dt: float, duration: float) -> int:
+    """Number of steps of a run, checked against :data:`MAX_STEPS` before anything is allocated.
 
     Raises
     ------
     ValueError
-        If ``duration / dt`` exceeds ``limit`` (the message names ``--dt`` and
+        If ``duration / dt`` exceeds :data:`MAX_STEPS` (the message names ``--dt`` and
         ``--duration``), or is not a finite number.
     """
     n = duration / dt
-    if not math.isfinite(n) or n > limit:
+    if not math.isfinite(n) or n > MAX_STEPS:
         raise ValueError(
             f"duration {duration:g} s / dt {dt:g} s = {n:.3g} steps exceeds the limit of "
-            f"{limit:.0e} steps; use a larger --dt or a shorter --duration"
+            f"{MAX_STEPS:.0e} steps; use a larger --dt or a shorter --duration"
         )
     return max(1, math.ceil(n - 1e-9 * n))
 
@@ -828,8 +828,9 @@ def _cvodes_reason(text: str, a: float, b: float) -> str:
     return f"CVODES failed {where} ({what}); the run probably diverged"
 
 
-def warn_c_fallback(reason: str, stacklevel: int = 3) -> None:
-    """The ``RuntimeWarning`` of a ``"c"`` run that falls back to ``"rk4"`` (``reason``)."""
+def warn_c_fallback(reason: str, *, stacklevel: int) -> None:
+    """The ``RuntimeWarning`` of a ``"c"`` run that falls back to ``"rk4"`` (``reason``);
+    ``stacklevel`` points it at the caller of ``simulate`` or ``simulate_realistic``."""
     warnings.warn(
         f"C backend unavailable ({reason}); falling back to the rk4 backend",
         RuntimeWarning,
