@@ -25,9 +25,9 @@ from auvcas.cli._vehicle_arg import (
 )
 from auvcas.control.open_loop import parse_stern_profile
 from auvcas.core.names import (
+    BACKEND_NAMES,
     DEFAULT_BACKEND,
     DEFAULT_DT,
-    BackendName,
     ControllerName,
     RunStatus,
     ScenarioName,
@@ -139,7 +139,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--backend",
-        choices=[str(n) for n in BackendName],
+        choices=BACKEND_NAMES,
         default=str(DEFAULT_BACKEND),
         help="c (generated C, default; rk4 when no C compiler), rk4 (CasADi) or cvodes "
         "(reference); with --control-rate the plant between samples runs on it too",
