@@ -19,7 +19,12 @@ from hypothesis import strategies as st
 import auvcas
 from auvcas.cli import main
 from auvcas.cli._common import finite, positive, speed_profile, vector3
-from auvcas.sim.closed_loop import MAX_STEPS, DivergenceError
+from auvcas.sim.closed_loop import (
+    MAX_STEPS,
+    DivergenceError,
+    build_closed_loop,
+    scenario_controller,
+)
 from auvcas.sim.scenarios import scenario
 from auvcas.sim.simulation import simulate
 
@@ -53,7 +58,7 @@ def test_nan_command_is_a_divergence_not_the_stern_limit():
         assert exc.value.time == 0.0  # the very first command is NaN
     law = auvcas.HinfController((1.0, 1.0, 1.0)).law()
     p = auvcas.HinfController((1.0, 1.0, 1.0)).parameters(
-        auvcas.simulate.__globals__["build_closed_loop"](sc).ctx
+        build_closed_loop(sc, scenario_controller(sc)).ctx
     )
     d = float(law(0.0, [math.nan, 0, 0, 0], np.zeros((0, 1)), 1.0, 2.0, p)[0])
     assert math.isnan(d)  # saturate keeps NaN

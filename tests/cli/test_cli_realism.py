@@ -25,7 +25,9 @@ def test_fault_flag_matches_python(capsys):
     )
     assert rc == 0 and "fault loe at 20 s (value 0.4)" in out["realism"]
     act = Actuator(fault=Fault(kind="loe", time=20.0, value=0.4))
-    res = simulate_realistic(scenario("nominal", duration=60.0), realism=Realism(actuator=act))
+    res = simulate_realistic(
+        scenario("nominal", duration=60.0), realism=Realism(actuator=act), backend="rk4"
+    )
     # the same computation on both sides: equal to the last bit of the JSON (17 digits)
     np.testing.assert_array_equal(out["final_state"], res.x[-1])
 

@@ -12,7 +12,7 @@ import pytest
 from auvcas.cli import build_parser
 from auvcas.core import names
 from auvcas.design import policy
-from auvcas.sim import sampled, scenarios, simulation
+from auvcas.sim import backends, sampled, scenarios
 from auvcas.studies import reproduce
 
 
@@ -23,7 +23,7 @@ def test_scenario_names_are_the_papers_cases_and_shared() -> None:
 
 
 def test_backend_and_preset_lists_are_the_registries() -> None:
-    assert simulation.BACKENDS is names.BACKEND_NAMES
+    assert tuple(backends.BACKENDS) == names.BACKEND_NAMES
     assert tuple(sampled.REALISM_PRESETS) == names.REALISM_PRESET_NAMES
 
 
