@@ -55,7 +55,8 @@ def add_realism_arguments(p: argparse.ArgumentParser) -> None:
         help="sensor noise with the default sigmas (needs --control-rate)",
     )
     g.add_argument("--seed", type=int, default=None, metavar="N", help="noise seed (default 0)")
-    g.add_argument("--fault", type=finite_pair_list(_fault), default=None, metavar="KIND:T[:VALUE]",
+    g.add_argument("--fault", type=finite_pair_list(_fault), default=None,
+                   metavar="KIND:T[:VALUE]",
                    help="stern fault: loe:T:KEPT_FRACTION, stuck:T, hardover:T[:+-1], bias:T:RAD "
                    "(adds the servo)")  # fmt: skip
 
@@ -86,13 +87,13 @@ def realism_from_args(args: argparse.Namespace):
 def run_realistic(sc, controller, realism, args: argparse.Namespace, dt: float):
     """Simulate with ``realism`` (the C controller for ``--controller c-sil``)."""
     from auvcas.export.embedded import CController
+    from auvcas.sim.closed_loop import build_closed_loop, scenario_controller
     from auvcas.sim.sampled import Realism, simulate_realistic
-    from auvcas.sim.simulation import build_closed_loop
 
     realism = realism or Realism()
     sampler = None
     if args.controller == C_SIL:
-        cl = build_closed_loop(sc, controller)
+        cl = build_closed_loop(sc, controller or scenario_controller(sc))
         sampler = CController(cl.controller, cl.ctx, realism.control_rate)
     return simulate_realistic(sc, controller, realism, backend=args.backend, dt=dt,
                               sampler=sampler)  # fmt: skip

@@ -88,8 +88,8 @@ def run(args: argparse.Namespace) -> int:
     """Run ``auvcas codegen``."""
     from auvcas.control.scheduled_hinf import ScheduledHinf
     from auvcas.export.mission import write_mission_project
+    from auvcas.sim.closed_loop import check_steps
     from auvcas.sim.scenarios import scenario
-    from auvcas.sim.simulation import check_steps
 
     if args.controller_only or args.rate is not None:
         return _controller_only(args)
@@ -123,9 +123,9 @@ def _controller_only(args: argparse.Namespace) -> int:
     """``--controller-only``: the C99 controller library, Makefile and vectors.csv."""
     from auvcas.control.scheduled_hinf import ScheduledHinf
     from auvcas.export.embedded import vector_plan, write_controller_project
+    from auvcas.sim.closed_loop import build_closed_loop, scenario_controller
     from auvcas.sim.sampled import reference_vectors
     from auvcas.sim.scenarios import scenario
-    from auvcas.sim.simulation import build_closed_loop
 
     if not args.controller_only or args.rate is None:
         raise ValueError("--rate HZ and --controller-only go together")
@@ -150,7 +150,7 @@ def _controller_only(args: argparse.Namespace) -> int:
     speeds = None
     if controller is not None:  # the mission ramps over the schedule; nodes, ends, beyond
         sc, speeds = vector_plan(sc, controller)
-    cl = build_closed_loop(sc, controller)
+    cl = build_closed_loop(sc, controller or scenario_controller(sc))
     vectors = reference_vectors(sc, cl.controller, args.rate, speeds=speeds)
     proj = write_controller_project(
         prepare_dir(args.out), cl.controller, cl.ctx, args.rate, vectors

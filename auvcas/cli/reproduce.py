@@ -8,7 +8,7 @@ import time
 
 from auvcas.cli._common import positive, print_json
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
-from auvcas.core.names import BACKEND_NAMES, MISSION_DURATION
+from auvcas.core.names import BACKEND_NAMES, DEFAULT_BACKEND, MISSION_DURATION
 
 HELP = "reproduce the paper's study: all scenarios x {H-inf, FOFTSMC}, Table 2, figures, report"
 
@@ -39,7 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--backend",
         choices=BACKEND_NAMES,
-        default="c",
+        default=str(DEFAULT_BACKEND),
         help="simulation backend (default c: generated, compiled C)",
     )
     p.add_argument(
@@ -72,8 +72,8 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from auvcas.core._io import output_lock
-    from auvcas.sim.simulation import check_steps
-    from auvcas.studies.reproduce import prepare_output_dir
+    from auvcas.sim.closed_loop import check_steps
+    from auvcas.studies.reproduce_report import prepare_output_dir
 
     check_steps(args.dt, MISSION_DURATION)  # before any design or run: a clear exit 2
     out = prepare_output_dir(Path(args.out))
@@ -83,12 +83,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace, out) -> int:
     from auvcas.studies.extended import run_extended, write_extended
-    from auvcas.studies.reproduce import (
-        ReproduceOptions,
-        run_reproduction,
-        table_rows,
-        write_outputs,
-    )
+    from auvcas.studies.reproduce import ReproduceOptions, run_reproduction
+    from auvcas.studies.reproduce_report import table_rows, write_outputs
 
     t0 = time.perf_counter()
 

@@ -27,7 +27,14 @@ from auvcas.cli._vehicle_arg import (
     vehicle_from_args,
 )
 from auvcas.core._io import prepare_dir
-from auvcas.core.names import DEFAULT_DT, BackendName, ControllerName, RunStatus, ScenarioName
+from auvcas.core.names import (
+    BACKEND_NAMES,
+    DEFAULT_BACKEND,
+    DEFAULT_DT,
+    ControllerName,
+    RunStatus,
+    ScenarioName,
+)
 
 HELP = "simulate a mission's closed loop and print settling, overshoot and error per step"
 
@@ -130,8 +137,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--backend",
-        choices=[str(n) for n in BackendName],
-        default=str(BackendName.C),
+        choices=BACKEND_NAMES,
+        default=str(DEFAULT_BACKEND),
         help="c (generated C, default; rk4 when no C compiler), rk4 (CasADi) or cvodes "
         "(reference); with --control-rate the plant between samples runs on it too",
     )
@@ -180,11 +187,12 @@ def _warn_stern_profile(knots, vehicle) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas simulate``."""
+    from auvcas.sim.closed_loop import DivergenceError
     from auvcas.sim.controllers import make_controller
     from auvcas.sim.metrics import run_status
     from auvcas.sim.mission_file import apply_mission
     from auvcas.sim.scenarios import scenario
-    from auvcas.sim.simulation import DivergenceError, simulate
+    from auvcas.sim.simulation import simulate
 
     if args.replay is not None:
         return run_replay(args)
