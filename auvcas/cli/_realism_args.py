@@ -4,24 +4,16 @@ from __future__ import annotations
 
 import argparse
 
-from auvcas.cli._common import finite_pair_list, positive
-from auvcas.core.names import REALISM_PRESET_NAMES
-from auvcas.export.embedded import CController
-from auvcas.model.actuator import parse_fault
-from auvcas.sim.sampled import (
-    Realism,
-    override_realism,
-    realism_from_mapping,
-    realism_preset,
-    simulate_realistic,
-)
-from auvcas.sim.simulation import build_closed_loop
+from auvcas.cli._common import bounded, finite_pair_list, positive
+from auvcas.core.names import CONTROL_RATE_RANGE_HZ, REALISM_PRESET_NAMES
 
 #: Controller name of software-in-the-loop: the compiled C99 H-inf controller.
 C_SIL = "c-sil"
 
 
 def _fault(text: str):
+
+    from auvcas.model.actuator import parse_fault
 
     return parse_fault(text)
 
@@ -37,7 +29,7 @@ def add_realism_arguments(p: argparse.ArgumentParser) -> None:
     )  # fmt: skip
     g.add_argument(
         "--control-rate",
-        type=positive,
+        type=bounded(*CONTROL_RATE_RANGE_HZ, "Hz"),
         default=None,
         metavar="HZ",
         help="sampled-data control at HZ with a zero-order hold (1/HZ a multiple of --dt); "
@@ -63,7 +55,8 @@ def add_realism_arguments(p: argparse.ArgumentParser) -> None:
         help="sensor noise with the default sigmas (needs --control-rate)",
     )
     g.add_argument("--seed", type=int, default=None, metavar="N", help="noise seed (default 0)")
-    g.add_argument("--fault", type=finite_pair_list(_fault), default=None, metavar="KIND:T[:VALUE]",
+    g.add_argument("--fault", type=finite_pair_list(_fault), default=None,
+                   metavar="KIND:T[:VALUE]",
                    help="stern fault: loe:T:KEPT_FRACTION, stuck:T, hardover:T[:+-1], bias:T:RAD "
                    "(adds the servo)")  # fmt: skip
 
@@ -74,6 +67,7 @@ def realism_from_args(args: argparse.Namespace):
     Precedence: the mission file's ``[realism]`` table, replaced by ``--realism NAME``,
     then each flag overrides its part.
     """
+    from auvcas.sim.sampled import Realism, override_realism, realism_from_mapping, realism_preset
 
     mission = getattr(args, "mission", None)
     base = Realism()
@@ -92,11 +86,14 @@ def realism_from_args(args: argparse.Namespace):
 
 def run_realistic(sc, controller, realism, args: argparse.Namespace, dt: float):
     """Simulate with ``realism`` (the C controller for ``--controller c-sil``)."""
+    from auvcas.export.embedded import CController
+    from auvcas.sim.closed_loop import build_closed_loop, scenario_controller
+    from auvcas.sim.sampled import Realism, simulate_realistic
 
     realism = realism or Realism()
     sampler = None
     if args.controller == C_SIL:
-        cl = build_closed_loop(sc, controller)
+        cl = build_closed_loop(sc, controller or scenario_controller(sc))
         sampler = CController(cl.controller, cl.ctx, realism.control_rate)
     return simulate_realistic(sc, controller, realism, backend=args.backend, dt=dt,
                               sampler=sampler)  # fmt: skip

@@ -5,10 +5,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from auvcas.campaign.report import replay
 from auvcas.cli._common import print_json
+from auvcas.core._io import prepare_dir
 from auvcas.core.names import RunStatus
-from auvcas.sim.plotting import plot_depth_stern_pitch, save_figure
 
 
 def run_replay(args: argparse.Namespace) -> int:
@@ -16,12 +15,14 @@ def run_replay(args: argparse.Namespace) -> int:
 
     Exit status 0, or 3 when the run is unbounded or diverged (as ``auvcas simulate``).
     """
+    from auvcas.campaign.report import replay
+    from auvcas.sim.plotting import plot_depth_stern_pitch, save_figure
 
     rep = replay(args.replay)
     fig_path = None
     if rep.result is not None:
         folder = args.out if args.out is not None else args.replay.parent
-        folder.mkdir(parents=True, exist_ok=True)
+        prepare_dir(folder)
         fig_path = folder / f"{args.replay.stem}.png"
         limit = rep.result.scenario.controller_vehicle.stern_limit
         fig = plot_depth_stern_pitch({f"run {rep.index}": rep.result}, stern_limit=limit)

@@ -5,16 +5,22 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from auvcas.cli._common import finite_pair_list, positive, print_json, speed_profile, vector3
-from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
-from auvcas.control.scheduled_hinf import ScheduledHinf
-from auvcas.core.names import DEFAULT_DT
-from auvcas.design.schedule import load_schedule, verify_schedule
-from auvcas.export.embedded import vector_plan, write_controller_project
-from auvcas.export.mission import write_mission_project
-from auvcas.sim.sampled import reference_vectors
-from auvcas.sim.scenarios import scenario
-from auvcas.sim.simulation import build_closed_loop
+from auvcas.cli._common import (
+    bounded,
+    finite_pair_list,
+    positive,
+    print_json,
+    speed_profile,
+    vector3,
+)
+from auvcas.cli._vehicle_arg import (
+    add_extrapolation_argument,
+    add_vehicle_argument,
+    check_speed_range,
+    vehicle_from_args,
+)
+from auvcas.core._io import prepare_dir
+from auvcas.core.names import CONTROL_RATE_RANGE_HZ, DEFAULT_DT
 
 HELP = "write C sources of the dynamics and the closed-loop step, a Makefile and mission.c"
 
@@ -45,6 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--dt", type=positive, default=0.01, metavar="S", help="time step [s] (default 0.01)"
     )
     add_vehicle_argument(p)
+    add_extrapolation_argument(p)
     p.add_argument(
         "--speed-profile",
         type=speed_profile,
@@ -54,7 +61,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--schedule",
-        type=finite_pair_list(load_schedule),
+        type=finite_pair_list("auvcas.design.schedule:load_schedule"),
         default=None,
         metavar="FILE",
         help="gain schedule (schedule.json): the mission evaluates K(U(t)) from its table, "
@@ -71,7 +78,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "at the measured surge speed (linear between the speeds, clamped at the ends)",
     )
     p.add_argument(
-        "--rate", type=positive, default=None, metavar="HZ",
+        "--rate", type=bounded(*CONTROL_RATE_RANGE_HZ, "Hz"), default=None, metavar="HZ",
         help="control rate f_s [Hz] of --controller-only (required there)",
     )  # fmt: skip
     p.set_defaults(func=run)
@@ -79,6 +86,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas codegen``."""
+    from auvcas.control.scheduled_hinf import ScheduledHinf
+    from auvcas.design.schedule import verify_schedule
+    from auvcas.export.mission import write_mission_project
+    from auvcas.sim.closed_loop import check_steps
+    from auvcas.sim.scenarios import scenario
 
     if args.controller_only or args.rate is not None:
         return _controller_only(args)
@@ -87,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
     if args.gain is not None:
         overrides["gain"] = args.gain
     if args.speed_profile is not None:
+        check_speed_range(args, vehicle, args.speed_profile.speeds, "--speed-profile")
         overrides["speed"] = args.speed_profile
     sc = scenario("nominal", **overrides)
     controller = None
@@ -98,7 +111,8 @@ def run(args: argparse.Namespace) -> int:
         if ulo < lo or uhi > hi:
             raise ValueError(f"speed [{ulo:g}, {uhi:g}] m/s leaves the schedule's [{lo:g}, {hi:g}]")
         controller = ScheduledHinf(args.schedule)
-    proj = write_mission_project(args.out, sc, controller, dt=args.dt)
+    check_steps(args.dt, float(sc.duration))  # before the folder is made: a clean exit 2
+    proj = write_mission_project(prepare_dir(args.out), sc, controller, dt=args.dt)
     if args.json:
         print_json({"out": str(proj.folder), "files": list(proj.files), "n_steps": proj.n_steps})
         return 0
@@ -109,6 +123,12 @@ def run(args: argparse.Namespace) -> int:
 
 def _controller_only(args: argparse.Namespace) -> int:
     """``--controller-only``: the C99 controller library, Makefile and vectors.csv."""
+    from auvcas.control.scheduled_hinf import ScheduledHinf
+    from auvcas.design.schedule import verify_schedule
+    from auvcas.export.embedded import vector_plan, write_controller_project
+    from auvcas.sim.closed_loop import build_closed_loop, scenario_controller
+    from auvcas.sim.sampled import reference_vectors
+    from auvcas.sim.scenarios import scenario
 
     if not args.controller_only or args.rate is None:
         raise ValueError("--rate HZ and --controller-only go together")
@@ -128,9 +148,11 @@ def _controller_only(args: argparse.Namespace) -> int:
     speeds = None
     if controller is not None:  # the mission ramps over the schedule; nodes, ends, beyond
         sc, speeds = vector_plan(sc, controller)
-    cl = build_closed_loop(sc, controller)
+    cl = build_closed_loop(sc, controller or scenario_controller(sc))
     vectors = reference_vectors(sc, cl.controller, args.rate, speeds=speeds)
-    proj = write_controller_project(args.out, cl.controller, cl.ctx, args.rate, vectors)
+    proj = write_controller_project(
+        prepare_dir(args.out), cl.controller, cl.ctx, args.rate, vectors
+    )
     if args.json:
         sched = None
         if controller is not None:

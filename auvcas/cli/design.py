@@ -4,11 +4,22 @@ from __future__ import annotations
 
 import argparse
 
-from auvcas.cli._common import add_scenario_argument, finite, format_matrix, positive, print_json
-from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
-from auvcas.design import policy as design
-from auvcas.model.dynamics import DivingPlaneModel
-from auvcas.studies.tradeoff import effort_sweep, parse_sweep
+from auvcas.cli._common import (
+    add_scenario_argument,
+    format_matrix,
+    lmi_options,
+    number,
+    print_json,
+    speed,
+)
+from auvcas.cli._vehicle_arg import (
+    add_extrapolation_argument,
+    add_vehicle_argument,
+    check_speed_range,
+    vehicle_from_args,
+)
+from auvcas.core._io import prepare_dir
+from auvcas.design.options import OPTION_RANGES, LMIOptions  # light: no solver
 
 HELP = "synthesise a certified H-infinity gain K (LMI of Theorem 3 or 4) for a scenario"
 
@@ -18,7 +29,10 @@ u = K e, alpha (and its split into the dynamic part and the feedthrough floor), 
 system the certificate is about (A_cl, B_w, C_z, D_zw) and the certificate recomputed in
 numpy (LMI margins, eigenvalues of both loops A + B K and A + B K T, ||K||_2, closed-loop
 H-infinity norm by an independent Hamiltonian method, and for 'uncertain' the norm on
-sampled Delta).
+sampled Delta), and the classical loop margins with the loop broken at the plant input
+(the stern-plane angle delta): gain and phase margins (python-control
+stability_margins), the balanced disk margin alpha = 1/||S - 1/2||_inf (Seiler, Packard
+and Gahinet 2020) and the peaks of |S| and |T|, S = 1/(1 + L), L = -K T (sI - A)^-1 B.
 
   nominal    Theorem-3 LMI (Eq. 21) with D_i = B, D_o = 0
   perturbed  Theorem 3, Eq. 21, with our D_i, D_o (g1 = g2 = 0.01, eps = 0.001, W_u = 0.01)
@@ -51,10 +65,15 @@ for all three scenarios (add --simulate for the mission columns: peak stern angl
 settling time, time at the stern limit; ~0.5 s per run) and prints a table; with --out DIR
 it writes DIR/tradeoff.json and DIR/tradeoff.png.
 
-An infeasible request (e.g. --max-gain 1e-9) exits 1 with 'error: ...' naming the solver
-status. How auvcas reads the paper (every choice, value and inconsistency):
-docs/paper-reading.md.
-"""
+Every LMI option is checked against its range before anything is solved (--max-gain in
+[{max_gain[0]:g}, {max_gain[1]:g}], --decay-rate in [{decay_rate[0]:g}, {decay_rate[1]:g}] 1/s,
+--effort-weight in [{effort_weight[0]:g}, {effort_weight[1]:g}], --alpha-slack 0 or in
+[{alpha_slack[0]:g}, {alpha_slack[1]:g}], --feasibility-alpha in [{alpha[0]:g}, {alpha[1]:g}]);
+a value outside exits 2. An infeasible request (e.g. --max-gain 1e-9) exits 1 with
+'error: ...' naming the solver status; a numerical failure (e.g. --max-gain 1e12) names
+the option that most likely caused it and the range that solves. How auvcas reads the
+paper (every choice, value and inconsistency): docs/paper-reading.md.
+""".format(**OPTION_RANGES)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -68,36 +87,38 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_scenario_argument(p, unless="--sweep")
     p.add_argument(
         "--surge",
-        type=positive,
+        type=speed,
         default=None,
         metavar="U",
-        help="surge speed U [m/s] (default: the vehicle's nominal speed, 2 for paper)",
+        help="surge speed U: m/s, or with a unit (3kn) (default: the vehicle's nominal "
+        "speed, 2 for paper)",
     )
     add_vehicle_argument(p)
+    add_extrapolation_argument(p)
     p.add_argument(
         "--max-gain",
-        type=positive,
+        type=number,
         default=None,
         metavar="G",
         help="guaranteed bound on ||K||_2 (default 20)",
     )
     p.add_argument(
         "--decay-rate",
-        type=finite,
+        type=number,
         default=None,
         metavar="R",
         help="closed-loop poles left of -R [1/s], R >= 0 (default 0.1)",
     )
     p.add_argument(
         "--effort-weight",
-        type=finite,
+        type=number,
         default=None,
         metavar="RHO",
         help="rho of z = [C x; rho u], >= 0 (default 1; 0: the paper's z = C x)",
     )
     p.add_argument(
         "--alpha-slack",
-        type=finite,
+        type=number,
         default=None,
         metavar="S",
         help="take alpha (1 + S) x its minimum, gain from a central point (default 0.05; "
@@ -105,7 +126,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--feasibility-alpha",
-        type=positive,
+        type=number,
         default=None,
         metavar="A",
         help="paper mode: solve the printed LMI at alpha = A with no objective",
@@ -121,6 +142,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", default=None, metavar="DIR", help="with --sweep: write tradeoff.*")
     p.add_argument(
+        "--export",
+        default=None,
+        metavar="FILE.npz|FILE.mat",
+        help="write the plant (A, B, C, D), the gain (K, T, K_x = K T) and the certified "
+        "system (A_cl, B_w, C_z, D_zw) to FILE (.npz for numpy.load, .mat for MATLAB)",
+    )
+    p.add_argument(
         "--solver",
         choices=("CLARABEL", "SCS"),
         default="CLARABEL",
@@ -135,28 +163,30 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _lmi_options(args: argparse.Namespace) -> dict:
-    opts: dict = {"solver": args.solver}
+def _lmi_options(args: argparse.Namespace, case: str) -> LMIOptions:
+    """The validated LMI options of the command line (ValueError naming the flag: exit 2)."""
+    changes: dict = {"solver": args.solver}
     if args.max_gain is not None:
-        opts["max_gain"] = args.max_gain
+        changes["max_gain"] = args.max_gain
     if args.decay_rate is not None:
-        opts["decay_rate"] = args.decay_rate
+        changes["decay_rate"] = args.decay_rate
     if args.effort_weight is not None:
-        opts["effort_weight"] = args.effort_weight
+        changes["effort_weight"] = args.effort_weight
     if args.alpha_slack is not None:
-        if args.alpha_slack < 0:
-            raise ValueError(f"--alpha-slack must be >= 0, got {args.alpha_slack:g}")
-        opts["alpha_slack"] = args.alpha_slack or None
+        changes["alpha_slack"] = None if args.alpha_slack == 0 else args.alpha_slack
     if args.feasibility_alpha is not None:
         if args.alpha_slack is not None:
             raise ValueError("--alpha-slack goes with the minimisation, not --feasibility-alpha")
-        opts.update(objective="feasibility", alpha=args.feasibility_alpha)
+        changes.update(objective="feasibility", alpha=args.feasibility_alpha)
         for key, paper in (("max_gain", None), ("decay_rate", None), ("effort_weight", 0.0)):
-            opts.setdefault(key, paper)
-    return opts
+            changes.setdefault(key, paper)
+    return lmi_options(case, changes)
 
 
 def _sweep(args: argparse.Namespace) -> int:
+
+    from auvcas.design import policy as design
+    from auvcas.studies.tradeoff import effort_sweep, parse_sweep
 
     try:
         weights = parse_sweep(args.sweep)
@@ -166,10 +196,11 @@ def _sweep(args: argparse.Namespace) -> int:
         raise ValueError("--sweep cannot be combined with --effort-weight or --feasibility-alpha")
     if args.scenario is not None:
         raise ValueError("--sweep designs all three scenarios; drop --scenario")
-    opts = _lmi_options(args)
-    sw = effort_sweep(weights, surge=args.surge, simulate=args.simulate, **opts)
+    # The scenario defaults are the same for all three scenarios (SCENARIO_DEFAULTS).
+    opts = _lmi_options(args, design.SCENARIOS[0])
+    sw = effort_sweep(weights, surge=args.surge, simulate=args.simulate, options=opts)
     if args.out is not None:
-        sw.write(args.out)
+        sw.write(prepare_dir(args.out))
     if args.json:
         print_json(sw.to_dict())
     else:
@@ -182,9 +213,13 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas design``."""
+    from auvcas.design import policy as design
+    from auvcas.model.dynamics import DivingPlaneModel
+
     # Bad combinations raise ValueError: main() prints one line and exits 2.
     vehicle = vehicle_from_args(args)
     args.surge = args.surge or vehicle.nominal_speed
+    check_speed_range(args, vehicle, [args.surge])
     if args.sweep is not None:
         if vehicle.name != "paper":
             raise ValueError("--sweep studies the paper's vehicle; drop --vehicle")
@@ -193,25 +228,42 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("the following arguments are required: --scenario (or give --sweep)")
     if args.out is not None or args.simulate:
         raise ValueError("--out and --simulate go with --sweep")
-    if args.effort_weight is not None and args.effort_weight < 0:
-        raise ValueError(f"--effort-weight must be >= 0, got {args.effort_weight:g}")
+    if args.export is not None and not args.export.lower().endswith((".npz", ".mat")):
+        raise ValueError(f"--export must end in .npz or .mat, got {args.export!r}")
+    options = _lmi_options(args, args.scenario)  # before any solve
 
     plant = DivingPlaneModel(vehicle).linearize(surge=args.surge)
     paper_mode = args.feasibility_alpha is not None
     res = design.design(
         args.scenario,
         plant,
+        options,
         guidance=not args.plain,
         coordinates="x" if paper_mode else "e",
-        **_lmi_options(args),
     )
+    if args.export is not None:
+        from auvcas.export.statespace import write_statespace
+
+        write_statespace(args.export, plant, res, vehicle=vehicle.name)
+    from auvcas.design.margins import design_margins
+
+    margins = design_margins(plant, res)
     if args.json:
         out = res.to_dict()
-        out.update(scenario=args.scenario, surge=plant.surge)
+        out.update(
+            scenario=args.scenario,
+            surge=plant.surge,
+            vehicle=vehicle.name,
+            point=list(plant.point),
+            margins=margins.to_dict(),
+        )
         print_json(out)
         return 0
     cert = res.certificate
-    print(f"scenario {args.scenario}, surge U = {plant.surge:g} m/s, {res.theorem}")
+    print(
+        f"{vehicle.name}, scenario {args.scenario}, surge U = {plant.surge:g} m/s, point "
+        f"(w, q, theta) = {tuple(round(v, 6) for v in plant.point)}, {res.theorem}"
+    )
     print(f"coordinates: {res.extras.get('coordinates')}")
     print(
         f"solver {res.solver}: status {res.status}, objective {res.objective}, "
@@ -243,9 +295,12 @@ def run(args: argparse.Namespace) -> int:
             + ("none" if servo is None else f"{servo:.3g} Hz")
             + f" with a {sdm['servo_tau_s']:g}-s servo"
         )
+    print(margins.summary() + " (python-control; disk margin balanced, sigma = 0)")
     if cert.sampled_delta_worst_hinf is not None:
         print(
             f"worst H-inf norm over {cert.sampled_delta_count} sampled Delta: "
             f"{cert.sampled_delta_worst_hinf:.6g}"
         )
+    if args.export is not None:
+        print(f"wrote {args.export}")
     return 0

@@ -8,10 +8,7 @@ import time
 
 from auvcas.cli._common import positive, print_json
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
-from auvcas.core.names import BACKEND_NAMES, MISSION_DURATION
-from auvcas.sim.simulation import check_steps
-from auvcas.studies.extended import run_extended, write_extended
-from auvcas.studies.vehicle import run_vehicle_study, table_rows, write_study
+from auvcas.core.names import BACKEND_NAMES, DEFAULT_BACKEND, MISSION_DURATION
 
 HELP = "reproduce the paper's study: all scenarios x {H-inf, FOFTSMC}, Table 2, figures, report"
 
@@ -42,7 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--backend",
         choices=BACKEND_NAMES,
-        default="c",
+        default=str(DEFAULT_BACKEND),
         help="simulation backend (default c: generated, compiled C)",
     )
     p.add_argument(
@@ -74,16 +71,21 @@ def run(args: argparse.Namespace) -> int:
     """Run ``auvcas reproduce``."""
     from pathlib import Path
 
-    from auvcas.studies.reproduce import (
-        ReproduceOptions,
-        prepare_output_dir,
-        run_reproduction,
-        table_rows,
-        write_outputs,
-    )
+    from auvcas.core._io import output_lock
+    from auvcas.sim.closed_loop import check_steps
+    from auvcas.studies.reproduce_report import prepare_output_dir
 
     check_steps(args.dt, MISSION_DURATION)  # before any design or run: a clear exit 2
     out = prepare_output_dir(Path(args.out))
+    with output_lock(out):  # a second run into the same folder is refused
+        return _run(args, out)
+
+
+def _run(args: argparse.Namespace, out) -> int:
+    from auvcas.studies.extended import run_extended, write_extended
+    from auvcas.studies.reproduce import ReproduceOptions, run_reproduction
+    from auvcas.studies.reproduce_report import table_rows, write_outputs
+
     t0 = time.perf_counter()
 
     def say(msg: str) -> None:
@@ -97,10 +99,14 @@ def run(args: argparse.Namespace) -> int:
         ReproduceOptions(backend=args.backend, dt=args.dt, theta_I=args.approach_angle),
         progress=say,
     )
-    files = write_outputs(rep, out)
+    extra = None
     if args.extended:
         rows, results = run_extended(progress=say)
-        files = [*files, *write_extended(rows, results, out)]
+
+        def extra(tmp):
+            return write_extended(rows, results, tmp)
+
+    files = write_outputs(rep, out, extra)
     say(f"wrote {len(files)} files into {out}/")
     if args.json:
         print_json(
@@ -119,6 +125,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _vehicle_study(args: argparse.Namespace, vehicle, out, say) -> int:
     """The study on another vehicle (:mod:`auvcas.studies.vehicle`)."""
+    from auvcas.studies.vehicle import run_vehicle_study, table_rows, write_study
 
     study = run_vehicle_study(vehicle, backend=args.backend, dt=args.dt, progress=say)
     files = write_study(study, out)

@@ -5,10 +5,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from auvcas.cli._common import add_scenario_argument, finite, positive, print_json, whole_number
+from auvcas.cli._common import (
+    add_scenario_argument,
+    lmi_options,
+    number,
+    positive,
+    print_json,
+    whole_number,
+)
 from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
-from auvcas.design.schedule import design_schedule
-from auvcas.sim import plotting
+from auvcas.core._io import prepare_dir
+from auvcas.core.names import MAX_SCHEDULE_POINTS as DEFAULT_MAX_POINTS
 
 HELP = "design a certified surge-speed gain schedule K(U) (grid or polytopic LMI)"
 
@@ -25,7 +32,7 @@ still fails exits 1 naming the interval.  --out DIR writes schedule.json and sch
 """
 
 
-_points = whole_number(2)
+_points = whole_number(2, DEFAULT_MAX_POINTS)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -46,12 +53,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--surge-max", type=positive, default=None, metavar="U",
                    help="[m/s] (default 3, or the vehicle's highest speed if lower)")  # fmt: skip
-    p.add_argument("--points", type=_points, default=26, metavar="N", help="grid points (26)")
+    p.add_argument(
+        "--points",
+        type=_points,
+        default=26,
+        metavar="N",
+        help=f"grid points, 2 to {DEFAULT_MAX_POINTS} (26)",
+    )
     p.add_argument("--method", choices=("grid", "polytopic"), default="grid", help="(grid)")
     add_vehicle_argument(p)
-    p.add_argument("--max-gain", type=positive, default=None, metavar="G",
+    p.add_argument("--max-gain", type=number, default=None, metavar="G",
                    help="bound on ||K||_2 (default: the scenario's, 20)")  # fmt: skip
-    p.add_argument("--decay-rate", type=finite, default=None, metavar="R",
+    p.add_argument("--decay-rate", type=number, default=None, metavar="R",
                    help="poles left of -R at the grid points [1/s] (default 0.1)")  # fmt: skip
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="write DIR/schedule.json and DIR/schedule.png")  # fmt: skip
@@ -67,6 +80,9 @@ def run(args: argparse.Namespace) -> int:
     """Run ``auvcas schedule``."""
     import numpy as np
 
+    from auvcas.design.schedule import design_schedule
+    from auvcas.sim import plotting
+
     vehicle = vehicle_from_args(args)
     # defaults: 0.5-3 m/s, cut to the vehicle's envelope (remus100: 0.5-2.5 m/s)
     lo, hi = (
@@ -79,15 +95,18 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(
             f"--surge-min ({args.surge_min:g}) must be below --surge-max ({args.surge_max:g})"
         )
-    options = {}
+    changes = {}
     if args.max_gain is not None:
-        options["max_gain"] = args.max_gain
+        changes["max_gain"] = args.max_gain
     if args.decay_rate is not None:
-        options["decay_rate"] = args.decay_rate
+        changes["decay_rate"] = args.decay_rate
+    options = lmi_options(args.scenario, changes)  # checked before any solve
     grid = np.linspace(args.surge_min, args.surge_max, args.points)
-    sched = design_schedule(args.scenario, grid, vehicle=vehicle, method=args.method, **options)
+    sched = design_schedule(
+        args.scenario, grid, vehicle=vehicle, method=args.method, options=options
+    )
     if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
+        prepare_dir(args.out)
         sched.save(args.out / "schedule.json")
         plotting.save_figure(plotting.plot_schedule(sched), args.out / "schedule.png", close=True)
     if args.json:

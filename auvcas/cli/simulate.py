@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
 from pathlib import Path
 
@@ -12,6 +13,7 @@ from auvcas.cli._common import (
     finite_pair_list,
     positive,
     print_json,
+    speed,
     speed_profile,
     vector3,
 )
@@ -20,17 +22,19 @@ from auvcas.cli._replay import run_replay
 from auvcas.cli._vehicle_arg import (
     add_design_point_argument,
     add_vehicle_argument,
+    check_speed_range,
     design_point_from_args,
     vehicle_from_args,
 )
-from auvcas.control.open_loop import parse_stern_profile
-from auvcas.core.names import DEFAULT_DT, BackendName, ControllerName, RunStatus, ScenarioName
-from auvcas.design.schedule import load_schedule, verify_schedule
-from auvcas.sim.controllers import make_controller
-from auvcas.sim.metrics import run_status
-from auvcas.sim.mission_file import apply_mission, load_mission
-from auvcas.sim.scenarios import scenario
-from auvcas.sim.simulation import DivergenceError, simulate
+from auvcas.core._io import prepare_dir
+from auvcas.core.names import (
+    BACKEND_NAMES,
+    DEFAULT_BACKEND,
+    DEFAULT_DT,
+    ControllerName,
+    RunStatus,
+    ScenarioName,
+)
 
 HELP = "simulate a mission's closed loop and print settling, overshoot and error per step"
 
@@ -48,7 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
             "Simulate a depth mission (default: the paper's 2 m, 8 m, 6 m steps at 0, 200, "
             "400 s) with the backstepping guidance and a depth controller, and print the run "
             "status (settled / not settled / unbounded / diverged), per-step settling time "
-            "(2 %% band), overshoot and steady-state error (both in %% of the step size), "
+            "(2 % band), overshoot and steady-state error (both in % of the step size), "
             "plus IAE, control energy and total variation of the stern angle. A run that is "
             f"unbounded or diverged prints a warning on stderr and exits {EXIT_RUNAWAY}."
         ),
@@ -85,7 +89,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--surge",
-        type=positive,
+        type=speed,
         default=None,
         metavar="U",
         help="design surge speed of the gain, and the run's constant speed unless "
@@ -102,7 +106,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--schedule",
-        type=finite_pair_list(load_schedule),
+        type=finite_pair_list("auvcas.design.schedule:load_schedule"),
         default=None,
         metavar="FILE",
         help="gain schedule (schedule.json of 'auvcas schedule'): the controller evaluates "
@@ -111,21 +115,23 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--allow-extrapolation",
         action="store_true",
-        help="with --schedule: let the speed leave the schedule's range (K is clamped; warns)",
+        help="accept surge speeds outside the vehicle's speed_range, and with --schedule let "
+        "the speed leave the schedule's range (K is clamped; warns)",
     )
     p.add_argument(
         "--stern-profile",
-        type=finite_pair_list(parse_stern_profile),
+        type=finite_pair_list("auvcas.control.open_loop:parse_stern_profile"),
         default=None,
         metavar="t:delta,...",
-        help="open-loop stern angle: knots t [s]:delta [rad], held from each knot "
+        help="open-loop stern angle: knots t [s]:delta [rad], held from each knot; units "
+        "allowed, e.g. 0:5deg,100:-5deg "
         "(with --controller open-loop).  An open-loop run starts from rest, "
         "x0 = (0, 0, 0, z0) at the mission's initial depth, not from the closed-loop "
         "scenarios' perturbed (0.1, 0.1, 0.1, 0); a --mission file's x0 is kept",
     )
     p.add_argument(
         "--mission",
-        type=finite_pair_list(load_mission),
+        type=finite_pair_list("auvcas.sim.mission_file:load_mission"),
         default=None,
         metavar="FILE.toml",
         help="mission file: depth steps, speed profile, duration, dt, initial state (see "
@@ -133,8 +139,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--backend",
-        choices=[str(n) for n in BackendName],
-        default=str(BackendName.C),
+        choices=BACKEND_NAMES,
+        default=str(DEFAULT_BACKEND),
         help="c (generated C, default; rk4 when no C compiler), rk4 (CasADi) or cvodes "
         "(reference); with --control-rate the plant between samples runs on it too",
     )
@@ -167,15 +173,43 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def _warn_stern_profile(knots, vehicle) -> None:
+    """One warning line for the first knot of an open-loop stern profile beyond the limit."""
+    limit = vehicle.stern_limit
+    for i, (t, delta) in enumerate(knots):
+        if abs(delta) > limit:
+            print(
+                f"warning: --stern-profile knot {i} (t = {t:g} s, delta = {delta:.4g} rad = "
+                f"{math.degrees(delta):.3g} deg) is beyond the stern limit "
+                f"{math.degrees(limit):.3g} deg of {vehicle.name}: the stern plane saturates",
+                file=sys.stderr,
+            )
+            return
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas simulate``."""
+    from auvcas.sim.closed_loop import DivergenceError
+    from auvcas.sim.controllers import make_controller
+    from auvcas.sim.metrics import run_status
+    from auvcas.sim.mission_file import apply_mission
+    from auvcas.sim.scenarios import scenario
+    from auvcas.sim.simulation import simulate
+
     if args.replay is not None:
         return run_replay(args)
     if args.gain is not None and args.controller not in (ControllerName.HINF, C_SIL):
         raise ValueError(f"--gain applies to --controller hinf only, not {args.controller!r}")
     if (args.controller == ControllerName.OPEN_LOOP) != (args.stern_profile is not None):
         raise ValueError("--stern-profile goes with --controller open-loop, and it needs one")
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        raise ValueError(f"--out {str(args.out)!r} is an existing file, not a folder")
     vehicle = vehicle_from_args(args)
+    check_speed_range(args, vehicle, [args.surge or vehicle.nominal_speed])
+    if args.speed_profile is not None:
+        check_speed_range(args, vehicle, args.speed_profile.speeds, "--speed-profile")
+    if args.stern_profile is not None:
+        _warn_stern_profile(args.stern_profile, vehicle)
     sc = scenario(args.scenario, vehicle=vehicle, surge=args.surge or vehicle.nominal_speed)
     dt = DEFAULT_DT
     if args.mission is not None:
@@ -214,7 +248,7 @@ def run(args: argparse.Namespace) -> int:
         return _diverged(args, sc, exc)
     status, why, metrics = run_status(res)
     if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
+        prepare_dir(args.out)
         res.to_csv(args.out / "trajectory.csv")
     runaway = status == RunStatus.UNBOUNDED
     if runaway:
@@ -238,15 +272,41 @@ def run(args: argparse.Namespace) -> int:
         if realism is not None:
             out["realism"] = realism.describe()
             out["controller"] = args.controller
+        lqr = _lqr_evidence(controller)
+        if lqr is not None:
+            out["lqr"] = lqr
+        if args.controller == ControllerName.OPEN_LOOP:
+            out["open_loop_extremes"] = open_loop_extremes(res)
         print_json(out)
         return EXIT_RUNAWAY if runaway else 0
     gain = "" if res.gain is None else f", K = {_fmt_list(res.gain)}"
+    shown = res.controller
+    if args.controller == C_SIL:
+        shown = f"c-sil (the compiled C99 {res.controller} controller)"
     print(
-        f"scenario {sc.name}, vehicle {sc.vehicle.name}, controller {res.controller}{gain}, "
+        f"scenario {sc.name}, vehicle {sc.vehicle.name}, controller {shown}{gain}, "
         f"backend {res.backend}"
     )
+    lqr = _lqr_evidence(controller)
+    if lqr is not None:
+        eig = ", ".join(f"{re:.4g}{im:+.4g}j" for re, im in lqr["closed_loop_eigenvalues"])
+        print(
+            f"LQI design at U = {lqr['surge']:g} m/s about the trim (delta0 = "
+            f"{lqr['delta0']:.4g} rad): running loop A_a - B_a K "
+            f"{'Hurwitz' if lqr['stable'] else 'NOT Hurwitz'}, eigenvalues {eig}"
+        )
+        print(lqr["margins_summary"])
     print(f"status: {status}" + (f" ({why})" if why else ""))
-    if metrics is not None:
+    open_loop = args.controller == ControllerName.OPEN_LOOP
+    if open_loop:  # no law tracks the steps: report the excursions, not step metrics
+        ex = open_loop_extremes(res)
+        print(
+            f"open loop: depth {ex['depth_min_m']:.4g} to {ex['depth_max_m']:.4g} m, pitch "
+            f"{ex['pitch_min_deg']:.3g} to {ex['pitch_max_deg']:.3g} deg, pitch rate "
+            f"{ex['pitch_rate_min_deg_s']:.3g} to {ex['pitch_rate_max_deg_s']:.3g} deg/s, "
+            f"heave {ex['heave_min_m_s']:.3g} to {ex['heave_max_m_s']:.3g} m/s"
+        )
+    if metrics is not None and not open_loop:
         print(f"{'step':<14}{'settling [s]':>14}{'overshoot [%]':>15}{'SSE [%]':>10}")
         for s in metrics.steps:
             st = "not settled" if s.settling_time_s is None else f"{s.settling_time_s:.2f}"
@@ -261,7 +321,46 @@ def run(args: argparse.Namespace) -> int:
     return EXIT_RUNAWAY if runaway else 0
 
 
-def _diverged(args: argparse.Namespace, sc, exc: DivergenceError) -> int:
+def open_loop_extremes(res) -> dict[str, float]:
+    """Depth [m], pitch [deg], pitch-rate [deg/s] and heave [m/s] extremes of a run."""
+    import numpy as np
+
+    x = np.asarray(res.x, dtype=float)
+    pairs = {
+        "depth": (x[:, 3], 1.0, "m"),
+        "pitch": (x[:, 2], 180 / np.pi, "deg"),
+        "pitch_rate": (x[:, 1], 180 / np.pi, "deg_s"),
+        "heave": (x[:, 0], 1.0, "m_s"),
+    }
+    out: dict[str, float] = {}
+    for name, (v, scale, unit) in pairs.items():
+        out[f"{name}_min_{unit}"] = float(v.min() * scale)
+        out[f"{name}_max_{unit}"] = float(v.max() * scale)
+    return out
+
+
+def _lqr_evidence(controller) -> dict | None:
+    """The LQI design's own checks (running loop eigenvalues, margins), or None."""
+    design = getattr(controller, "design", None)
+    if getattr(controller, "name", None) != "lqr" or design is None:
+        return None
+    from auvcas.design.margins import lqi_margins
+
+    m = lqi_margins(design.A_a, design.B_a, design.K)
+    return {
+        "K": design.K.ravel().tolist(),
+        "surge": design.surge,
+        "point": list(design.point),
+        "delta0": design.delta0,
+        "stable": design.stable,
+        "closed_loop_eigenvalues": [[float(e.real), float(e.imag)] for e in design.closed_loop],
+        "margins": m.to_dict(),
+        "margins_summary": m.summary(),
+    }
+
+
+def _diverged(args: argparse.Namespace, sc, exc: Exception) -> int:
+
     print(f"warning: run {RunStatus.DIVERGED}: {exc}", file=sys.stderr)
     if args.json:
         print_json(
@@ -309,6 +408,8 @@ def _warn_sampling_margin(sc, K, realism) -> None:
 
 def _schedule_options(args: argparse.Namespace, sc) -> dict:
     """``schedule=`` of controller hinf-scheduled; the run's speeds must lie in its range."""
+    from auvcas.design.schedule import verify_schedule
+
     if args.schedule is None:
         raise ValueError("--controller hinf-scheduled needs --schedule FILE")
     if args.gain is not None:

@@ -40,6 +40,11 @@ from enum import StrEnum
 
 __all__ = [
     "BACKEND_NAMES",
+    "CAMPAIGN_CONTROLLERS",
+    "MAX_RUNS",
+    "MAX_WORKERS",
+    "MAX_SCHEDULE_POINTS",
+    "DEFAULT_BACKEND",
     "DEFAULT_DT",
     "DEFAULT_K_Z",
     "DEFAULT_SURGE",
@@ -63,7 +68,10 @@ class ScenarioName(StrEnum):
 
 
 class BackendName(StrEnum):
-    """Simulation backends: generated C, CasADi RK4, CVODES reference."""
+    """Simulation backends: generated C, CasADi RK4, CVODES reference.
+
+    The names of the backend registry ``auvcas.sim.backends.BACKENDS``, in its order.
+    """
 
     C = "c"
     RK4 = "rk4"
@@ -76,8 +84,27 @@ class ControllerName(StrEnum):
     HINF = "hinf"
     FOFTSMC = "foftsmc"
     PID = "pid"
+    LQR = "lqr"
     OPEN_LOOP = "open-loop"
     HINF_SCHEDULED = "hinf-scheduled"
+
+
+#: Controllers a Monte Carlo campaign runs (``auvcas.campaign.montecarlo``).
+CAMPAIGN_CONTROLLERS: tuple[str, ...] = (
+    str(ControllerName.HINF),
+    str(ControllerName.FOFTSMC),
+    str(ControllerName.LQR),
+)
+
+#: Most runs of one campaign: its draws and results are held in memory (~2 kB per run
+#: plus the depth envelope).
+MAX_RUNS = 10_000_000
+
+#: Most threads or LocalCluster worker processes of a campaign.
+MAX_WORKERS = 1024
+
+#: Largest grid of a gain schedule (the capacity of the runtime table, ``hinf_sched_64``).
+MAX_SCHEDULE_POINTS = 64
 
 
 class RunStatus(StrEnum):
@@ -99,6 +126,8 @@ REALISM_PRESET_NAMES: tuple[str, ...] = (
     "sampled", "noisy", "fault-loe", "fault-stuck", "fault-hardover",
 )  # fmt: skip
 
+#: Backend of ``simulate`` and ``simulate_realistic`` (and the CLI) when none is named.
+DEFAULT_BACKEND = BackendName.C
 #: Integration step of the fixed-step backends [s].
 DEFAULT_DT = 0.01
 #: Maximum approach angle theta_I of the guidance [rad] (not printed in the paper).
@@ -109,3 +138,7 @@ DEFAULT_K_Z = 0.4
 DEFAULT_SURGE = 2.0
 #: Length of the paper's mission [s].
 MISSION_DURATION = 600.0
+#: Control rates accepted for sampled-data control and the embedded controller [Hz]: a
+#: sample period from 1 ms to 10 s (a slower loop cannot hold the paper's depth steps, a
+#: faster one only multiplies the steps of a 600 s mission).
+CONTROL_RATE_RANGE_HZ = (0.1, 1000.0)

@@ -23,6 +23,7 @@ refined (midpoints added) up to a limit, and a schedule that still fails is not 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Sequence
@@ -35,9 +36,10 @@ from auvcas.core import _io
 from auvcas.core._deprecate import renamed_keyword
 from auvcas.core._validate import positive_float
 from auvcas.core.errors import SynthesisError
-from auvcas.core.names import ScenarioName
+from auvcas.core.names import MAX_SCHEDULE_POINTS, ScenarioName
 from auvcas.design.certificate import HINF_RTOL, hinf_norm, lmi_margin
-from auvcas.design.policy import SCENARIO_DEFAULTS, SCENARIOS, design, guidance_transform
+from auvcas.design.options import SCENARIO_DEFAULTS, LMIOptions
+from auvcas.design.policy import SCENARIOS, design, guidance_transform
 from auvcas.design.running_loop import RunningLoopGuidance, running_loop_matrix
 from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
 from auvcas.model.dynamics import DivingPlaneModel
@@ -79,7 +81,7 @@ DEFAULT_STABILITY_MARGIN = 0.05
 #: Refinement rounds of the grid (midpoints of the failed intervals) before giving up.
 DEFAULT_REFINEMENTS = 4
 #: Largest grid a schedule may have (the capacity of the runtime table, ``hinf_sched_64``).
-DEFAULT_MAX_POINTS = 64
+DEFAULT_MAX_POINTS = MAX_SCHEDULE_POINTS
 #: Format tag of ``schedule.json``.
 SCHEDULE_FORMAT = "auvcas-gain-schedule/1"
 
@@ -188,7 +190,7 @@ def _lmi_design(
     plant: Any,
     disturbance: DisturbanceModel,
     uncertainty: UncertaintyModel,
-    options: dict[str, Any],
+    options: LMIOptions,
     guidance_law: RunningLoopGuidance | None = None,
 ) -> tuple[np.ndarray, float, dict[str, Any], PerformanceChannel]:
     """The one adapter to the LMI layer: ``(K (3,), alpha, solver certificate, channel)``.
@@ -196,22 +198,18 @@ def _lmi_design(
     Calls :func:`auvcas.design.policy.design` (its cached DPP problem is re-filled at each speed)
     and takes the channel from the system its certificate states.
     """
-    kwargs: dict[str, Any] = dict(options)
+    kwargs: dict[str, Any] = {}
     if case != "nominal":
         kwargs["disturbance"] = disturbance
     if case == "uncertain":
         kwargs["uncertainty"] = uncertainty
-    res = design(case, plant, guidance_law=guidance_law, **kwargs)
-    system = getattr(res.certificate, "system", None)
-    if system is not None:
-        get = system.get if isinstance(system, dict) else lambda k: getattr(system, k)
-        channel = PerformanceChannel(
-            B_w=np.asarray(get("B_w"), float),
-            C_z=np.asarray(get("C_z"), float),
-            D_zw=np.asarray(get("D_zw"), float),
-        )
-    else:
-        channel = performance_channel(case, plant, disturbance)
+    res = design(case, plant, options, guidance_law=guidance_law, **kwargs)
+    system = res.certificate.system  # the certified loop (always set)
+    channel = PerformanceChannel(
+        B_w=np.asarray(system.B_w, float),
+        C_z=np.asarray(system.C_z, float),
+        D_zw=np.asarray(system.D_zw, float),
+    )
     K = np.asarray(res.K, dtype=float).reshape(3)
     return K, float(res.alpha), res.certificate.to_dict(), channel
 
@@ -777,13 +775,13 @@ def polytopic_design(
     *,
     disturbance: DisturbanceModel | None = None,
     uncertainty: UncertaintyModel | None = None,
-    max_gain: float | None = None,
-    decay_rate: float | None = None,
-    eps: float = 1e-7,
+    options: LMIOptions | None = None,
 ) -> PolytopicDesign:
     """Solve the polytopic LMI (:class:`PolytopicDesign`) over ``interval`` = (a, b) [m/s].
 
-    ``max_gain`` and ``decay_rate`` default to the LMI layer's scenario defaults.
+    Of ``options`` (default ``LMIOptions.for_scenario(case)``) the vertex LMIs use
+    ``max_gain``, ``decay_rate`` and ``eps``; they are the paper's Eq. 21 / 24 form
+    (``z = C x``), solved with Clarabel.
 
     Raises
     ------
@@ -797,9 +795,8 @@ def polytopic_design(
     a, b = (positive_float("surge", v) for v in interval)
     if not a < b:
         raise ValueError(f"interval must have a < b, got ({a:g}, {b:g})")
-    defaults = SCENARIO_DEFAULTS[case]
-    mg = defaults["max_gain"] if max_gain is None else max_gain
-    dr = defaults["decay_rate"] if decay_rate is None else decay_rate
+    o = LMIOptions.for_scenario(case) if options is None else options
+    mg, dr, eps = o.max_gain, o.decay_rate, o.eps
     dist = disturbance or DisturbanceModel()
     A0, A1, B2 = _affine_plant(model)
     V = _triangle(a, b)
@@ -1134,28 +1131,27 @@ def verify_schedule(
     return sched
 
 
+#: Largest schedule file read [bytes] (a 64-point schedule is ~100 kB).
+MAX_SCHEDULE_BYTES = 4 << 20
+
+
 def load_schedule(path: Any, vehicle: Vehicle | None = None) -> GainSchedule:
     """Read a ``schedule.json`` written by :meth:`GainSchedule.save`.
 
-    With ``vehicle`` (the vehicle it will fly) the schedule is re-checked by
-    :func:`verify_schedule` before it is returned.
+    Only a regular file of at most :data:`MAX_SCHEDULE_BYTES`, nested at most
+    :data:`auvcas.core._io.MAX_NESTING` levels, is read.  With ``vehicle`` (the vehicle it
+    will fly) the schedule is then re-checked by :func:`verify_schedule` before it is
+    returned.
 
     Raises
     ------
     ValueError
-        The file is missing, not JSON, or not a schedule (one line).
+        The file is missing, oversized, not a regular file, not JSON, or not a schedule
+        (one line).
     UntrustedScheduleError
         With ``vehicle``: a check failed (the message names it).
     """
-    import json
-
-    try:
-        with open(path, encoding="utf-8") as fh:
-            data = json.load(fh)
-    except OSError as exc:
-        raise ValueError(f"cannot read schedule file {path}: {exc.strerror}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError):
-        raise ValueError(f"{path} is not a schedule file (not JSON)") from None
+    data = _io.load_json_file(path, "schedule", MAX_SCHEDULE_BYTES)
     try:
         sched = GainSchedule.from_dict(data)
     except ValueError as exc:
@@ -1207,8 +1203,8 @@ def design_schedule(
     max_points: int = DEFAULT_MAX_POINTS,
     disturbance: DisturbanceModel | None = None,
     uncertainty: UncertaintyModel | None = None,
+    options: LMIOptions | None = None,
     guidance_law: Any = None,
-    **lmi_options: Any,
 ) -> GainSchedule:
     """Design and certify a surge-speed gain schedule (module docstring).
 
@@ -1235,11 +1231,14 @@ def design_schedule(
         Largest grid a refinement may reach.
     disturbance, uncertainty : optional
         Scenario data (defaults of the scenario).
+    options : LMIOptions, optional
+        The LMI options of every grid point (default
+        ``LMIOptions.for_scenario(case)``); the polytopic method uses ``max_gain``,
+        ``decay_rate`` and ``eps`` of them, and designs its grid comparison with
+        ``effort_weight = 0`` (the vertex LMIs' form).
     guidance_law : object with ``theta_I`` [rad], ``K_z`` [1/m], optional
         The guidance the schedule flies with (default the simulation's): the running loop
         ``(w, q, theta, z)`` must be Hurwitz at every grid and dense-check point.
-    **lmi_options
-        ``max_gain``, ``decay_rate`` and the LMI layer's options (``eps``, ``solver``, ...).
 
     Returns
     -------
@@ -1278,21 +1277,21 @@ def design_schedule(
             plants[U] = model.linearize(surge=U)
         return plants[U]
 
-    lmi_options = dict(lmi_options)
+    lmi_options = LMIOptions.for_scenario(case) if options is None else options
     if method == "polytopic":
         # the vertex LMIs are the paper's Eq. 21 form: compare with grid designs of that form
-        lmi_options["effort_weight"] = 0.0
-    rho = float(lmi_options.get("effort_weight", SCENARIO_DEFAULTS[case]["effort_weight"]))
+        lmi_options = dataclasses.replace(lmi_options, effort_weight=0.0)
+    rho = lmi_options.effort_weight
 
     def channel_at(plant: Any, k: Any = None, U: float | None = None) -> PerformanceChannel:
         return performance_channel(case, plant, dist, K=k, surge=U, rho=rho)
 
-    options = {
+    used = {
         "density": density,
         "stability_margin": margin,
         "max_refinements": max_refinements,
         "guidance": {"theta_I": gl.theta_I, "K_z": gl.K_z},
-        **{k: v for k, v in lmi_options.items()},
+        **lmi_options.to_dict(),
     }
     points: dict[float, PointCertificate] = {}
 
@@ -1322,7 +1321,7 @@ def design_schedule(
             bound=bound, method=meth, scenario=case, vehicle=v.name,
             vehicle_hash=coefficient_hash(v), certificates=tuple(certs),
             dense_check=dc, certified=dc.passed and all(c.passed for c in certs),
-            options=options, polytopic=poly, design_time_s=time.perf_counter() - t0,
+            options=used, polytopic=poly, design_time_s=time.perf_counter() - t0,
         )  # fmt: skip
 
     if method == "polytopic":
@@ -1363,10 +1362,11 @@ def _polytopic_schedule(
 ) -> GainSchedule:  # fmt: skip
     if grid.size < 2:
         raise ValueError("the polytopic method needs at least 2 surge speeds (an interval)")
-    kw = {k: lmi_options[k] for k in ("max_gain", "decay_rate", "eps") if k in lmi_options}
 
     def solve(a: float, b: float) -> PolytopicDesign:
-        return polytopic_design(case, model, (a, b), disturbance=dist, uncertainty=unc, **kw)
+        return polytopic_design(
+            case, model, (a, b), disturbance=dist, uncertainty=unc, options=lmi_options
+        )
 
     lo, hi = float(grid[0]), float(grid[-1])
     try:

@@ -30,6 +30,26 @@ __all__ = [
     "vehicle_coefficients",
 ]
 
+#: Longest ``name`` and ``source`` [characters]: they are printed in every output.
+MAX_TEXT = {"name": 64, "source": 2000}
+
+
+def _check_text(field: str, value: object) -> None:
+    """``Vehicle.name``/``source`` must be short printable text (no terminal escape codes
+    or other control characters reach the outputs)."""
+    if not isinstance(value, str):
+        raise ValueError(f"Vehicle.{field} must be a string")
+    if len(value) > MAX_TEXT[field]:
+        raise ValueError(
+            f"Vehicle.{field} has {len(value)} characters, over the limit of {MAX_TEXT[field]}"
+        )
+    if not value.isprintable():
+        bad = next(c for c in value if not c.isprintable())
+        raise ValueError(
+            f"Vehicle.{field} holds the control character {bad!r}: only printable text"
+        )
+
+
 #: Fields that are numbers (everything but ``name`` and ``source``).
 _TEXT_FIELDS = ("name", "source")
 
@@ -86,7 +106,8 @@ class Vehicle:
     Z_uuds, M_uuds : float
         Stern-plane (fin) lift [kg/(m rad)] and moment [kg/rad] per ``u^2 delta``.
     stern_limit : float
-        Stern-plane saturation ``|delta| <= stern_limit`` [rad], > 0.
+        Stern-plane saturation ``|delta| <= stern_limit`` [rad], ``0 < stern_limit < pi/2``
+        (a larger value is taken for degrees given as radians and rejected).
     speed_range : tuple of float
         Surge speeds the coefficients are valid for ``(min, max)`` [m/s].
     nominal_speed : float
@@ -131,8 +152,7 @@ class Vehicle:
     def __post_init__(self) -> None:
         for f in fields(self):
             if f.name in _TEXT_FIELDS:
-                if not isinstance(getattr(self, f.name), str):
-                    raise ValueError(f"Vehicle.{f.name} must be a string")
+                _check_text(f.name, getattr(self, f.name))
                 continue
             if f.name == "speed_range":
                 continue
@@ -150,6 +170,12 @@ class Vehicle:
         for name in ("mass", "inertia_y", "weight", "buoyancy", "stern_limit", "nominal_speed"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"Vehicle.{name} must be > 0, got {getattr(self, name)!r}")
+        if not self.stern_limit < math.pi / 2:
+            raise ValueError(
+                f"Vehicle.stern_limit = {self.stern_limit!r} rad is >= pi/2 (90 deg): is it in "
+                f"degrees? {self.stern_limit:g} deg = {math.radians(self.stern_limit):.6g} rad "
+                f'(in a vehicle file write stern_limit = "{self.stern_limit:g} deg")'
+            )
         for name in ("mass", "inertia_y", "weight", "buoyancy"):
             if getattr(self, name) < _MIN_MASS:
                 raise ValueError(

@@ -1,10 +1,10 @@
 """The extended study: the paper's controllers with a real servo, ZOH, noise and faults.
 
 For each realism variant of :data:`auvcas.sim.sampled.REALISM_PRESETS` (plus the ideal loop
-as the baseline) and each controller (H-inf, FOFTSMC, the PID baseline) it runs the nominal
-600-s mission and measures: run status (a lost loop is reported as such), worst settling
-time (2 % band), the largest steady tracking error ``max |z - z_ref|`` over the last
-:data:`TAIL` seconds of each depth step, the time the command spends on the stern limit,
+as the baseline) and each controller (H-inf, FOFTSMC, the PID and LQR/LQI baselines) it
+runs the nominal 600-s mission and measures: run status (a lost loop is reported as such),
+worst settling time (2 % band), the largest steady tracking error ``max |z - z_ref|`` over
+the last :data:`TAIL` seconds of each depth step, the time the command spends on the stern limit,
 and the fin travel ``sum |delta_(k+1) - delta_k|`` of the fin angle.  It writes
 ``extended.csv``, ``extended.md`` (the table and, per variant, which controller degrades
 least) and ``extended_<variant>.png`` (depth of every controller) into the output folder.
@@ -37,7 +37,7 @@ __all__ = [
 ]
 
 #: Controllers of the study.
-CONTROLLERS: tuple[str, ...] = ("hinf", "foftsmc", "pid")
+CONTROLLERS: tuple[str, ...] = ("hinf", "foftsmc", "pid", "lqr")
 #: Length of the end of each depth step over which the steady tracking error is taken [s].
 TAIL = 50.0
 #: A run "kept tracking" when its steady tracking error (over the last TAIL s of every step)

@@ -25,7 +25,9 @@ def test_fault_flag_matches_python(capsys):
     )
     assert rc == 0 and "fault loe at 20 s (value 0.4)" in out["realism"]
     act = Actuator(fault=Fault(kind="loe", time=20.0, value=0.4))
-    res = simulate_realistic(scenario("nominal", duration=60.0), realism=Realism(actuator=act))
+    res = simulate_realistic(
+        scenario("nominal", duration=60.0), realism=Realism(actuator=act), backend="rk4"
+    )
     # the same computation on both sides: equal to the last bit of the JSON (17 digits)
     np.testing.assert_array_equal(out["final_state"], res.x[-1])
 
@@ -45,9 +47,9 @@ def schedule_file(tmp_path_factory):
     # hand-made: the nominal LMI gain scaled on an uneven grid (no LMI design: fast); the
     # tests compare C with Python on it, not its quality
     from auvcas.design.schedule import GainSchedule
-    from auvcas.sim.simulation import build_closed_loop
+    from auvcas.sim.closed_loop import scenario_controller
 
-    K = np.asarray(build_closed_loop(scenario("nominal")).controller.K)
+    K = np.asarray(scenario_controller(scenario("nominal")).K)
     from auvcas.model.vehicle import coefficient_hash, paper_vehicle
 
     # marked certified for the paper vehicle: simulate and codegen re-run the certificate

@@ -21,6 +21,7 @@ from auvcas.control.base import ControlContext
 from auvcas.control.guidance import Guidance
 from auvcas.control.hinf import HinfController
 from auvcas.core.errors import SynthesisError
+from auvcas.design.options import LMIOptions
 from auvcas.design.policy import design
 from auvcas.design.running_loop import RUNNING_LOOP, running_loop_matrix
 from auvcas.design.schedule import dense_check, performance_channel
@@ -113,8 +114,8 @@ def test_printed_alpha_gain_grows_as_the_running_loop_predicts():
 def test_design_refuses_a_gain_whose_running_loop_is_unstable():
     plant = DivingPlaneModel(paper_vehicle()).linearize(surge=2.0)
     with pytest.raises(SynthesisError) as info:
-        design("uncertain", plant, coordinates="x", effort_weight=0.0,
-               objective="feasibility", alpha=167.8)  # fmt: skip
+        design("uncertain", plant, LMIOptions(objective="feasibility", alpha=167.8),
+               coordinates="x")  # fmt: skip
     assert info.value.status == "unstable-running-loop"
     assert "running loop" in str(info.value)
 

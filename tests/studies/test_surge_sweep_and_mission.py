@@ -127,8 +127,8 @@ def test_sweep_bad_input():
         surge_sweep.surge_sweep([1.0, -2.0])
     with pytest.raises(ValueError, match="scenario"):
         surge_sweep.surge_sweep([1.0], "bogus")
-    with pytest.raises(ValueError, match="max_gain"):
-        surge_sweep.surge_sweep([1.0], max_gain=0.0)
+    with pytest.warns(DeprecationWarning), pytest.raises(ValueError, match="max_gain"):
+        surge_sweep.surge_sweep([1.0], max_gain=0.0)  # the old keyword: still validated
     with pytest.raises(ValueError, match="omega"):
         surge_sweep.frequency_peak(None, omega=[-1.0, 1.0])
 
@@ -195,12 +195,13 @@ def test_plots_return_figures(sweep):
 def test_standalone_mission_says_when_it_is_unbounded(tmp_path):
     # a sign-flipped gain: the Python run of the same scenario (auvcas.sim.metrics.run_status)
     # leaves the envelope; the C program must say so on stderr and exit non-zero
+    from auvcas.sim.closed_loop import scenario_controller
     from auvcas.sim.metrics import run_status
-    from auvcas.sim.simulation import build_closed_loop, simulate
+    from auvcas.sim.simulation import simulate
 
     K = -auvcas.core.paper.paper_gain("perturbed")
     sc = auvcas.scenario("nominal", gain=K, duration=30.0)
-    status, why, _ = run_status(simulate(sc, build_closed_loop(sc).controller, backend="rk4"))
+    status, why, _ = run_status(simulate(sc, scenario_controller(sc), backend="rk4"))
     assert str(status) in ("unbounded", "diverged"), why
     with pytest.raises(CodegenError, match=r"\((3)\).*(unbounded|diverged)"):
         mission_project.build_standalone_mission(tmp_path / "c", sc)

@@ -43,8 +43,12 @@ def test_study_writes_a_complete_set_with_the_pid_baseline(remus_out):
     for f in ("table.md", "report.md", "results.json", "perturbed_comparison.png"):
         assert (out / f).is_file()
     rows = data["table"]
-    assert {r["controller"] for r in rows} == {"hinf", "foftsmc", "pid"}
-    assert len(rows) == 9  # 3 scenarios x 3 controllers, every one reported
+    assert {r["controller"] for r in rows} == {"hinf", "foftsmc", "pid", "lqr"}
+    assert len(rows) == 12  # 3 scenarios x 4 controllers, every one reported
+    # the LQI baseline's loop: Kalman's |S| <= 1 of any single-input LQR loop
+    res = json.loads((out / "results.json").read_text())
+    assert res["lqr"]["stable_linear_loop"] and res["lqr"]["margins"]["peak_S"] <= 1 + 1e-6
+    assert "LQR/LQI" in (out / "report.md").read_text()
     assert "scaled to the vehicle" in (out / "report.md").read_text()
 
 
@@ -71,7 +75,7 @@ def test_hinf_about_the_trim_holds_the_trim():
     trim fin angle, so the trim is an equilibrium of the closed loop (truth: the trim
     solver's residual, 1e-10, and its delta)."""
     from auvcas.model.trim import trim
-    from auvcas.sim.simulation import build_closed_loop
+    from auvcas.sim.closed_loop import build_closed_loop
 
     v = remus100()
     tr = trim(v, 1.5)
@@ -83,6 +87,8 @@ def test_hinf_about_the_trim_holds_the_trim():
     assert float(delta[0]) == pytest.approx(tr.delta, abs=1e-12)  # same sums, round-off
     np.testing.assert_allclose(xdot, 0.0, atol=1e-10)  # the trim residual bound
     # about the origin (the paper's law) the same state is not held
-    plain = build_closed_loop(auvcas.scenario("nominal", vehicle=v, surge=1.5, gain=K))
+    plain = build_closed_loop(
+        auvcas.scenario("nominal", vehicle=v, surge=1.5, gain=K), auvcas.HinfController(K)
+    )
     d2 = float(np.asarray(plain.rhs(0.0, x, 4.0, 1.5, plain.pc, plain.pp)[1]).ravel()[0])
     assert abs(d2 - tr.delta) > 1e-3
