@@ -36,6 +36,7 @@ from auvcas.core._deprecate import deprecated_getattr
 from auvcas.core._memo import Memo
 from auvcas.core._validate import positive_float
 from auvcas.core.names import CONTROL_RATE_RANGE_HZ, DEFAULT_DT
+from auvcas.estimation.sensors import DEFAULT_SIGMA, SIGMA_SOURCES, SigmaSource
 from auvcas.model.actuator import Actuator, Fault, parse_fault
 from auvcas.sim.sampled_plant import plant_periods
 from auvcas.sim.scenarios import Scenario
@@ -71,81 +72,6 @@ __all__ = [
 
 #: Largest RK4 sub-step of the controller states within one control period [s].
 CONTROLLER_SUBSTEP = 0.01
-
-
-@dataclass(frozen=True)
-class SigmaSource:
-    """Where one default measurement sigma comes from.
-
-    Attributes
-    ----------
-    channel : str
-        Measured quantity with its unit (``"q [rad/s]"``).
-    sigma : float
-        The white-noise standard deviation used, in the channel's unit.
-    source : str
-        Instrument, document and figure the value is taken from (or a plain statement that
-        no datasheet figure was found).
-    derivation : str
-        How the figure becomes ``sigma`` (unit conversion, bandwidth).
-    """
-
-    channel: str
-    sigma: float
-    source: str
-    derivation: str
-
-
-#: MTi-300 gyroscope noise density [deg/s/sqrt(Hz)] and the band it is integrated over [Hz]
-#: (the Nyquist band of a 10-Hz controller; an AHRS output filtered to that band).
-_GYRO_DENSITY, _GYRO_BAND = 0.01, 5.0
-#: Bar30 (MS5837-30BA) pressure resolution [mbar] and seawater density [kg/m^3].
-_BAR30_RES_MBAR, _RHO_SEA, _G = 0.2, 1025.0, 9.81
-
-#: The default sigmas of ``(w, q, theta, z)`` with their sources (public datasheets and
-#: papers; docs/sensor-noise.md gives the addresses).
-SIGMA_SOURCES: tuple[SigmaSource, ...] = (
-    SigmaSource(
-        "w [m/s]",
-        0.01,
-        "no DVL manufacturer figure found: the Teledyne RDI Pathfinder DVL Guide (P/N "
-        "95B-6116-00, April 2018, p. 88) describes the single-ping statistical uncertainty "
-        "without a number in the stored pages; the value is that of a public DVL simulator "
-        "(RWTH Aachen IRT dvl_simulator, beam_velocity_noise_std = 0.01 m/s)",
-        "used as is (beam noise taken as heave-velocity noise; a simulator value, not a datasheet)",
-    ),
-    SigmaSource(
-        "q [rad/s]",
-        math.radians(_GYRO_DENSITY * math.sqrt(_GYRO_BAND)),
-        "Xsens/Movella MTi-300 AHRS datasheet (May 2023), gyroscope noise density "
-        f"{_GYRO_DENSITY:g} deg/s/sqrt(Hz)",
-        f"{_GYRO_DENSITY:g} deg/s/sqrt(Hz) x sqrt({_GYRO_BAND:g} Hz) = "
-        f"{_GYRO_DENSITY * math.sqrt(_GYRO_BAND):.4g} deg/s, in rad/s",
-    ),
-    SigmaSource(
-        "theta [rad]",
-        math.radians(0.2),
-        "Xsens/Movella MTi-300 AHRS datasheet (May 2023), sensor-fusion roll/pitch 0.2 deg RMS",
-        "0.2 deg in rad; an RMS accuracy used as white noise (conservative: part of it is "
-        "slowly varying)",
-    ),
-    SigmaSource(
-        "z [m]",
-        _BAR30_RES_MBAR * 100.0 / (_RHO_SEA * _G),
-        "Blue Robotics Bar30 depth sensor (Measurement Specialties MS5837-30BA), README of "
-        f"bluerobotics/bar30-pressure-sensor: resolution {_BAR30_RES_MBAR:g} mbar (printed "
-        "'0.2 bar', a slip: it adds '2mm in the water column'), 2 mm of water column",
-        f"{_BAR30_RES_MBAR:g} mbar / (rho g), rho = {_RHO_SEA:g} kg/m^3, g = {_G:g} m/s^2 "
-        "(its absolute accuracy, +-50 mbar on 0-6 bar, is a bias, not noise)",
-    ),
-)
-
-#: Default white-noise standard deviations of the measurement ``(w, q, theta, z)``
-#: ``(m/s, rad/s, rad, m)``: heave velocity 0.01 m/s, pitch rate 3.9e-4 rad/s, pitch
-#: 3.5e-3 rad, depth 2.0e-3 m.  Each value and its source is in :data:`SIGMA_SOURCES`
-#: (printed by :meth:`Sensors.describe`); the heave-velocity value is a simulator's, no
-#: DVL datasheet figure was found.
-DEFAULT_SIGMA: tuple[float, float, float, float] = tuple(s.sigma for s in SIGMA_SOURCES)  # type: ignore[assignment]
 
 
 @dataclass(frozen=True, kw_only=True)
