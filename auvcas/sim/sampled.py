@@ -64,6 +64,7 @@ __all__ = [
     "SigmaSource",
     "control_steps",
     "override_realism",
+    "python_sampler",
     "realism_from_mapping",
     "realism_preset",
     "reference_vectors",
@@ -301,14 +302,27 @@ class PythonSampler:
         key = ("ctrl", graph.law.name(), self._n_c, n_sub)
         self._fold = _MAPS.get(key, lambda: graph.ctrl_substep.mapaccum("ctrl_period", n_sub))
 
-    def sample(self, t: float, y: np.ndarray, z_ref: float, U: float) -> tuple[float, float]:
-        """Command [rad] and theta_D [rad] at sample time ``t`` [s]; advances the states."""
-        u, _, th = self._law(t, y, self.xc, z_ref, U, self._pc)
+    def sample(
+        self, t: float, y: np.ndarray, z_ref: float, U: float, pc: np.ndarray | None = None
+    ) -> tuple[float, float]:
+        """Command [rad] and theta_D [rad] at sample time ``t`` [s]; advances the states.
+
+        ``pc`` replaces the run's parameter vector for this sample (an estimator's
+        offset-free target, :mod:`auvcas.sim.estimated`).
+        """
+        pc = self._pc if pc is None else pc
+        u, _, th = self._law(t, y, self.xc, z_ref, U, pc)
         if self._n_c:
             ts = (t + self._hs * np.arange(self._n_sub)).reshape(1, -1)
-            xs = self._fold(self.xc, ts, self._hs, y, z_ref, U, self._pc)
+            xs = self._fold(self.xc, ts, self._hs, y, z_ref, U, pc)
             self.xc = np.asarray(xs)[:, -1].copy()
         return float(u), float(th)
+
+
+def python_sampler(cl: ClosedLoop, h: float) -> PythonSampler:
+    """The :class:`PythonSampler` of ``cl`` at period ``h`` [s] (its graph memoised)."""
+    law, n_c = cl.controller.law(), int(cl.controller.n_states())
+    return PythonSampler(cl, _SAMPLED.get((law.name(), n_c), lambda: _build_sampled(law, n_c)), h)
 
 
 def simulate_realistic(

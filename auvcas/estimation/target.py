@@ -1,0 +1,105 @@
+"""The offset-free target: the trim at which the estimator's model is at rest at depth.
+
+With the disturbance estimate ``d = (d_w, d_q)`` the estimator's model is at rest at the
+commanded depth when ``w' = q' = z' = 0`` with ``q = 0``: three equations in the trim
+``(w0, theta0, delta0)``.  A law that regulates about that trim (``delta = delta0 + K (e -
+e0) - ...``, :func:`law_offsets`) has the commanded depth as an equilibrium whatever ``d``
+is; the estimator's steady state has zero innovation, so the depth estimate equals the
+measured depth there -- offset-free tracking (the disturbance-model argument of
+offset-free MPC), for any plant error the random-walk states can absorb.
+
+The target uses the estimator's own model: the KF's linearisation at the design speed,
+or the EKF's nonlinear equations at the measured speed.  It is solved by Newton steps on
+the three equations (:func:`trim_target`), exact in one step for the KF.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from auvcas.estimation.kalman import KalmanDesign
+from auvcas.estimation.model import augmented_rhs
+from auvcas.model.dynamics import DivingPlaneModel
+from auvcas.model.vehicle import VEHICLE_LAYOUT
+
+__all__ = ["Target", "law_offsets", "trim_target"]
+
+#: Newton steps of the nonlinear trim (quadratic convergence from the origin: the trims of
+#: interest, |theta0| < 0.3 rad, converge to round-off in 3-4 steps).
+NEWTON_STEPS = 6
+
+
+@dataclass(frozen=True)
+class Target:
+    """The trim of the estimator's model at depth.
+
+    Attributes
+    ----------
+    w0 : float
+        Heave velocity [m/s].
+    theta0 : float
+        Pitch [rad].
+    delta0 : float
+        Stern angle [rad] (not saturated).
+    """
+
+    w0: float
+    theta0: float
+    delta0: float
+
+
+@functools.cache
+def _newton_step() -> ca.Function:
+    """``newton(u[3], d[2], U, v) -> u_next``: one Newton step on the EKF model's trim."""
+    u, d = ca.SX.sym("u", 3), ca.SX.sym("d", 2)
+    U, v = ca.SX.sym("U"), ca.SX.sym("v", VEHICLE_LAYOUT.size)
+    xa = ca.vertcat(u[0], 0, u[1], 0, d)
+    r = augmented_rhs()(xa, u[2], U, v)[[0, 1, 3]]
+    nxt = u - ca.solve(ca.jacobian(r, u), r)
+    return ca.Function("trim_newton", [u, d, U, v], [nxt], ["u", "d", "U", "v"], ["u_next"])
+
+
+def trim_target(design: KalmanDesign, d: np.ndarray, U: float) -> Target:
+    """The trim ``(w0, theta0, delta0)`` with disturbance ``d = (d_w, d_q)`` at speed ``U``.
+
+    KF: the affine model ``A xa + B delta + f0`` at the design speed, solved exactly.
+    EKF: :data:`NEWTON_STEPS` Newton steps from the origin on the nonlinear equations at
+    ``U``, the Jacobian by ``ca.jacobian`` of the same graph.
+    """
+    if design.kind == "kf":
+        m = design.model
+        rows = [0, 1, 3]
+        J = np.column_stack([m.A[rows, 0], m.A[rows, 2], m.B[rows]])
+        r0 = m.A[rows, 4:] @ np.asarray(d, dtype=float) + m.f0[rows]
+        u = -np.linalg.solve(J, r0)
+    else:
+        step = _newton_step()
+        u = np.zeros(3)
+        for _ in range(NEWTON_STEPS):
+            u = np.asarray(step(u, d, U, design.vehicle_coefficients), dtype=float).ravel()
+    return Target(w0=float(u[0]), theta0=float(u[1]), delta0=float(u[2]))
+
+
+def law_offsets(
+    target: Target, model: DivingPlaneModel, point: tuple[float, float, float], U: float
+) -> tuple[np.ndarray, float]:
+    """``(e0, c_off)`` of the H-inf law about ``target`` (:func:`auvcas.control.base.hinf_command`).
+
+    The law is ``K (e - e0) - B(U)+ f(x) + c_off`` with ``f = F - A(U) x`` for the
+    controller's model linearised at its design ``point``.  At the trim state ``x0 = (w0,
+    0, theta0, z_ref)`` the guidance gives ``e = (w0, 0, theta0 - atan(w0 / U))``; with
+    ``e0`` that value and ``c_off = delta0 + B(U)+ f(x0)`` the command at ``x0`` is
+    ``delta0``: the trim is an equilibrium of the loop.
+    """
+    w0, th0 = target.w0, target.theta0
+    e0 = np.array([w0, 0.0, th0 - np.arctan(w0 / U)])
+    A, B = (np.asarray(m, dtype=float) for m in model.jacobians(np.asarray(point), 0.0, U))
+    x3 = np.array([w0, 0.0, th0])
+    F = np.asarray(model.drift(x3, U), dtype=float).ravel()
+    f = F - A @ x3
+    b = B.ravel()
+    return e0, float(target.delta0 + (b @ f) / (b @ b))
