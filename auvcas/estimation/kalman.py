@@ -93,10 +93,10 @@ def observability(Phi: np.ndarray, C: np.ndarray, names: tuple[str, ...] = ()) -
         One line naming the sensor set and an unobservable direction of
         ``(w, q, theta, z, d_w, d_q)``.
     """
-    O = np.vstack([C @ np.linalg.matrix_power(Phi, k) for k in range(N_AUG)])
-    scale = np.linalg.norm(O, axis=0)
+    obs = np.vstack([C @ np.linalg.matrix_power(Phi, k) for k in range(N_AUG)])
+    scale = np.linalg.norm(obs, axis=0)
     scale[scale == 0] = 1.0
-    _, s, Vt = np.linalg.svd(O / scale)
+    _, s, Vt = np.linalg.svd(obs / scale)
     rank = int(np.sum(s > 1e-9 * s[0]))
     if rank < N_AUG:
         v = Vt[-1] / scale
@@ -166,7 +166,9 @@ def kalman_design(
     C, R = _augmented_C(sensors), sensors.R
     observability(dm.Phi, C, sensors.names)
     P = np.diag(np.square(P0_SIGMA))
-    for it in range(1, 200001):
+    it = 0
+    while it < 200000:
+        it += 1
         S = C @ P @ C.T + R
         K = np.linalg.solve(S, C @ P).T  # P C^T S^-1
         Pn = dm.Phi @ (P - K @ C @ P) @ dm.Phi.T + dm.Q

@@ -23,7 +23,7 @@ import numpy as np
 
 from auvcas.estimation.kalman import KalmanDesign
 from auvcas.estimation.model import augmented_rhs
-from auvcas.model.dynamics import DivingPlaneModel
+from auvcas.model.dynamics import DivingPlaneModel, model_family
 from auvcas.model.vehicle import VEHICLE_LAYOUT
 
 __all__ = ["Target", "law_offsets", "trim_target"]
@@ -53,14 +53,33 @@ class Target:
 
 
 @functools.cache
-def _newton_step() -> ca.Function:
-    """``newton(u[3], d[2], U, v) -> u_next``: one Newton step on the EKF model's trim."""
-    u, d = ca.SX.sym("u", 3), ca.SX.sym("d", 2)
-    U, v = ca.SX.sym("U"), ca.SX.sym("v", VEHICLE_LAYOUT.size)
-    xa = ca.vertcat(u[0], 0, u[1], 0, d)
-    r = augmented_rhs()(xa, u[2], U, v)[[0, 1, 3]]
-    nxt = u - ca.solve(ca.jacobian(r, u), r)
-    return ca.Function("trim_newton", [u, d, U, v], [nxt], ["u", "d", "U", "v"], ["u_next"])
+def _newton() -> ca.Function:
+    """``trim_newton(d[2], U, v) -> u[3]``: :data:`NEWTON_STEPS` Newton steps from the origin
+    on the EKF model's trim equations, unrolled in one graph (one call per sample)."""
+    d, U, v = ca.SX.sym("d", 2), ca.SX.sym("U"), ca.SX.sym("v", VEHICLE_LAYOUT.size)
+    us = ca.SX.sym("u", 3)
+    xa = ca.vertcat(us[0], 0, us[1], 0, d)
+    r = augmented_rhs()(xa, us[2], U, v)[[0, 1, 3]]
+    step = ca.Function("trim_step", [us, d, U, v], [us - ca.solve(ca.jacobian(r, us), r)])
+    u = ca.DM.zeros(3)
+    u = ca.SX(u)
+    for _ in range(NEWTON_STEPS):
+        u = step(u, d, U, v)
+    return ca.Function("trim_newton", [d, U, v], [u], ["d", "U", "v"], ["u"], {"cse": True})
+
+
+@functools.cache
+def _offsets() -> ca.Function:
+    """``law_offsets(w0, theta0, delta0, U, point[3], v) -> (e0[3], c_off)`` (one graph)."""
+    w0, th0, d0, U = (ca.SX.sym(n) for n in ("w0", "theta0", "delta0", "U"))
+    point, v = ca.SX.sym("point", 3), ca.SX.sym("v", VEHICLE_LAYOUT.size)
+    fam = model_family()
+    A, B = fam.jacobians(point, 0, U, v)
+    x3 = ca.vertcat(w0, 0, th0)
+    f = fam.drift(x3, U, v) - ca.mtimes(A, x3)
+    e0 = ca.vertcat(w0, 0, th0 - ca.atan(w0 / U))
+    c_off = d0 + ca.dot(B, f) / ca.dot(B, B)
+    return ca.Function("law_offsets", [w0, th0, d0, U, point, v], [e0, c_off])
 
 
 def trim_target(design: KalmanDesign, d: np.ndarray, U: float) -> Target:
@@ -77,10 +96,7 @@ def trim_target(design: KalmanDesign, d: np.ndarray, U: float) -> Target:
         r0 = m.A[rows, 4:] @ np.asarray(d, dtype=float) + m.f0[rows]
         u = -np.linalg.solve(J, r0)
     else:
-        step = _newton_step()
-        u = np.zeros(3)
-        for _ in range(NEWTON_STEPS):
-            u = np.asarray(step(u, d, U, design.vehicle_coefficients), dtype=float).ravel()
+        u = np.asarray(_newton()(d, U, design.vehicle_coefficients), dtype=float).ravel()
     return Target(w0=float(u[0]), theta0=float(u[1]), delta0=float(u[2]))
 
 
@@ -95,11 +111,6 @@ def law_offsets(
     ``e0`` that value and ``c_off = delta0 + B(U)+ f(x0)`` the command at ``x0`` is
     ``delta0``: the trim is an equilibrium of the loop.
     """
-    w0, th0 = target.w0, target.theta0
-    e0 = np.array([w0, 0.0, th0 - np.arctan(w0 / U)])
-    A, B = (np.asarray(m, dtype=float) for m in model.jacobians(np.asarray(point), 0.0, U))
-    x3 = np.array([w0, 0.0, th0])
-    F = np.asarray(model.drift(x3, U), dtype=float).ravel()
-    f = F - A @ x3
-    b = B.ravel()
-    return e0, float(target.delta0 + (b @ f) / (b @ b))
+    e0, c_off = _offsets()(target.w0, target.theta0, target.delta0, U, np.asarray(point),
+                           model.coefficients)  # fmt: skip
+    return np.asarray(e0, dtype=float).ravel(), float(c_off)

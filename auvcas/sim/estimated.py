@@ -8,8 +8,8 @@ to the next sample with the command the law returned.  For the H-inf laws (fixed
 scheduled) the disturbance estimate sets the law's trim offsets ``e0, c_off`` to the
 offset-free target (:mod:`auvcas.estimation.target`); other laws only read the estimate.
 
-:func:`simulate_estimated` runs it; the plant side is :func:`~auvcas.sim.sampled.simulate_realistic`'s,
-unchanged.
+:func:`simulate_estimated` runs it; the plant side is
+:func:`~auvcas.sim.sampled.simulate_realistic`'s, unchanged.
 """
 
 from __future__ import annotations
@@ -218,5 +218,7 @@ def simulate_estimated(
                              duration=duration, sampler=sampler)  # fmt: skip
     n = len(res.t_sample)
     fields = {f.name: getattr(res, f.name) for f in dataclasses.fields(res)}
-    return EstimatedResult(**fields, estimator=estimation.kind,
-                           xa_sample=np.array(sampler.xa[:n]), P_sample=np.array(sampler.P[:n]))  # fmt: skip
+    return EstimatedResult(
+        **fields, estimator=estimation.kind, xa_sample=np.array(sampler.xa[:n]),
+        P_sample=np.array(sampler.P[:n]),
+    )  # fmt: skip
