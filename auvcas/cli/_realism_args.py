@@ -6,8 +6,11 @@ import argparse
 
 from auvcas.cli._common import bounded, finite_pair_list, positive
 from auvcas.core.names import CONTROL_RATE_RANGE_HZ, REALISM_PRESET_NAMES
+from auvcas.estimation.kalman import ESTIMATORS
+from auvcas.estimation.sensors import DEFAULT_SENSORS, parse_sensors
 from auvcas.export.embedded import CController
 from auvcas.model.actuator import parse_fault
+from auvcas.sim.estimated import Estimation, simulate_estimated
 from auvcas.sim.sampled import (
     Realism,
     override_realism,
@@ -66,6 +69,49 @@ def add_realism_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--fault", type=finite_pair_list(_fault), default=None, metavar="KIND:T[:VALUE]",
                    help="stern fault: loe:T:KEPT_FRACTION, stuck:T, hardover:T[:+-1], bias:T:RAD "
                    "(adds the servo)")  # fmt: skip
+    add_estimation_arguments(p)
+
+
+def add_estimation_arguments(p: argparse.ArgumentParser) -> None:
+    """Add ``--estimator none|kf|ekf`` and ``--sensors``."""
+    g = p.add_argument_group("estimation (output feedback; needs --control-rate)")
+    g.add_argument(
+        "--estimator", choices=ESTIMATORS, default="none",
+        help="none: the law reads the state (noisy with --noise); kf: Kalman filter "
+        "designed at --surge; ekf: extended KF on the nonlinear model at U(t). Both carry "
+        "heave and pitch disturbance states that the H-inf law cancels (offset-free "
+        "depth); the sensors are noisy at their sigmas, seeded by --seed",
+    )  # fmt: skip
+    g.add_argument(
+        "--sensors", type=finite_pair_list(parse_sensors), default=None,
+        metavar="NAME[=SIGMA][@HZ],...",
+        help="measured channels of the estimator: depth [m], pitch [rad], pitch_rate "
+        "[rad/s], heave [m/s] (DVL); default depth,pitch,pitch_rate at the cited sigmas "
+        "(docs/sensor-noise.md); =SIGMA sets a noise sigma, @HZ a rate dividing the control rate",
+    )  # fmt: skip
+
+
+def estimation_from_args(args: argparse.Namespace, realism):
+    """The :class:`~auvcas.sim.estimated.Estimation` the flags ask for, or None.
+
+    Raises
+    ------
+    ValueError
+        An estimator or sensors without a control rate; sensors without an estimator.
+    """
+    kind = getattr(args, "estimator", "none")
+    sensors = getattr(args, "sensors", None)
+    if kind == "none":
+        if sensors is not None:
+            raise ValueError("--sensors needs --estimator kf or ekf")
+        return None
+    if realism is None or realism.control_rate is None:
+        raise ValueError(f"--estimator {kind} needs --control-rate (it runs at the control rate)")
+    if getattr(args, "controller", None) == C_SIL:
+        raise ValueError(f"--estimator {kind} runs in Python; --controller c-sil has none yet")
+    sensors = DEFAULT_SENSORS if sensors is None else sensors
+    sensors.every(realism.control_rate)
+    return Estimation(kind=kind, sensors=sensors)
 
 
 def realism_from_args(args: argparse.Namespace):
@@ -90,10 +136,14 @@ def realism_from_args(args: argparse.Namespace):
     return None if real == Realism() else real
 
 
-def run_realistic(sc, controller, realism, args: argparse.Namespace, dt: float):
-    """Simulate with ``realism`` (the C controller for ``--controller c-sil``)."""
+def run_realistic(sc, controller, realism, args: argparse.Namespace, dt: float, estimation=None):
+    """Simulate with ``realism`` (the C controller for ``--controller c-sil``; the
+    estimator of ``estimation`` between sensors and law)."""
 
     realism = realism or Realism()
+    if estimation is not None:
+        return simulate_estimated(sc, controller, realism, estimation, backend=args.backend,
+                                  dt=dt)  # fmt: skip
     sampler = None
     if args.controller == C_SIL:
         cl = build_closed_loop(sc, controller)

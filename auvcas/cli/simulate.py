@@ -15,7 +15,13 @@ from auvcas.cli._common import (
     speed_profile,
     vector3,
 )
-from auvcas.cli._realism_args import C_SIL, add_realism_arguments, realism_from_args, run_realistic
+from auvcas.cli._realism_args import (
+    C_SIL,
+    add_realism_arguments,
+    estimation_from_args,
+    realism_from_args,
+    run_realistic,
+)
 from auvcas.cli._replay import run_replay
 from auvcas.cli._vehicle_arg import (
     add_design_point_argument,
@@ -200,11 +206,12 @@ def run(args: argparse.Namespace) -> int:
         name, options = ControllerName.HINF_SCHEDULED, _schedule_options(args, sc)
     controller = make_controller(name, sc, gain=args.gain, **options)
     realism = realism_from_args(args)
+    estimation = estimation_from_args(args, realism)
     try:
         if realism is None:
             res = simulate(sc, controller, backend=args.backend, dt=dt)
         else:
-            res = run_realistic(sc, controller, realism, args, dt)
+            res = run_realistic(sc, controller, realism, args, dt, estimation)
     except DivergenceError as exc:
         return _diverged(args, sc, exc)
     status, why, metrics = run_status(res)
@@ -233,6 +240,9 @@ def run(args: argparse.Namespace) -> int:
         if realism is not None:
             out["realism"] = realism.describe()
             out["controller"] = args.controller
+        if estimation is not None:
+            out["estimation"] = estimation.describe()
+            out["estimation_rms"] = res.estimation_rms()
         print_json(out)
         return EXIT_RUNAWAY if runaway else 0
     gain = "" if res.gain is None else f", K = {_fmt_list(res.gain)}"
@@ -251,17 +261,21 @@ def run(args: argparse.Namespace) -> int:
             f"IAE = {metrics.iae:.4g} m s, energy = {metrics.energy:.4g} rad^2 s, "
             f"total variation = {metrics.total_variation:.4g} rad"
         )
+    if estimation is not None:
+        rms = ", ".join(f"{k} {v:.3g}" for k, v in res.estimation_rms().items())
+        print(f"{estimation.describe()}; estimation RMS (SI units): {rms}")
     if args.out is not None:
         print(f"wrote {args.out / 'trajectory.csv'}")
     return EXIT_RUNAWAY if runaway else 0
 
 
 def _diverged(args: argparse.Namespace, sc, exc: DivergenceError) -> int:
-    print(f"warning: run {RunStatus.DIVERGED}: {exc}", file=sys.stderr)
+    status = getattr(exc, "status", str(RunStatus.DIVERGED))
+    print(f"warning: run {status}: {exc}", file=sys.stderr)
     if args.json:
         print_json(
             {
-                "status": str(RunStatus.DIVERGED),
+                "status": status,
                 "status_reason": str(exc),
                 "diverged_at_s": exc.time,
                 "scenario": sc.name,
@@ -271,7 +285,7 @@ def _diverged(args: argparse.Namespace, sc, exc: DivergenceError) -> int:
             }
         )
     else:
-        print(f"status: {RunStatus.DIVERGED} at t = {exc.time:.6g} s")
+        print(f"status: {status} at t = {exc.time:.6g} s")
     return EXIT_RUNAWAY
 
 
