@@ -10,7 +10,8 @@ from pathlib import Path
 
 from auvcas.campaign.montecarlo import CONTROLLERS, MAX_RUNS, MAX_WORKERS
 from auvcas.campaign.report import write_campaign
-from auvcas.cli._common import add_scenario_argument, print_json, vector3, whole_number
+from auvcas.cli._common import add_scenario_argument, positive, print_json, vector3, whole_number
+from auvcas.cli._realism_args import add_estimation_arguments, estimation_from_args
 from auvcas.cli._vehicle_arg import (
     add_design_point_argument,
     add_vehicle_argument,
@@ -99,6 +100,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--resume", action="store_true",
                    help="complete the interrupted campaign in --out DIR")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print summary.json")
+    add_estimation_arguments(p)
+    p.add_argument(
+        "--control-rate", type=positive, default=None, metavar="HZ",
+        help="with --estimator: control rate of the sampled loop (default 10 Hz)",
+    )  # fmt: skip
     p.set_defaults(func=run)
 
 
@@ -138,6 +144,20 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--resume needs --out DIR (the folder of the interrupted campaign)")
     if args.gain is not None and args.controller != "hinf":
         raise ValueError(f"--gain applies to --controller hinf only, not {args.controller!r}")
+    if args.estimator != "none" or args.sensors is not None:
+        from auvcas.campaign.montecarlo import CampaignSpec
+
+        vehicle = vehicle_from_args(args)
+        spec = CampaignSpec(
+            scenario=args.scenario, runs=args.runs, seed=args.seed, controller=args.controller,
+            vehicle=vehicle, spread=args.spread, dt=args.dt,
+            duration=args.duration, gain=None if args.gain is None else tuple(args.gain),
+            design_point=design_point_from_args(args, vehicle),
+        )  # fmt: skip
+        return _run_estimated(args, spec)
+    if args.control_rate is not None:
+        raise ValueError("--control-rate goes with --estimator (the C campaign runs the "
+                         "continuous loop)")  # fmt: skip
     from auvcas.campaign.engines import KEEP
     from auvcas.core._io import check_output_folder, output_lock
 
@@ -217,3 +237,59 @@ def _campaign(args: argparse.Namespace):
             client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _run_estimated(args: argparse.Namespace, spec) -> int:
+    """``--estimator``: every draw on the Python sampled path (the C engines have none)."""
+    from auvcas.campaign.estimated import run_estimated_campaign
+    from auvcas.campaign.montecarlo import plan_campaign
+    from auvcas.sim.estimated import estimator_design
+    from auvcas.sim.sampled import Realism
+
+    if args.scheduler is not None or args.resume:
+        raise ValueError("--estimator runs on local worker processes: no --scheduler, --resume")
+    rate = 10.0 if args.control_rate is None else args.control_rate
+    est = estimation_from_args(args, Realism(control_rate=rate))
+    plan = plan_campaign(spec)
+    estimator_design(plan.base, est, rate)  # refuses an unobservable set before any run
+    bar = _Progress(spec.runs)
+    on_run = None
+    if args.out is not None:  # each run appended as it finishes: a long campaign shows progress
+        args.out.mkdir(parents=True, exist_ok=True)
+        partial = args.out / "runs.partial.csv"
+        partial.write_text("index,status,sse_pct,settling_s\n")
+
+        def on_run(r) -> None:
+            with partial.open("a") as fh:
+                fh.write(f"{r.index},{r.status},{r.sse_pct:.6g},{r.settling_s:.6g}\n")
+
+    try:
+        res = run_estimated_campaign(plan, est, rate, workers=args.workers, progress=bar,
+                                     on_run=on_run)  # fmt: skip
+    finally:
+        bar.close()
+    summary = res.summary()
+    summary.update({
+        "scenario": spec.scenario, "vehicle": plan.base.vehicle.name, "spread": spec.spread,
+        "seed": spec.seed, "surge": plan.base.surge,
+    })  # fmt: skip
+    if args.out is not None:
+        from auvcas.core._io import atomic_write_text, dumps
+
+        args.out.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(args.out / "summary.json", dumps(summary) + "\n")
+        rows = ["index,status,sse_pct,settling_s"]
+        rows += [f"{r.index},{r.status},{r.sse_pct:.6g},{r.settling_s:.6g}" for r in res.runs]
+        atomic_write_text(args.out / "runs.csv", "\n".join(rows) + "\n")
+    if args.json:
+        print_json(summary)
+        return 0
+    print(
+        f"montecarlo: {spec.runs} runs of {spec.scenario} (vehicle {plan.base.vehicle.name}, "
+        f"U = {plan.base.surge:g} m/s, spread +-{100 * spec.spread:g} %), {est.describe()} at "
+        f"{rate:g} Hz (Python sampled path, rk4): {summary['settled']} settled "
+        f"({100 * summary['settled_fraction']:.1f} %); worst-step SSE [% of step] p50 "
+        f"{summary['sse_pct_p50']:.3g}, p95 {summary['sse_pct_p95']:.3g}, max "
+        f"{summary['sse_pct_max']:.3g}; status {summary['status_counts']}"
+    )
+    return 0
