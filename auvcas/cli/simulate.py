@@ -215,6 +215,11 @@ def run(args: argparse.Namespace) -> int:
     except DivergenceError as exc:
         return _diverged(args, sc, exc)
     status, why, metrics = run_status(res)
+    cert = None
+    if estimation is not None and res.controller in ("hinf",) and args.gain is None:
+        from auvcas.sim.estimated import certify_estimated
+
+        cert = certify_estimated(sc, estimation, realism.control_rate)
     if args.out is not None:
         prepare_dir(args.out)
         res.to_csv(args.out / "trajectory.csv")
@@ -243,6 +248,8 @@ def run(args: argparse.Namespace) -> int:
         if estimation is not None:
             out["estimation"] = estimation.describe()
             out["estimation_rms"] = res.estimation_rms()
+            if cert is not None:
+                out["output_feedback_certificate"] = cert.to_dict()
         print_json(out)
         return EXIT_RUNAWAY if runaway else 0
     gain = "" if res.gain is None else f", K = {_fmt_list(res.gain)}"
@@ -264,6 +271,15 @@ def run(args: argparse.Namespace) -> int:
     if estimation is not None:
         rms = ", ".join(f"{k} {v:.3g}" for k, v in res.estimation_rms().items())
         print(f"{estimation.describe()}; estimation RMS (SI units): {rms}")
+        if cert is not None:
+            print(
+                f"output-feedback certificate at U = {sc.surge:g} m/s, {cert.control_rate:g} Hz: "
+                f"{'Schur-stable' if cert.schur else 'NOT Schur-stable'} (spectral radius "
+                f"{cert.spectral_radius:.6f}); discrete H-inf norm disturbance -> certified "
+                f"output {cert.hinf_output_feedback:.4g} with the estimator, "
+                f"{cert.hinf_state_feedback:.4g} with the true state; state-feedback alpha "
+                f"{cert.alpha:.4g}"
+            )
     if args.out is not None:
         print(f"wrote {args.out / 'trajectory.csv'}")
     return EXIT_RUNAWAY if runaway else 0

@@ -37,6 +37,7 @@ from auvcas.sim.simulation import ClosedLoop, DivergenceError, build_closed_loop
 
 __all__ = [
     "CANCELLING_LAWS",
+    "certify_estimated",
     "EstimatedResult",
     "Estimation",
     "EstimatorDiverged",
@@ -139,6 +140,28 @@ def estimator_design(sc: Scenario, est: Estimation, control_rate: float) -> Kalm
     """The filter of ``est`` for the scenario's controller vehicle at its design speed."""
     cl = build_closed_loop(sc)
     return kalman_design(est.kind, cl.ctx.model, sc.surge, control_rate, est.sensors, est.noise)
+
+
+def certify_estimated(sc: Scenario, est: Estimation, control_rate: float):
+    """The :class:`~auvcas.estimation.certificate.OutputFeedbackCertificate` of the
+    scenario's H-inf design (:func:`auvcas.design.policy.design`, as
+    :func:`~auvcas.sim.scenarios.resolve_gain`) with ``est`` at ``control_rate`` [Hz]."""
+    from auvcas.design.policy import design
+    from auvcas.estimation.certificate import output_feedback_certificate
+    from auvcas.model.dynamics import DivingPlaneModel
+
+    kw = {}
+    if sc.disturbance is not None:
+        kw["disturbance"] = sc.disturbance
+    if sc.uncertainty is not None:
+        kw["uncertainty"] = sc.uncertainty
+    r = design(sc.name, sc.plant, **kw)
+    K = r.K if sc.gain is None else sc.gain
+    model = DivingPlaneModel(sc.controller_vehicle)
+    kd = kalman_design(est.kind, model, sc.surge, control_rate, est.sensors, est.noise)
+    g, s = sc.guidance, r.system
+    return output_feedback_certificate(kd, model, K, g.theta_I, g.K_z, s.B_w, s.C_z, s.D_zw,
+                                       r.effort_weight, r.alpha, cancel=est.cancel)  # fmt: skip
 
 
 class _EstimatingSampler:
