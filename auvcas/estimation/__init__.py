@@ -6,6 +6,20 @@ without offset.  The package sits beside :mod:`auvcas.control` and :mod:`auvcas.
 it knows the model, not the laws; :mod:`auvcas.sim` joins the two in the sampled loop.
 """
 
+from auvcas.estimation.certificate import (
+    OutputFeedbackCertificate,
+    discrete_hinf_norm,
+    output_feedback_certificate,
+)
+from auvcas.estimation.kalman import (
+    ESTIMATORS,
+    EstimatorDivergence,
+    KalmanDesign,
+    KalmanFilter,
+    kalman_design,
+    observability,
+)
+from auvcas.estimation.model import AUGMENTED_LABELS, DEFAULT_NOISE, NoiseModel, discretize
 from auvcas.estimation.sensors import (
     CHANNELS,
     DEFAULT_SENSORS,
@@ -16,14 +30,31 @@ from auvcas.estimation.sensors import (
     SigmaSource,
     parse_sensors,
 )
+from auvcas.estimation.target import Target, law_offsets, trim_target
 
 __all__ = [
+    "AUGMENTED_LABELS",
     "CHANNELS",
+    "DEFAULT_NOISE",
     "DEFAULT_SENSORS",
     "DEFAULT_SIGMA",
+    "ESTIMATORS",
+    "EstimatorDivergence",
+    "KalmanDesign",
+    "KalmanFilter",
+    "NoiseModel",
+    "OutputFeedbackCertificate",
     "SIGMA_SOURCES",
     "SensorChannel",
     "SensorSet",
     "SigmaSource",
+    "Target",
+    "discrete_hinf_norm",
+    "discretize",
+    "kalman_design",
+    "law_offsets",
+    "observability",
+    "output_feedback_certificate",
     "parse_sensors",
+    "trim_target",
 ]
