@@ -71,3 +71,25 @@ def test_estimator_flag_errors(argv, msg, capsys) -> None:
     assert rc == 2
     lines = [ln for ln in err.strip().splitlines() if "error:" in ln]
     assert len(lines) == 1 and msg in lines[0] and "Traceback" not in err
+
+
+def test_diverging_estimator_is_its_own_status(monkeypatch, capsys) -> None:
+    from auvcas.estimation.kalman import KalmanFilter
+
+    real_predict = KalmanFilter.predict
+
+    def broken(self, t, delta, U):  # a covariance that stops being positive definite at 1 s
+        real_predict(self, t, delta, U)
+        if t >= 1.0 - 1e-9:
+            self.P = -self.P
+            self._check(t + self.design.model.h)
+
+    monkeypatch.setattr(KalmanFilter, "predict", broken)
+    rc, out, err = run_cli(
+        ["simulate", "--control-rate", "10", "--estimator", "kf", "--duration", "5",
+         "--backend", "rk4", "--json"], capsys,
+    )  # fmt: skip
+    doc = json.loads(out)
+    assert rc == 3 and doc["status"] == "diverged (estimator)"
+    assert doc["diverged_at_s"] == pytest.approx(1.1, abs=1e-9)  # the prior of the next sample
+    assert "not positive definite" in doc["status_reason"] and "diverged (estimator)" in err
