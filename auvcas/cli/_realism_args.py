@@ -77,10 +77,11 @@ def add_estimation_arguments(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("estimation (output feedback; needs --control-rate)")
     g.add_argument(
         "--estimator", choices=ESTIMATORS, default="none",
-        help="none: the law reads the state (noisy with --noise); kf: Kalman filter "
-        "designed at --surge; ekf: extended KF on the nonlinear model at U(t). Both carry "
-        "heave and pitch disturbance states that the H-inf law cancels (offset-free "
-        "depth); the sensors are noisy at their sigmas, seeded by --seed",
+        help="none: no estimator (the law reads the state, noisy with --noise); kf: "
+        "Kalman filter designed at the design speed; ekf: extended KF on the nonlinear "
+        "model at U(t). Both carry heave and pitch disturbance states that the H-inf law "
+        "cancels (offset-free depth); the sensors are noisy at their sigmas (seed: "
+        "simulate's --seed, a campaign's run seeds)",
     )  # fmt: skip
     g.add_argument(
         "--sensors", type=finite_pair_list(parse_sensors), default=None,

@@ -93,3 +93,16 @@ def test_diverging_estimator_is_its_own_status(monkeypatch, capsys) -> None:
     assert rc == 3 and doc["status"] == "diverged (estimator)"
     assert doc["diverged_at_s"] == pytest.approx(1.1, abs=1e-9)  # the prior of the next sample
     assert "not positive definite" in doc["status_reason"] and "diverged (estimator)" in err
+
+
+@pytest.mark.parametrize(
+    ("argv", "msg"),
+    [
+        (["--control-rate", "10"], "--control-rate goes with --estimator"),
+        (["--sensors", "depth"], "--sensors needs --estimator"),
+        (["--estimator", "kf", "--sensors", "pitch"], "unobservable"),
+    ],
+)
+def test_montecarlo_estimator_flag_errors(argv, msg, capsys) -> None:
+    rc, _, err = run_cli(["montecarlo", "--scenario", "perturbed", "--runs", "2", *argv], capsys)
+    assert rc == 2 and msg in err and "Traceback" not in err
