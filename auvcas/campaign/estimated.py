@@ -104,7 +104,7 @@ def run_estimated_campaign(
     Results are sorted by run index and do not depend on ``workers``; ``on_run`` sees
     each run as it finishes (in index order).
     """
-    seeds = plan.samples.seeds
+    seeds = plan.draws.seeds
     jobs = [(plan.scenario_of(i), plan.controller, i, int(seeds[i]) % (2**63), estimation,
              control_rate, plan.dt) for i in range(plan.spec.runs)]  # fmt: skip
     out: list[EstimatedRun] = []

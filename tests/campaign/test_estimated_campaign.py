@@ -31,7 +31,7 @@ def test_results_do_not_depend_on_workers_and_equal_single_runs() -> None:
 
     assert rows(one) == rows(two)  # bit-identical: each run is seeded by its own index
     i = 2
-    real = Realism(control_rate=10.0, sensors=Sensors(seed=int(plan.samples.seeds[i]) % 2**63))
+    real = Realism(control_rate=10.0, sensors=Sensors(seed=int(plan.draws.seeds[i]) % 2**63))
     res = simulate_estimated(plan.scenario_of(i), plan.controller, real, est, backend="rk4")
     status, _, m = run_status(res)
     assert one.runs[i].status == str(status)
