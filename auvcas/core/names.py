@@ -44,6 +44,7 @@ __all__ = [
     "MAX_RUNS",
     "MAX_WORKERS",
     "MAX_SCHEDULE_POINTS",
+    "ESTIMATOR_NAMES",
     "DEFAULT_BACKEND",
     "DEFAULT_DT",
     "DEFAULT_K_Z",
@@ -102,6 +103,10 @@ MAX_RUNS = 10_000_000
 
 #: Most threads or LocalCluster worker processes of a campaign.
 MAX_WORKERS = 1024
+
+#: State estimators of the sampled-data loop (``auvcas.estimation``): none reads the
+#: (noisy) state, kf a Kalman filter, ekf an extended Kalman filter on the CasADi model.
+ESTIMATOR_NAMES: tuple[str, ...] = ("none", "kf", "ekf")
 
 #: Largest grid of a gain schedule (the capacity of the runtime table, ``hinf_sched_64``).
 MAX_SCHEDULE_POINTS = 64
