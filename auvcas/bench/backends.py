@@ -24,7 +24,6 @@ from typing import Any
 
 import numpy as np
 
-from auvcas.bench.scipy_loop import scipy_mission
 from auvcas.codegen import compiler as codegen
 from auvcas.codegen import mission_lib as c_backend
 from auvcas.core._timing import median_seconds
@@ -141,6 +140,7 @@ def run_benchmark(
     seconds["cvodes"] = median_seconds(lambda: simulate(sc, backend="cvodes", dt=dt), repeats)
     say(f"cvodes: {seconds['cvodes'] * 1e3:.1f} ms; timing scipy solve_ivp ({repeats} runs)")
     holder: dict[str, np.ndarray] = {}
+    from auvcas.bench.scipy_loop import scipy_mission  # scipy.integrate only when timed
 
     def _scipy() -> None:
         holder["x"] = scipy_mission(sc, K, dt=dt)[1]

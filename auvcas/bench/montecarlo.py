@@ -14,7 +14,6 @@ import time
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from auvcas.bench.scipy_loop import scipy_mission
 from auvcas.campaign.montecarlo import CampaignSpec, plan_campaign, run_campaign
 from auvcas.core._timing import median_seconds
 from auvcas.core.paper import paper_gain
@@ -121,6 +120,8 @@ def run_montecarlo_benchmark(
         finally:
             client.close()
             cluster.close()
+    from auvcas.bench.scipy_loop import scipy_mission  # scipy.integrate only when timed
+
     K = plan.base.gain
 
     def _scipy() -> None:
