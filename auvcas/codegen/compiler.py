@@ -77,12 +77,15 @@ T = TypeVar("T")
 
 __all__ = [
     "CFLAGS",
+    "LIBMVEC_FLAGS",
+    "LIBMVEC_MARKER",
     "PORTABLE_CFLAGS",
     "STALE_AFTER_S",
     "build_and_load",
     "build_library",
     "cache_dir",
     "find_compiler",
+    "libmvec_available",
     "generate",
     "load_library",
     "machine_id",
@@ -512,6 +515,71 @@ def build_library(
     return _build(files, cmd, PORTABLE_CFLAGS, folder)
 
 
+#: Line of a generated source that asks the build for glibc's libmvec (written by
+#: :func:`auvcas.codegen.vector_step.vector_step_source` for its vector atan).
+LIBMVEC_MARKER = "#define AUVCAS_WANT_LIBMVEC 1"
+
+#: Flags added to a build whose sources ask for libmvec, when :func:`libmvec_available`.
+LIBMVEC_FLAGS: tuple[str, ...] = ("-DAUVCAS_HAVE_LIBMVEC=1", "-lmvec")
+
+_LIBMVEC_PROBE = """#include <immintrin.h>
+#include <stdio.h>
+#ifndef __AVX2__
+#error no AVX2
+#endif
+__m256d _ZGVdN4v_atan(__m256d x);
+int main(void) {
+  double y[4];
+  _mm256_storeu_pd(y, _ZGVdN4v_atan(_mm256_set1_pd(1.0)));
+  printf("%.17g\\n", y[0]);
+  return 0;
+}
+"""
+
+
+@functools.lru_cache(maxsize=8)
+def libmvec_available(cmd: tuple[str, ...], flags: tuple[str, ...]) -> bool:
+    """Whether compiler ``cmd`` with ``flags`` builds, links and runs a call of glibc's
+    4-lane AVX2 atan ``_ZGVdN4v_atan`` (libmvec, glibc >= 2.35) giving atan(1) = pi/4.
+
+    Compile-and-link probe in a private temporary folder, once per process and
+    (command, flags); the shared-library flags are left out (an executable must resolve
+    every symbol at link time).  False on any failure.
+    """
+    exe_flags = [f for f in flags if f not in ("-shared", "-fPIC")]
+    with tempfile.TemporaryDirectory(prefix="auvcas-probe-") as tmp:
+        (Path(tmp) / "probe.c").write_text(_LIBMVEC_PROBE)
+        argv = [*cmd, *exe_flags, "-o", "probe", "probe.c", "-lmvec", "-lm"]
+        try:
+            proc = subprocess.run(
+                argv, cwd=tmp, capture_output=True, text=True, check=False, timeout=60
+            )
+            if proc.returncode != 0:
+                return False
+            run = subprocess.run(
+                [str(Path(tmp) / "probe")], capture_output=True, text=True, check=False,
+                timeout=10,
+            )  # fmt: skip
+        except (OSError, subprocess.TimeoutExpired):
+            return False
+    try:
+        value = float(run.stdout)
+    except ValueError:
+        return False
+    return run.returncode == 0 and abs(value - 0.7853981633974483) <= 4e-16
+
+
+def _with_libmvec(
+    files: dict[str, str], cmd: tuple[str, ...], flags: tuple[str, ...]
+) -> tuple[str, ...]:
+    """``flags`` plus :data:`LIBMVEC_FLAGS` when a ``.c`` file asks for libmvec and the
+    probe finds it (part of the cache key, like every flag)."""
+    wants = any(n.endswith(".c") and LIBMVEC_MARKER in t for n, t in files.items())
+    if wants and libmvec_available(cmd, flags):
+        return (*flags, *LIBMVEC_FLAGS)
+    return flags
+
+
 def _cache_hit(folder: Path, lib: Path) -> bool:
     try:
         dir_fd = _open_folder(folder)
@@ -549,6 +617,7 @@ def _build(
     files: dict[str, str], cmd: tuple[str, ...], flags: tuple[str, ...], folder: Path
 ) -> Path:
     """:func:`build_library` with fixed flags: cache lookup, else compile and publish."""
+    flags = _with_libmvec(files, cmd, flags)
     key = _digest(files, cmd, flags)
     lib = folder / f"auvcas_{key[:20]}.so"
     if _cache_hit(folder, lib):

@@ -13,6 +13,7 @@ Compilation and the cache are :mod:`auvcas.codegen.compiler`'s.
 from __future__ import annotations
 
 import ctypes
+import os
 from dataclasses import dataclass
 from importlib import resources
 
@@ -21,7 +22,7 @@ import numpy as np
 
 from auvcas.codegen import compiler as codegen
 from auvcas.codegen.library import DOUBLE_P, LONG_P, CompiledLibrary, read_sizes
-from auvcas.codegen.vector_step import VECTOR_FILE, vector_step_source
+from auvcas.codegen.vector_step import ATAN_CHOICES, ATAN_ENV, VECTOR_FILE, vector_step_source
 from auvcas.core._memo import Memo
 from auvcas.core.errors import CodegenError
 
@@ -73,20 +74,31 @@ def config_header(diverged_limit: float) -> str:
 
 
 def closed_loop_sources(
-    step: ca.Function, output: ca.Function, diverged_limit: float, signals: ca.Function
+    step: ca.Function,
+    output: ca.Function,
+    diverged_limit: float,
+    signals: ca.Function,
+    vector_atan: str | None = None,
 ) -> dict[str, str]:
     """C files of the closed loop: generated ``auvcas_cl.c/.h`` and ``auvcas_vstep.c`` (the
     four-run step of the batch, :mod:`auvcas.codegen.vector_step`) plus the loop files.
 
     ``step`` must be named ``cl_step``, ``output`` ``cl_output`` and ``signals`` (the
     signal frequencies, phases and amplitudes of a plant vector) ``cl_signals`` (see
-    :func:`auvcas.sim.simulation.build_closed_loop`).
+    :func:`auvcas.sim.simulation.build_closed_loop`).  ``vector_atan`` chooses the atan of
+    ``cl_step4`` (:data:`auvcas.codegen.vector_step.ATAN_CHOICES`); default the environment
+    variable ``AUVCAS_VECTOR_ATAN``, else ``"libm"``, which keeps every lane bit-equal to
+    ``cl_step``.  The choice is written into the sources, so Dask workers follow it.
     """
     names = (step.name(), output.name(), signals.name())
     if names != ("cl_step", "cl_output", "cl_signals"):
         raise ValueError(f"expected Functions cl_step, cl_output, cl_signals, got {names}")
     files = codegen.generate([step, output, signals], CL_NAME)
-    files[VECTOR_FILE] = vector_step_source(step, f"{CL_NAME}.h")  # cl_step4 for the batch
+    atan = vector_atan if vector_atan is not None else os.environ.get(ATAN_ENV) or "libm"
+    if atan not in ATAN_CHOICES:
+        raise ValueError(f"{ATAN_ENV} must be one of {ATAN_CHOICES}, got {atan!r}")
+    # cl_step4 for the batch
+    files[VECTOR_FILE] = vector_step_source(step, f"{CL_NAME}.h", atan)
     # the faster tanh of auvcas_fastmath.h, right after the generated <math.h>
     src = files[f"{CL_NAME}.c"]
     if "#include <math.h>\n" not in src:

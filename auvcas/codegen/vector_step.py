@@ -20,7 +20,15 @@ import math
 
 import casadi as ca
 
-__all__ = ["LANES", "VECTOR_FILE", "VMATH_FILE", "vector_step_source"]
+__all__ = [
+    "ATAN_CHOICES",
+    "ATAN_ENV",
+    "LANES",
+    "LIBMVEC_MARKER",
+    "VECTOR_FILE",
+    "VMATH_FILE",
+    "vector_step_source",
+]
 
 #: Runs per vector step (4 doubles: one AVX2 register).
 LANES = 4  # as auvcas_vmath.h and AUVCAS_LANES of auvcas_batch.c
@@ -31,6 +39,19 @@ VECTOR_FILE = "auvcas_vstep.c"
 #: The hand-written header it includes (package data ``auvcas/c``): the vector types, the
 #: mask macros and the vector sin/cos and tanh, written for 4 lanes.
 VMATH_FILE = "auvcas_vmath.h"
+
+#: How ``cl_step4`` computes atan: ``"libm"`` lane by lane (bit-equal to ``cl_step``, the
+#: default) or ``"libmvec"``, glibc's 4-lane AVX2 ``_ZGVdN4v_atan`` where the build finds it
+#: (<= 2 ulp from libm's atan measured, so results change in the last bits; libm otherwise).
+ATAN_CHOICES = ("libm", "libmvec")
+
+#: Environment variable read by :func:`auvcas.codegen.mission_lib.closed_loop_sources` for
+#: the default of its ``vector_atan`` (one of :data:`ATAN_CHOICES`; unset: ``"libm"``).
+ATAN_ENV = "AUVCAS_VECTOR_ATAN"
+
+#: Line of a generated file that asks :func:`auvcas.codegen.compiler.build_library` to
+#: link libmvec (after its probe) and define ``AUVCAS_HAVE_LIBMVEC``.
+LIBMVEC_MARKER = "#define AUVCAS_WANT_LIBMVEC 1"
 
 _OPS: dict[int, str] = {}
 
@@ -107,8 +128,11 @@ def _trig_partners(f: ca.Function) -> dict[int, int]:
     return pairs
 
 
-def _body(f: ca.Function) -> list[str] | None:
+def _body(f: ca.Function, atan: str = "libm") -> list[str] | None:
     """The vector statements of ``f``, or None if it has an instruction not in the table."""
+    ops = dict(_OPS)
+    if atan == "libmvec":
+        ops[ca.OP_ATAN] = "P auvcas_v4_atan"
     lines = []
     pairs = _trig_partners(f)
     early = {j: k for k, j in pairs.items()}  # computed with their partner
@@ -134,8 +158,8 @@ def _body(f: ca.Function) -> list[str] | None:
                 lines.append(f"  (void)p{k};")
         elif k in early:
             lines.append(f"  w[{o[0]}] = p{early[k]};")
-        elif op in _OPS:
-            kind, tpl = _OPS[op].split(" ", 1)
+        elif op in ops:
+            kind, tpl = ops[op].split(" ", 1)
             if kind == "P":  # a helper taking pointers (no vector crosses a call boundary)
                 lines.append(f"  {tpl}(&w[{i[0]}], &w[{o[0]}]);")
             elif kind == "V":
@@ -151,11 +175,17 @@ def _body(f: ca.Function) -> list[str] | None:
     return lines
 
 
-def vector_step_source(step: ca.Function, header: str) -> str:
+def vector_step_source(step: ca.Function, header: str, atan: str = "libm") -> str:
     """C source of ``cl_step4`` for the generated ``step`` (``cl_step``, declared in
-    ``header``, with dense inputs and outputs)."""
+    ``header``, with dense inputs and outputs).
+
+    ``atan`` (one of :data:`ATAN_CHOICES`): ``"libmvec"`` asks for glibc's vector atan
+    (:data:`LIBMVEC_MARKER`); a build without it falls back to libm lane by lane.
+    """
+    if atan not in ATAN_CHOICES:
+        raise ValueError(f"atan must be one of {ATAN_CHOICES}, got {atan!r}")
     body = (
-        _body(step)
+        _body(step, atan)
         if all(step.sparsity_in(i).is_dense() for i in range(step.n_in()))
         and all(step.sparsity_out(j).is_dense() for j in range(step.n_out()))
         else None
@@ -183,6 +213,7 @@ def vector_step_source(step: ca.Function, header: str) -> str:
     ]
     return "\n".join([
         "/* auvcas_vstep.c: cl_step for four runs at once (auvcas.codegen.vector_step). */",
+        *([LIBMVEC_MARKER] if atan == "libmvec" else []),
         "#include <math.h>",
         '#include "auvcas_fastmath.h"',
         f'#include "{header}"',

@@ -8,6 +8,7 @@ operations (NaN, infinities, signed zeros) are compared exactly."""
 from __future__ import annotations
 
 import ctypes
+import math
 from importlib import resources
 
 import casadi as ca
@@ -26,7 +27,7 @@ pytestmark = pytest.mark.skipif(codegen.find_compiler() is None, reason="needs a
 _P = ctypes.POINTER(ctypes.c_double)
 
 
-def _library(f: ca.Function, tmp_path):
+def _library(f: ca.Function, tmp_path, atan: str = "libm", flags=None):
     """``f`` renamed ``cl_step`` with its cl_step4, compiled; returns the loaded library."""
     step = ca.Function("cl_step", [f.sx_in(i) for i in range(f.n_in())], f.call(f.sx_in()))
     files = codegen.generate([step], "auvcas_cl")
@@ -37,8 +38,8 @@ def _library(f: ca.Function, tmp_path):
     files["auvcas_cl.c"] = src.replace(
         "#include <math.h>\n", '#include <math.h>\n#include "auvcas_fastmath.h"\n', 1
     )
-    files[VECTOR_FILE] = vector_step_source(step, "auvcas_cl.h")
-    lib = codegen.load_library(codegen.build_library(files, cache=tmp_path))
+    files[VECTOR_FILE] = vector_step_source(step, "auvcas_cl.h", atan)
+    lib = codegen.load_library(codegen.build_library(files, cache=tmp_path, flags=flags))
     lib.cl_step4.argtypes = [ctypes.POINTER(_P), ctypes.POINTER(_P)]
     return lib, step, files[VECTOR_FILE]
 
@@ -61,12 +62,22 @@ def _lanes(lib, step: ca.Function, inputs: list[list[np.ndarray]]) -> list[list[
     return outs
 
 
-@pytest.mark.parametrize("controller", ["hinf", "foftsmc", "pid"])
-def test_lanes_equal_the_closed_loop_step(controller, tmp_path):
+def _has_libmvec() -> bool:
+    return codegen.libmvec_available(codegen._command(None), codegen.CFLAGS)
+
+
+@pytest.mark.parametrize(
+    ("controller", "atan"),
+    [("hinf", "libm"), ("foftsmc", "libm"), ("pid", "libm"), ("hinf", "libmvec")],
+)
+def test_lanes_equal_the_closed_loop_step(controller, atan, tmp_path):
+    """Also with glibc's vector atan: its <= 3 ulp (see the atan test below) on
+    atan's values of order 1 stays far inside the 1e-12 of FMA contraction."""
     sc = scenario("uncertain", gain=paper_gain("uncertain"))
     ctrl = make_controller(controller, sc) if controller != "hinf" else scenario_controller(sc)
     cl = build_closed_loop(sc, ctrl)
-    lib, step, src = _library(cl.step, tmp_path)
+    lib, step, src = _library(cl.step, tmp_path, atan)
+    assert ("auvcas_v4_atan(&w" in src) == (atan == "libmvec")
     assert "&& 1" in src  # the vector path, not the fallback
     rng = np.random.default_rng(2)
     inputs = []
@@ -179,3 +190,62 @@ def test_vector_tanh_matches_the_scalar_bound(tmp_path):
         assert np.array_equal(np.signbit(got[xs == 0]), np.signbit(xs[xs == 0]))
     got = np.array([g[0][0] for g in _lanes(lib, step, [[[v]] for v in (np.nan, 1.0, -1.0, 0)])])
     assert np.isnan(got[0]) and abs(got[1] - np.tanh(1.0)) <= 3e-16
+
+
+@pytest.mark.skipif(not _has_libmvec(), reason="needs glibc's libmvec and AVX2")
+def test_libmvec_atan_is_within_a_few_ulp(tmp_path):
+    """_ZGVdN4v_atan against mpmath (50 digits): <= 3 ulp (glibc's accuracy goal for libmvec
+    is 4 ulp; measured here, it differs from libm's correctly-rounded-or-1-ulp atan by <= 2
+    ulp), odd with atan(-0) = -0, +/-pi/2 at +/-inf, NaN for NaN."""
+    import mpmath
+
+    mpmath.mp.dps = 50
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [ca.atan(x)])
+    lib, step, src = _library(f, tmp_path, "libmvec")
+    assert "auvcas_v4_atan(&w" in src
+    rng = np.random.default_rng(11)
+    tiny = np.sign(rng.uniform(-1, 1, 200)) * 10.0 ** rng.uniform(-300, 300, 200)
+    pts = np.concatenate([rng.uniform(-4, 4, 1200), rng.uniform(-1e4, 1e4, 200), tiny,
+                          [0.0, -0.0, 1.0, -1.0, 1e-310, 2.5e-16]])  # fmt: skip
+    pts = np.concatenate([pts, np.zeros((-pts.size) % LANES)])
+    for start in range(0, pts.size, LANES):
+        xs = pts[start : start + LANES]
+        got = _lanes(lib, step, [[[v]] for v in xs])
+        for lane, v in enumerate(xs):
+            y, ref = got[lane][0][0], float(mpmath.atan(v))
+            assert abs(y - ref) <= 3 * np.spacing(abs(ref)), (v, y, ref)
+            assert np.signbit(y) == np.signbit(v)
+    got = [g[0][0] for g in _lanes(lib, step, [[[v]] for v in (np.nan, np.inf, -np.inf, 0.5)])]
+    assert np.isnan(got[0])
+    assert got[1] == math.pi / 2 and got[2] == -math.pi / 2  # pi/2 rounded: the double nearest
+
+
+def test_libmvec_request_without_avx2_falls_back_to_libm(tmp_path):
+    """A build that cannot use libmvec (the portable flags: no AVX2) computes the requested
+    vector atan with libm lane by lane: bit-equal to Python's math.atan (the same libm)."""
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [ca.atan(x)])
+    lib, step, src = _library(f, tmp_path, "libmvec", flags=codegen.PORTABLE_CFLAGS)
+    assert "auvcas_v4_atan(&w" in src
+    xs = np.random.default_rng(12).uniform(-5, 5, 64)
+    for start in range(0, xs.size, LANES):
+        got = _lanes(lib, step, [[[v]] for v in xs[start : start + LANES]])
+        assert [g[0][0] for g in got] == [math.atan(v) for v in xs[start : start + LANES]]
+
+
+def test_libmvec_marker_is_the_compilers(tmp_path):
+    """vector_step and compiler sit on one floor (no imports between them): the marker line
+    the one writes is the one the other looks for, and only a marked source gets -lmvec."""
+    from auvcas.codegen import vector_step
+
+    assert vector_step.LIBMVEC_MARKER == codegen.LIBMVEC_MARKER
+    with pytest.raises(ValueError, match="atan"):
+        vector_step_source(ca.Function("cl_step", [], []), "h.h", "fast")
+    cmd = codegen._command(None)
+    plain = codegen._with_libmvec({"a.c": "int x;"}, cmd, codegen.CFLAGS)
+    marked = codegen._with_libmvec({"a.c": codegen.LIBMVEC_MARKER}, cmd, codegen.CFLAGS)
+    assert plain == codegen.CFLAGS
+    assert marked == (
+        (*codegen.CFLAGS, *codegen.LIBMVEC_FLAGS) if _has_libmvec() else codegen.CFLAGS
+    )

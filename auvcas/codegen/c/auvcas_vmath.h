@@ -106,4 +106,24 @@ static inline void auvcas_v4_tanh(const auvcas_v4 *xp, auvcas_v4 *out) {
   *out = (auvcas_v4)((auvcas_v4i)q | ((auvcas_v4i)x & ~AUVCAS_ABS_MASK));
 }
 
+/* Vector atan (auvcas_v4_atan), used by cl_step4 only when the generated file asks for it
+ * (AUVCAS_WANT_LIBMVEC, auvcas.codegen.vector_step) and the build found glibc's libmvec
+ * (AUVCAS_HAVE_LIBMVEC, set by auvcas.codegen.compiler after a compile-and-link probe):
+ * _ZGVdN4v_atan, the 4-lane AVX2 atan of glibc >= 2.35, documented to <= 4 ulp; it is not
+ * bit-equal to libm's atan (about a quarter of the values differ by 1-2 ulp), which is why
+ * it is opt-in.  Otherwise libm's atan lane by lane, as without the request. */
+#if defined(AUVCAS_HAVE_LIBMVEC) && defined(__AVX2__)
+auvcas_v4 _ZGVdN4v_atan(auvcas_v4 x);
+static inline __attribute__((always_inline)) void auvcas_v4_atan(const auvcas_v4 *xp,
+                                                                 auvcas_v4 *out) {
+  *out = _ZGVdN4v_atan(*xp);
+}
+#else
+static inline __attribute__((always_inline)) void auvcas_v4_atan(const auvcas_v4 *xp,
+                                                                 auvcas_v4 *out) {
+  int l;
+  for (l = 0; l < 4; ++l) (*out)[l] = atan((*xp)[l]);
+}
+#endif
+
 #endif
