@@ -34,7 +34,7 @@ typedef long long auvcas_v4i __attribute__((vector_size(4 * sizeof(long long))))
  * |x| <= 30 and <= 2 ulp to 1e5 against mpmath (tests/codegen/test_vector_step.py); lanes with
  * |x| >= 1e5, NaN or infinities make the whole vector go to libm.  The split of pi/2
  * and the coefficients 1/n! were computed for auvcas with mpmath (300 bits). */
-static inline void auvcas_v4_sincos(const auvcas_v4 *xp, auvcas_v4 *s, auvcas_v4 *c) {
+static inline __attribute__((always_inline)) void auvcas_v4_sincos(const auvcas_v4 *xp, auvcas_v4 *s, auvcas_v4 *c) {
   const auvcas_v4 x = *xp;
   const auvcas_v4i big = (auvcas_v4i)(AUVCAS_V4_ABS(x) < 1e5) == 0;
   auvcas_v4 a, k, r, z, ps, pc, sr, cr, so, co;
@@ -79,7 +79,7 @@ static inline void auvcas_v4_sincos(const auvcas_v4 *xp, auvcas_v4 *s, auvcas_v4
  * < 5e-18 on |r| <= ln 2 / 2), times 2^k built from its exponent bits.  Absolute
  * error <= 3e-16 like the scalar one (tests/codegen/test_vector_step.py); a NaN lane sends the whole
  * vector to the scalar tanh.  ln 2 split and 1/n! computed for auvcas with mpmath. */
-static inline void auvcas_v4_tanh(const auvcas_v4 *xp, auvcas_v4 *out) {
+static inline __attribute__((always_inline)) void auvcas_v4_tanh(const auvcas_v4 *xp, auvcas_v4 *out) {
   const auvcas_v4 x = *xp;
   const auvcas_v4i nan = x != x;
   const auvcas_v4 lim = {-708.0, -708.0, -708.0, -708.0};
