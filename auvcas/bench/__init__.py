@@ -21,6 +21,8 @@ _EXPORTS: dict[str, str] = {
     "time_schedule": "auvcas.bench.schedule:time_schedule",
     "scipy_mission": "auvcas.bench.scipy_loop:scipy_mission",
     "scipy_rhs": "auvcas.bench.scipy_loop:scipy_rhs",
+    "cpu_model": "auvcas.bench.cycles:cpu_model",
+    "cycles_per_second": "auvcas.bench.cycles:cycles_per_second",
 }
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 
@@ -40,4 +42,6 @@ __all__ = [
     "time_schedule",
     "scipy_mission",
     "scipy_rhs",
+    "cpu_model",
+    "cycles_per_second",
 ]

@@ -14,6 +14,7 @@ import time
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from auvcas.bench.cycles import cpu_model, cycles_per_second
 from auvcas.campaign.montecarlo import CampaignSpec, plan_campaign, run_campaign
 from auvcas.core._timing import median_seconds
 from auvcas.core.paper import paper_gain
@@ -52,6 +53,16 @@ class MonteCarloBench:
     scipy_ratio : float
         ``scipy_s_per_mission`` over the 1-thread batch seconds per mission.
     small, scipy_sample, repeats : int
+    ns_per_lane_step : float
+        ``cpu_ms_per_mission`` over the mission's steps [ns]: the CPU time of one run's
+        closed-loop step (RK4 step of the 4-lane batch, metrics and packing included).
+    clock_hz : float
+        The process's clock [Hz], calibrated right before
+        (:func:`auvcas.bench.cycles.cycles_per_second`).
+    cycles_per_lane_step : float
+        ``ns_per_lane_step * clock_hz``: comparable across machines, unlike the times.
+    cpu : str
+        The CPU's model name.
     """
 
     runs: int
@@ -68,6 +79,10 @@ class MonteCarloBench:
     small: int
     scipy_sample: int
     repeats: int
+    ns_per_lane_step: float
+    clock_hz: float
+    cycles_per_lane_step: float
+    cpu: str
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form."""
@@ -99,9 +114,11 @@ def run_montecarlo_benchmark(
     plan = plan_campaign(spec)
     run_campaign(plan, workers=2)  # compile and warm up
     t1 = median_seconds(lambda: run_campaign(plan, workers=1), repeats)
+    hz = cycles_per_second()
     c0 = time.process_time()
     run_campaign(plan, workers=1)
     cpu = (time.process_time() - c0) / small
+    ns_step = cpu / round(plan.duration / plan.dt) * 1e9
     t2 = median_seconds(lambda: run_campaign(plan, workers=2), repeats)
     full = CampaignSpec(scenario="uncertain", runs=runs, seed=0, gain=gain)
     campaign_s = median_seconds(lambda: run_campaign(full, workers=2), repeats)
@@ -144,4 +161,8 @@ def run_montecarlo_benchmark(
         small=small,
         scipy_sample=scipy_sample,
         repeats=repeats,
+        ns_per_lane_step=ns_step,
+        clock_hz=hz,
+        cycles_per_lane_step=ns_step * 1e-9 * hz,
+        cpu=cpu_model(),
     )

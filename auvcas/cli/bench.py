@@ -163,6 +163,8 @@ def _montecarlo(args: argparse.Namespace) -> int:
           "missions/s)")  # fmt: skip
     print(f"  1 thread: {r.missions_per_s_1:.0f} missions/s per core, "
           f"{r.cpu_ms_per_mission:.2f} ms CPU per mission")  # fmt: skip
+    print(f"  per lane-step: {r.ns_per_lane_step:.0f} ns CPU = {r.cycles_per_lane_step:.0f} "
+          f"cycles at the calibrated {r.clock_hz / 1e9:.2f} GHz ({r.cpu})")  # fmt: skip
     print(f"  2 threads: {r.missions_per_s_2:.0f} missions/s, speed-up {r.speedup_2:.2f}x")
     print(f"  Dask LocalCluster (2 processes): start {r.dask_start_s:.2f} s; {r.small} runs "
           f"in {r.dask_campaign_s:.2f} s vs {r.threads_campaign_s:.2f} s on threads")  # fmt: skip
