@@ -57,7 +57,7 @@ def _row(variant: str, name: str, realism: Realism, duration: float) -> tuple[Ex
     try:
         # rk4 (the CasADi VM) rather than c: the same numbers on every machine.  The noisy
         # FOFTSMC run chatters and is round-off sensitive: on c (-march=native, FMA) its
-        # settling time is 183.7 s instead of 171.4 s (measured this round).
+        # settling time is 183.7 s instead of 171.4 s (measured once, on one x86-64 machine).
         res = simulate_realistic(sc, ctrl, realism, backend="rk4")
     except SimulationError as exc:
         return ExtendedRow(variant, name, str(RunStatus.DIVERGED), str(exc), None, None, None,
