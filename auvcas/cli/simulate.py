@@ -17,7 +17,13 @@ from auvcas.cli._common import (
     speed_profile,
     vector3,
 )
-from auvcas.cli._realism_args import C_SIL, add_realism_arguments, realism_from_args, run_realistic
+from auvcas.cli._realism_args import (
+    C_SIL,
+    add_realism_arguments,
+    estimation_from_args,
+    realism_from_args,
+    run_realistic,
+)
 from auvcas.cli._replay import run_replay
 from auvcas.cli._vehicle_arg import (
     add_design_point_argument,
@@ -239,14 +245,20 @@ def run(args: argparse.Namespace) -> int:
     realism = realism_from_args(args)
     if realism is not None and realism.control_rate is not None and name == ControllerName.HINF:
         _warn_sampling_margin(sc, controller.K, realism)
+    estimation = estimation_from_args(args, realism)
     try:
         if realism is None:
             res = simulate(sc, controller, backend=args.backend, dt=dt)
         else:
-            res = run_realistic(sc, controller, realism, args, dt)
+            res = run_realistic(sc, controller, realism, args, dt, estimation)
     except DivergenceError as exc:
         return _diverged(args, sc, exc)
     status, why, metrics = run_status(res)
+    cert = None
+    if estimation is not None and res.controller in ("hinf",) and args.gain is None:
+        from auvcas.sim.estimated import certify_estimated
+
+        cert = certify_estimated(sc, estimation, realism.control_rate)
     if args.out is not None:
         prepare_dir(args.out)
         res.to_csv(args.out / "trajectory.csv")
@@ -277,6 +289,11 @@ def run(args: argparse.Namespace) -> int:
             out["lqr"] = lqr
         if args.controller == ControllerName.OPEN_LOOP:
             out["open_loop_extremes"] = open_loop_extremes(res)
+        if estimation is not None:
+            out["estimation"] = estimation.describe()
+            out["estimation_rms"] = res.estimation_rms()
+            if cert is not None:
+                out["output_feedback_certificate"] = cert.to_dict()
         print_json(out)
         return EXIT_RUNAWAY if runaway else 0
     gain = "" if res.gain is None else f", K = {_fmt_list(res.gain)}"
@@ -316,6 +333,18 @@ def run(args: argparse.Namespace) -> int:
             f"IAE = {metrics.iae:.4g} m s, energy = {metrics.energy:.4g} rad^2 s, "
             f"total variation = {metrics.total_variation:.4g} rad"
         )
+    if estimation is not None:
+        rms = ", ".join(f"{k} {v:.3g}" for k, v in res.estimation_rms().items())
+        print(f"{estimation.describe()}; estimation RMS (SI units): {rms}")
+        if cert is not None:
+            print(
+                f"output-feedback certificate at U = {sc.surge:g} m/s, {cert.control_rate:g} Hz: "
+                f"{'Schur-stable' if cert.schur else 'NOT Schur-stable'} (spectral radius "
+                f"{cert.spectral_radius:.6f}); discrete H-inf norm disturbance -> certified "
+                f"output {cert.hinf_output_feedback:.4g} with the estimator, "
+                f"{cert.hinf_state_feedback:.4g} with the true state; state-feedback alpha "
+                f"{cert.alpha:.4g}"
+            )
     if args.out is not None:
         print(f"wrote {args.out / 'trajectory.csv'}")
     return EXIT_RUNAWAY if runaway else 0
@@ -360,12 +389,12 @@ def _lqr_evidence(controller) -> dict | None:
 
 
 def _diverged(args: argparse.Namespace, sc, exc: Exception) -> int:
-
-    print(f"warning: run {RunStatus.DIVERGED}: {exc}", file=sys.stderr)
+    status = getattr(exc, "status", str(RunStatus.DIVERGED))
+    print(f"warning: run {status}: {exc}", file=sys.stderr)
     if args.json:
         print_json(
             {
-                "status": str(RunStatus.DIVERGED),
+                "status": status,
                 "status_reason": str(exc),
                 "diverged_at_s": exc.time,
                 "scenario": sc.name,
@@ -375,7 +404,7 @@ def _diverged(args: argparse.Namespace, sc, exc: Exception) -> int:
             }
         )
     else:
-        print(f"status: {RunStatus.DIVERGED} at t = {exc.time:.6g} s")
+        print(f"status: {status} at t = {exc.time:.6g} s")
     return EXIT_RUNAWAY
 
 
