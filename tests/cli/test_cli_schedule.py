@@ -47,7 +47,10 @@ def test_schedule_out_and_json(schedule_file, capsys):
     rc, out, _ = _run(["schedule", "--scenario", "nominal", "--points", "3", "--json"], capsys)
     assert rc == 0
     d = json.loads(out)
-    assert d["grid"] == [0.5, 1.75, 3.0] and d["dense_check"]["points"] >= 21
+    # the three asked-for points stay; the dense check may refine an interval (here it adds
+    # 1.125 m/s: the running loop and the local alpha bound are checked between the points)
+    assert {0.5, 1.75, 3.0} <= set(d["grid"]) and d["grid"] == sorted(d["grid"])
+    assert d["certified"] and d["dense_check"]["points"] >= 21
     assert {"A_cl", "B_w", "C_z", "D_zw", "alpha"} <= set(d["certificates"][0])
 
 
@@ -129,7 +132,7 @@ def test_standalone_c_mission_runs_the_schedule(schedule_file, tmp_path):
     m = build_standalone_mission(tmp_path / "cli", sc_cli, write=False, controller=ctrl)
     assert m.max_abs_diff <= 1e-9
     n_table = ctrl.layout().size  # the table is data in mission.c, not code
-    assert f"PC[{n_table}]" in (tmp_path / "cli" / "mission.c").read_text()
+    assert f"PC[{n_table}]" in (tmp_path / "cli" / "mission_data.h").read_text()
 
 
 def test_schedule_ramp_script(tmp_path):

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from auvcas import hinf_norm
+from auvcas.core.errors import SynthesisError
 from auvcas.design import LMIOptions, lmi, policy
 from auvcas.model.disturbance import DisturbanceModel, UncertaintyModel
 
@@ -84,7 +85,18 @@ def test_feasibility_mode_path_at_the_printed_alpha(model, paper_values, case):
     alpha = paper_values["lmi_results"][case]["alpha"]
     plant = model.linearize(surge=2.0)
     opts = LMIOptions(objective="feasibility", alpha=alpha)
-    res = policy.design(case, plant, opts, coordinates="x")
+    if case == "uncertain":
+        # Theorem 4 at the printed alpha = 167.8: its gain's running loop (w, q, theta, z) with
+        # the guidance closed is unstable (a slowly growing oscillation, docs/paper-reading.md),
+        # so the policy refuses it; the theorem path itself is checked from K alone below
+        with pytest.raises(SynthesisError) as info:
+            policy.design(case, plant, opts, coordinates="x")
+        assert info.value.status == "unstable-running-loop"
+        data = policy.scenario_data(case, plant)
+        args = (data["Di"], data["Do"], data["M"], data["N"])
+        res = lmi.synthesize_uncertain(plant, *args, opts, T=T_by_hand(2.0), transform_plant=False)
+    else:
+        res = policy.design(case, plant, opts, coordinates="x")
     assert res.alpha == alpha and res.alpha_min is None and res.objective == "feasibility"
     check_from_K_alone(plant, case, res, running_T=T_by_hand(2.0), certified_T=np.eye(3))
 
@@ -101,7 +113,12 @@ def test_balanced_retry_path_at_low_speed(model, monkeypatch):
         return real_scale(pb, balance)
 
     monkeypatch.setattr(lmi, "_scale", spy)
-    res = policy.design("uncertain", plant, LMIOptions.for_scenario("uncertain", max_gain=1000.0))
+    # the theorem step itself (policy.design would go on to refuse this gain: its running
+    # loop (w, q, theta, z) with the guidance closed is unstable at 0.25 m/s)
+    data = policy.scenario_data("uncertain", plant)
+    args = (data["Di"], data["Do"], data["M"], data["N"])
+    opts = LMIOptions.for_scenario("uncertain", max_gain=1000.0)
+    res = lmi.synthesize_uncertain(plant, *args, opts, T=T_by_hand(0.25))
     assert seen == [False, True]  # the retry was the path taken
     T = T_by_hand(0.25)
     check_from_K_alone(plant, "uncertain", res, running_T=T, certified_T=T)
