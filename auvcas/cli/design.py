@@ -59,6 +59,14 @@ for all three scenarios (add --simulate for the mission columns: peak stern angl
 settling time, time at the stern limit; ~0.5 s per run) and prints a table; with --out DIR
 it writes DIR/tradeoff.json and DIR/tradeoff.png.
 
+Reliable design: --reliable solves the scenario's LMI at both vertices of a stern-plane
+loss of effectiveness, B -> lambda B with lambda in [--effectiveness-min, 1] (default 0.3),
+with one Lyapunov matrix, so the bound alpha holds for every lambda in the interval. It is
+re-checked in numpy at the vertices and on a dense lambda grid (eigenvalues and the
+independent H-infinity norm), and printed beside the nominal gain (the cost of
+reliability: alpha, ||K||_2 and the achieved norm at lambda = 1 and lambda_min). A
+lambda_min with no common solution exits 1 naming the smallest feasible lambda_min.
+
 Every LMI option is checked against its range before anything is solved (--max-gain in
 [{max_gain[0]:g}, {max_gain[1]:g}], --decay-rate in [{decay_rate[0]:g}, {decay_rate[1]:g}] 1/s,
 --effort-weight in [{effort_weight[0]:g}, {effort_weight[1]:g}], --alpha-slack 0 or in
@@ -153,6 +161,18 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="a gain for u = K x (no guidance coordinates; certified on A + B K)",
     )
+    p.add_argument(
+        "--reliable",
+        action="store_true",
+        help="one gain for every fin effectiveness lambda in [--effectiveness-min, 1]",
+    )
+    p.add_argument(
+        "--effectiveness-min",
+        type=positive,
+        default=None,
+        metavar="L",
+        help="with --reliable: smallest effectiveness lambda_min in (0, 1] (default 0.3)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.set_defaults(func=run)
 
@@ -205,6 +225,56 @@ def _sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _reliable(args: argparse.Namespace, plant, vehicle_name: str) -> int:
+    from auvcas.design.reliable import (
+        DEFAULT_EFFECTIVENESS_MIN,
+        design_reliable,
+        reliability_cost,
+    )
+
+    if args.feasibility_alpha is not None or args.plain:
+        raise ValueError("--reliable cannot be combined with --feasibility-alpha or --plain")
+    lam_min = (
+        DEFAULT_EFFECTIVENESS_MIN if args.effectiveness_min is None else args.effectiveness_min
+    )
+    if lam_min > 1.0:
+        raise ValueError(f"--effectiveness-min must be in (0, 1], got {lam_min:g}")
+    res = design_reliable(
+        args.scenario, plant, effectiveness_min=lam_min, options=_lmi_options(args, args.scenario)
+    )
+    cost = reliability_cost(res, plant)
+    if args.json:
+        out = res.to_dict()
+        out.update(vehicle=vehicle_name, cost=cost.to_dict())
+        print_json(out)
+        return 0
+    print(
+        f"vehicle {vehicle_name}, scenario {args.scenario}, surge U = {plant.surge:g} m/s, "
+        f"{res.theorem}"
+    )
+    print(format_matrix("K", res.K))
+    print(
+        f"alpha = {res.alpha:.6g} (minimum {res.alpha_min:.6g}) for every lambda in "
+        f"[{res.lambda_min:g}, 1]; ||K||_2 = {res.gain_norm:.4g}"
+    )
+    for lam, cert in res.vertices.items():
+        print(
+            f"vertex lambda = {lam:g}: certificate {'passed' if cert.passed else 'FAILED'}, "
+            f"H-inf {cert.closed_loop_hinf:.6g}, max real part "
+            f"{cert.loops[cert.loop].max_real_part:.4g} 1/s ({cert.loop}), "
+            f"min LMI margin {cert.lmi_margin:.3e}"
+        )
+    d = res.dense
+    print(
+        f"dense check over {d.lambdas.size} lambda in [{res.lambda_min:g}, 1]: "
+        f"{'passed' if d.passed else 'FAILED'}, worst H-inf {d.worst_hinf:.6g} <= alpha, "
+        f"worst max real part {float(d.max_real.max()):.4g} 1/s"
+    )
+    print("cost of reliability (nominal = the scenario's usual gain, same options):")
+    print(cost.table())
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``auvcas design``."""
     from auvcas.design import policy as design
@@ -226,7 +296,11 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--export must end in .npz or .mat, got {args.export!r}")
     options = _lmi_options(args, args.scenario)  # before any solve
 
+    if args.effectiveness_min is not None and not args.reliable:
+        raise ValueError("--effectiveness-min goes with --reliable")
     plant = DivingPlaneModel(vehicle).linearize(surge=args.surge)
+    if args.reliable:
+        return _reliable(args, plant, vehicle.name)
     paper_mode = args.feasibility_alpha is not None
     res = design.design(
         args.scenario,

@@ -62,6 +62,13 @@ _EXPORTS: dict[str, str] = {
     "load_schedule": "auvcas.design.schedule:load_schedule",
     "performance_channel": "auvcas.design.schedule:performance_channel",
     "polytopic_design": "auvcas.design.schedule:polytopic_design",
+    "DEFAULT_EFFECTIVENESS_MIN": "auvcas.design.reliable:DEFAULT_EFFECTIVENESS_MIN",
+    "LambdaSweep": "auvcas.design.reliable:LambdaSweep",
+    "ReliabilityCost": "auvcas.design.reliable:ReliabilityCost",
+    "ReliableResult": "auvcas.design.reliable:ReliableResult",
+    "design_reliable": "auvcas.design.reliable:design_reliable",
+    "lambda_sweep": "auvcas.design.reliable:lambda_sweep",
+    "reliability_cost": "auvcas.design.reliable:reliability_cost",
     "FrequencyPeak": "auvcas.design.surge_sweep:FrequencyPeak",
     "SpeedDesign": "auvcas.design.surge_sweep:SpeedDesign",
     "SurgeSweep": "auvcas.design.surge_sweep:SurgeSweep",
@@ -69,6 +76,13 @@ _EXPORTS: dict[str, str] = {
 }
 
 __all__ = [
+    "DEFAULT_EFFECTIVENESS_MIN",
+    "LambdaSweep",
+    "ReliabilityCost",
+    "ReliableResult",
+    "design_reliable",
+    "lambda_sweep",
+    "reliability_cost",
     "DEFAULT_EPS",
     "LMIOptionError",
     "LMIOptions",

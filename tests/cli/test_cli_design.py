@@ -251,3 +251,28 @@ def test_design_reports_loop_margins_at_the_plant_input(capsys):
     rc, text, err = run_inproc(["design", "--scenario", "nominal", "--vehicle", "remus100"], capsys)
     assert rc == 0 and "at the plant input (stern-plane angle delta)" in text
     assert text.startswith("remus100, scenario nominal, surge U = 1.5 m/s")
+
+
+def test_reliable_json_holds_at_lambda_min_rebuilt_from_k(model):
+    # Truth: the loop A + lambda_min B K T rebuilt here from the printed K, its norm by the
+    # independent Hamiltonian method; it must be within the printed alpha (certificate rtol).
+    out = run_cli(
+        "design", "--scenario", "nominal", "--reliable", "--effectiveness-min", "0.4", "--json"
+    )
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert data["lambda_min"] == 0.4 and data["vehicle"] == "paper" and data["passed"]
+    plant = model.linearize(surge=data["surge"])
+    K, T, rho = np.array(data["K"]), guidance_T(data["surge"]), data["options"]["effort_weight"]
+    B = np.asarray(plant.B)
+    Acl = plant.A + 0.4 * B @ K @ T
+    Cz = np.vstack([plant.C, rho * K @ T])
+    assert hinf_norm(Acl, B, Cz, np.zeros((2, 1))) <= data["alpha"] * (1 + 1e-6)
+    assert set(data["cost"]) == {"lambda_min", "nominal", "reliable"}
+
+
+def test_reliable_bad_effectiveness_min_exits_2():
+    out = run_cli("design", "--scenario", "nominal", "--reliable", "--effectiveness-min", "2")
+    assert out.returncode == 2 and "error: --effectiveness-min" in out.stderr
+    out = run_cli("design", "--scenario", "nominal", "--effectiveness-min", "0.5")
+    assert out.returncode == 2 and "--reliable" in out.stderr
