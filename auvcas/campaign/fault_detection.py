@@ -6,7 +6,7 @@ campaign's coefficient spread (:class:`~auvcas.campaign.draws.DrawLaw`,
 :func:`~auvcas.campaign.draws.drawn_scenario`; the detector keeps the preset model), computes
 the parity residual of each (:mod:`auvcas.faults.residual`) and sets
 
-- ``sigma0``: the standard deviation of all residuals pooled;
+- ``sigma0``: the standard deviation of all residuals after ``arm_time``, pooled;
 - ``threshold``: the ``1 - p`` quantile of the per-mission maxima of the statistic ``J``
   (:mod:`auvcas.faults.detector`), ``p = rate * T / 3600`` the probability of one false
   alarm in a mission of ``T`` seconds at the stated rate per hour (with fewer than ``1 /
@@ -28,7 +28,12 @@ from typing import Any
 import numpy as np
 
 from auvcas.campaign.draws import DrawLaw, draw_campaign, drawn_scenario
-from auvcas.faults.detector import DetectorSettings, FaultDetector, statistic_series
+from auvcas.faults.detector import (
+    DEFAULT_ARM_TIME,
+    DetectorSettings,
+    FaultDetector,
+    statistic_series,
+)
 from auvcas.faults.residual import ParityResidual, residual_series
 from auvcas.model.actuator import Actuator, Fault
 from auvcas.sim.sampled import DEFAULT_SIGMA, Realism, Sensors, simulate_realistic
@@ -73,6 +78,7 @@ def calibrate(
     spread: float = 0.2,
     window: int = 50,
     isolation: int = 20,
+    arm_time: float = DEFAULT_ARM_TIME,
     sigma: tuple[float, float, float, float] = DEFAULT_SIGMA,
 ) -> DetectorSettings:
     """Detector settings from ``runs`` fault-free noisy missions (module docstring).
@@ -91,6 +97,8 @@ def calibrate(
         Coefficient spread of the drawn vehicles (:class:`DrawLaw`).
     window, isolation : int
         Detector windows [samples].
+    arm_time : float
+        The detector ignores residuals before this time [s] (start-up transient).
     sigma : 4 floats
         Sensor noise of ``(w, q, theta, z)``.
     """
@@ -100,7 +108,7 @@ def calibrate(
     res_all, maxima = [], []
     for i in range(runs):
         _, rs = _run(base, draws.row(i), i, control_rate, None, sigma)
-        res_all.append(np.array([s.r for s in rs]))
+        res_all.append(np.array([s.r for s in rs if s.t >= arm_time]))
     sigma0 = float(np.std(np.concatenate(res_all)))
     for r in res_all:
         maxima.append(float(np.max(statistic_series(r, sigma0, window))))
@@ -113,6 +121,7 @@ def calibrate(
         window=window,
         isolation=isolation,
         false_alarm_rate=float(false_alarm_rate),
+        arm_time=float(arm_time),
         provenance={
             "vehicle": base.vehicle.name,
             "surge": base.surge,
@@ -203,7 +212,7 @@ def evaluate(
     spread: float = 0.2,
     sigma: tuple[float, float, float, float] = DEFAULT_SIGMA,
 ) -> DetectionFigures:
-    """Detector figures on ``runs`` new missions: half fault-free, half faulty (module docstring)."""
+    """Detector figures on ``runs`` new missions, half fault-free, half faulty (module doc)."""
     draws = draw_campaign(runs, seed, DrawLaw(spread=spread))
     rng = np.random.default_rng(np.random.SeedSequence([seed, 24]))
     limit = base.controller_vehicle.stern_limit
@@ -255,4 +264,8 @@ def evaluate(
 
 def with_duration(base: Scenario, duration: float) -> Scenario:
     """``base`` with another mission length [s] (a shorter calibration for tests)."""
-    return replace(base, duration=float(duration)) if not math.isclose(duration, base.duration) else base
+    return (
+        replace(base, duration=float(duration))
+        if not math.isclose(duration, base.duration)
+        else base
+    )

@@ -32,6 +32,7 @@ COMMANDS: tuple[str, ...] = (
     "linearize",
     "trim",
     "design",
+    "ftc",
     "schedule",
     "simulate",
     "codegen",

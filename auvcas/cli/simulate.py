@@ -42,6 +42,9 @@ from auvcas.core.names import (
     ScenarioName,
 )
 
+#: CLI name of the fault-tolerant controller (auvcas.faults.ftc; a sampler, not a law).
+FTC = "hinf-ftc"
+
 HELP = "simulate a mission's closed loop and print settling, overshoot and error per step"
 
 #: Exit status of a run that finished but left the envelope (unbounded) or diverged; the
@@ -71,10 +74,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_scenario_argument(p, default=str(ScenarioName.NOMINAL))
     p.add_argument(
         "--controller",
-        choices=[*(str(n) for n in ControllerName), C_SIL],
+        choices=[*(str(n) for n in ControllerName), C_SIL, FTC],
         default=str(ControllerName.HINF),
         help="depth controller (default hinf); open-loop needs --stern-profile; c-sil: the "
-        "compiled C99 H-inf controller in the loop (needs --control-rate)",
+        "compiled C99 H-inf controller in the loop (needs --control-rate); hinf-ftc: H-inf "
+        "with fault detection, switch to the reliable gain on loss of effectiveness and "
+        "emergency ascent on a stuck or hard-over fin (needs --ftc FILE from 'auvcas ftc'; "
+        "10 Hz with the default servo unless --control-rate is given)",
+    )
+    p.add_argument(
+        "--ftc",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="FTC design of 'auvcas ftc' (gains and calibrated detector), for hinf-ftc",
     )
     p.add_argument(
         "--gain",
@@ -202,6 +215,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.replay is not None:
         return run_replay(args)
+    if (args.controller == FTC) != (args.ftc is not None):
+        raise ValueError("--ftc FILE goes with --controller hinf-ftc, and it needs one")
     if args.gain is not None and args.controller not in (ControllerName.HINF, C_SIL):
         raise ValueError(f"--gain applies to --controller hinf only, not {args.controller!r}")
     if (args.controller == ControllerName.OPEN_LOOP) != (args.stern_profile is not None):
@@ -233,6 +248,8 @@ def run(args: argparse.Namespace) -> int:
     dt = args.dt if args.dt is not None else dt
     if dt > sc.duration:
         raise ValueError(f"--dt ({dt:g} s) must not exceed --duration ({sc.duration:g} s)")
+    if args.controller == FTC:
+        return _run_ftc(args, sc)
     options = {"knots": args.stern_profile} if args.stern_profile is not None else {}
     name = ControllerName.HINF if args.controller == C_SIL else args.controller
     if args.schedule is not None or name == ControllerName.HINF_SCHEDULED:
@@ -380,6 +397,81 @@ def _lqr_evidence(controller) -> dict | None:
         "margins": m.to_dict(),
         "margins_summary": m.summary(),
     }
+
+
+def _run_ftc(args: argparse.Namespace, sc) -> int:
+    """``--controller hinf-ftc``: the run, its detection and its outcome."""
+    import json
+
+    from auvcas.faults.ftc import FTCDesign, simulate_ftc
+    from auvcas.model.actuator import Actuator
+    from auvcas.sim.metrics import run_status
+    from auvcas.sim.sampled import PRESET_RATE, Realism
+
+    try:
+        design = FTCDesign.from_dict(json.loads(args.ftc.read_text()))
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ValueError(f"--ftc {args.ftc}: cannot read it ({exc})") from None
+    except ValueError as exc:
+        raise ValueError(f"--ftc {args.ftc}: {exc}") from None
+    if design.vehicle != sc.vehicle.name or design.surge != sc.surge:
+        raise ValueError(
+            f"--ftc {args.ftc} was designed for vehicle {design.vehicle} at {design.surge:g} m/s, "
+            f"not {sc.vehicle.name} at {sc.surge:g} m/s"
+        )
+    realism = realism_from_args(args) or Realism()
+    if realism.control_rate is None:
+        realism = dataclasses.replace(realism, control_rate=PRESET_RATE)
+    if realism.actuator is None:
+        realism = dataclasses.replace(realism, actuator=Actuator())
+    sc = dataclasses.replace(sc, gain=design.nominal_gain)
+    out = simulate_ftc(sc, realism, design.detector, design.reliable_gain, backend=args.backend)
+    res = out.result
+    status, why, metrics = run_status(res)
+    det = out.detection
+    summary = {
+        "controller": FTC,
+        "scenario": sc.name,
+        "vehicle": sc.vehicle.name,
+        "surge": sc.surge,
+        "realism": realism.describe(),
+        "outcome": out.outcome,
+        "alarm_s": None if det is None else det.t_alarm,
+        "isolated": None if det is None else det.kind,
+        "estimate": None if det is None else det.value,
+        "t_switch": out.t_switch,
+        "t_abort": out.t_abort,
+        "t_surfaced": out.t_surfaced,
+        "status": str(status) if out.t_abort is None else "aborted (ascent)",
+        "max_depth_error_after_switch": None,
+    }
+    if out.t_switch is not None:
+        after = res.t >= out.t_switch
+        summary["max_depth_error_after_switch"] = float(
+            abs(res.x[after, 3] - res.z_ref[after]).max()
+        )
+    if args.json:
+        if metrics is not None and out.t_abort is None:
+            summary["metrics"] = metrics.to_dict()
+        print_json(summary)
+        return 0
+    print(
+        f"scenario {sc.name}, vehicle {sc.vehicle.name} at {sc.surge:g} m/s, controller "
+        f"{FTC} ({realism.describe()})"
+    )
+    if det is None:
+        print("detector: no alarm")
+    else:
+        est = "" if det.value is None else f" ({det.value:.3g})"
+        print(
+            f"detector: alarm at {det.t_alarm:g} s, isolated {det.kind}{est} at {det.t_isolated} s"
+        )
+    print(f"outcome: {out.outcome}")
+    if summary["max_depth_error_after_switch"] is not None:
+        print(
+            f"max |depth error| after the switch: {summary['max_depth_error_after_switch']:.3f} m"
+        )
+    return 0
 
 
 def _diverged(args: argparse.Namespace, sc, exc: Exception) -> int:

@@ -5,7 +5,8 @@ the healthy residual's standard deviation ``sigma0``,
 
 ``J_k = (1 / N) sum_(j = k - N + 1..k) (r_j / sigma0)^2``,
 
-and an alarm is raised the first time ``J_k > threshold``.  ``sigma0`` and the threshold
+and an alarm is raised the first time ``J_k > threshold``; residuals before ``arm_time``
+(the start-up transient) are ignored.  ``sigma0`` and the threshold
 come from a calibration (:func:`auvcas.campaign.fault_calibration.calibrate`): fault-free
 noisy missions with the coefficient spread of a campaign, the threshold set from a stated
 false-alarm rate per hour.
@@ -37,6 +38,7 @@ import numpy as np
 from auvcas.faults.residual import ResidualSample
 
 __all__ = [
+    "DEFAULT_ARM_TIME",
     "DEFAULT_ISOLATION",
     "DEFAULT_WINDOW",
     "EXCITATION",
@@ -50,6 +52,10 @@ __all__ = [
 
 #: Samples in the detection window (1 s at 10 Hz).
 DEFAULT_WINDOW = 10
+#: Time [s] after the start of a mission before the detector is armed: the start-up
+#: transient from the initial state drives the fin hard, where the coefficient spread shows
+#: up in the residual as strongly as a fault.
+DEFAULT_ARM_TIME = 30.0
 #: Samples collected after an alarm before the fault is isolated (2 s at 10 Hz).
 DEFAULT_ISOLATION = 20
 #: Fraction of the stern limit above which a fin seen at rest after an alarm is a hard-over.
@@ -76,6 +82,8 @@ class DetectorSettings:
         Samples after an alarm used to isolate the fault.
     false_alarm_rate : float
         The false-alarm rate per hour the threshold was set for.
+    arm_time : float
+        Residuals before this time [s] are ignored (:data:`DEFAULT_ARM_TIME`).
     provenance : dict
         How it was calibrated (vehicle, speed, scenario, rate, runs, spread, seed, ...).
     """
@@ -85,6 +93,7 @@ class DetectorSettings:
     window: int = DEFAULT_WINDOW
     isolation: int = DEFAULT_ISOLATION
     false_alarm_rate: float = float("nan")
+    arm_time: float = DEFAULT_ARM_TIME
     provenance: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -105,6 +114,7 @@ class DetectorSettings:
             "window": self.window,
             "isolation": self.isolation,
             "false_alarm_rate_per_hour": self.false_alarm_rate,
+            "arm_time": self.arm_time,
             "provenance": dict(self.provenance),
         }
 
@@ -117,6 +127,7 @@ class DetectorSettings:
             window=int(d["window"]),
             isolation=int(d["isolation"]),
             false_alarm_rate=float(d.get("false_alarm_rate_per_hour", float("nan"))),
+            arm_time=float(d.get("arm_time", DEFAULT_ARM_TIME)),
             provenance=dict(d.get("provenance", {})),
         )
 
@@ -195,7 +206,7 @@ class FaultDetector:
 
     def feed(self, s: ResidualSample | None) -> Detection | None:
         """Take one residual; return the detection (alarm, then isolated) or None."""
-        if s is None:
+        if s is None or s.t < self.settings.arm_time:
             return self.detection
         det = self.detection
         if det is None:

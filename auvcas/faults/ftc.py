@@ -5,11 +5,12 @@ that runs the nominal H-infinity gain, feeds each sample to the parity residual
 (:mod:`auvcas.faults.residual`) and the detector (:mod:`auvcas.faults.detector`), and acts
 once the detector has isolated a fault:
 
-- **loss of effectiveness: switch** to the reliable gain (:mod:`auvcas.design.reliable`,
+- **loss of effectiveness: switch** (once) to the reliable gain (:mod:`auvcas.design.reliable`,
   certified for every effectiveness in ``[lambda_min, 1]``) from that sample on.  The
   H-infinity law is static (no controller state), so nothing has to be handed over: from
   the switch on the controller *is* the reliable-gain controller, bit for bit.  The estimate
-  of lambda is reported, not used (no rescaling).
+  of lambda is reported, not used (no rescaling).  The detector is then re-armed, so that a
+  stuck fin or hard-over that follows is still caught.
 - **stuck fin or hard-over: abort.**  The stern plane is the only actuator of the diving
   plane, so depth control is lost.  The supervisor commands the emergency ascent: it drops
   a weight (a buoyancy step of ``drop_weight`` N, default :data:`DEFAULT_DROP_FRACTION` of
@@ -42,6 +43,7 @@ from auvcas.sim.simulation import build_closed_loop
 __all__ = [
     "DEFAULT_DROP_FRACTION",
     "SURFACE_DEPTH",
+    "FTCDesign",
     "FTCResult",
     "FTCSampler",
     "simulate_ftc",
@@ -71,6 +73,7 @@ class FTCSampler:
         self.t_switch: float | None = None
         self.t_abort: float | None = None
         self.residuals: list[Any] = []
+        self.detections: list[Detection] = []
 
     def sample(self, t: float, y: np.ndarray, z_ref: float, U: float) -> tuple[float, float]:
         """Command [rad] and theta_D [rad] at sample ``t`` [s]."""
@@ -78,11 +81,15 @@ class FTCSampler:
         if s is not None:
             self.residuals.append(s)
         det = self.detector.feed(s)
-        if det is not None and det.kind is not None and self.mode == "nominal":
-            if det.kind == "loe":
-                self.mode, self.t_switch = "reliable", float(t)
-            else:
+        if det is not None and det.kind is not None and self.mode != "abort":
+            self.detections.append(det)
+            if det.kind != "loe":
                 self.mode, self.t_abort = "abort", float(t)
+            else:
+                if self.mode == "nominal":
+                    self.mode, self.t_switch = "reliable", float(t)
+                # Re-armed: a stuck fin or hard-over may still follow.
+                self.detector = FaultDetector(self.detector.settings, self.detector.limit)
         active = self._reliable if self.mode == "reliable" else self._nominal
         u, th = active.sample(t, y, z_ref, U)
         self.residual.command(u)
@@ -90,8 +97,8 @@ class FTCSampler:
 
     @property
     def detection(self) -> Detection | None:
-        """The detector's alarm / isolation (None: no alarm)."""
-        return self.detector.detection
+        """The isolation that decided the mode (the last one), else a pending alarm."""
+        return self.detections[-1] if self.detections else self.detector.detection
 
 
 @dataclass(frozen=True)
@@ -193,10 +200,76 @@ def _ascent(sc, realism, ftc, res, t_abort, limit, backend, drop_weight) -> FTCR
         design_vehicle=sc.controller_vehicle, x0=x0, duration=remaining,
     )  # fmt: skip
     seg_realism = Realism(control_rate=realism.control_rate, actuator=Actuator(limit=limit))
-    seg = simulate_realistic(asc, OpenLoop(knots=((0.0, float(angle)),)), seg_realism, backend=backend)
+    seg = simulate_realistic(
+        asc, OpenLoop(knots=((0.0, float(angle)),)), seg_realism, backend=backend
+    )
     up = np.nonzero(seg.x[:, 3] <= SURFACE_DEPTH)[0]
     t_surf = None if up.size == 0 else t_abort + float(seg.t[up[0]])
     outcome = f"aborted (ascent) at {t_abort:g} s, " + (
         f"surfaced at {t_surf:.1f} s" if t_surf is not None else "not surfaced"
     )
     return FTCResult(res, seg, det, ftc.t_switch, t_abort, t_surf, outcome, ftc.residuals)
+
+
+@dataclass(frozen=True)
+class FTCDesign:
+    """What ``hinf-ftc`` needs, stored together: both gains and the calibrated detector.
+
+    Attributes
+    ----------
+    vehicle : str
+        Vehicle name.
+    surge : float
+        Design speed U [m/s].
+    case : str
+        Scenario.
+    nominal_gain, reliable_gain : numpy.ndarray, shape (3,)
+        H-infinity gains (the reliable one certified on ``[lambda_min, 1]``).
+    lambda_min : float
+        Smallest effectiveness of the reliable design.
+    reliable_alpha : float
+        Its certified bound.
+    detector : DetectorSettings
+    """
+
+    vehicle: str
+    surge: float
+    case: str
+    nominal_gain: np.ndarray
+    reliable_gain: np.ndarray
+    lambda_min: float
+    reliable_alpha: float
+    detector: DetectorSettings
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (the file ``auvcas ftc --out`` writes)."""
+        return {
+            "format": "auvcas-ftc-design",
+            "vehicle": self.vehicle,
+            "surge": self.surge,
+            "scenario": self.case,
+            "nominal_gain": np.asarray(self.nominal_gain).tolist(),
+            "reliable_gain": np.asarray(self.reliable_gain).tolist(),
+            "lambda_min": self.lambda_min,
+            "reliable_alpha": self.reliable_alpha,
+            "detector": self.detector.to_dict(),
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> FTCDesign:
+        """Inverse of :meth:`to_dict`; ValueError naming a missing or bad field."""
+        if d.get("format") != "auvcas-ftc-design":
+            raise ValueError("not an auvcas FTC design file (format != 'auvcas-ftc-design')")
+        try:
+            return cls(
+                vehicle=str(d["vehicle"]),
+                surge=float(d["surge"]),
+                case=str(d["scenario"]),
+                nominal_gain=np.asarray(d["nominal_gain"], dtype=float).reshape(3),
+                reliable_gain=np.asarray(d["reliable_gain"], dtype=float).reshape(3),
+                lambda_min=float(d["lambda_min"]),
+                reliable_alpha=float(d["reliable_alpha"]),
+                detector=DetectorSettings.from_dict(d["detector"]),
+            )
+        except KeyError as exc:
+            raise ValueError(f"FTC design file lacks field {exc.args[0]!r}") from None

@@ -1,4 +1,4 @@
-"""Model-based parity residual of the stern plane: the fin angle the motion shows, minus the model's.
+"""Model-based parity residual of the stern plane: observed minus modelled fin angle.
 
 Between two control samples the controller's model of the vehicle
 (:class:`~auvcas.model.dynamics.DivingPlaneModel`) says ``x3' = F(x3, U) + G(U) delta``
@@ -184,7 +184,9 @@ class ParityResidual:
             d = (y[:2] - self._y[:2]) / self.h - 0.5 * (F[:2] + self._F[:2])
             wG = self._weights * G
             d_obs = float(wG @ d / (wG @ G))
-            out = ResidualSample(t=float(t), r=d_obs - d_model, delta_obs=d_obs, delta_model=d_model)
+            out = ResidualSample(
+                t=float(t), r=d_obs - d_model, delta_obs=d_obs, delta_model=d_model
+            )
         self._y, self._F = y, F
         return out
 
@@ -202,7 +204,9 @@ def residual_series(result, generator: ResidualGenerator) -> list[ResidualSample
     """
     k = np.round(np.asarray(result.t_sample) / result.dt).astype(int)
     out = []
-    for i, (t, y, u) in enumerate(zip(result.t_sample, result.y_sample, result.u_sample, strict=True)):
+    for i, (t, y, u) in enumerate(
+        zip(result.t_sample, result.y_sample, result.u_sample, strict=True)
+    ):
         s = generator.update(float(t), y, float(result.U[k[i]]))
         generator.command(float(u))
         if s is not None:
