@@ -97,6 +97,15 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "user, without links; it is locked against a second run")  # fmt: skip
     p.add_argument("--resume", action="store_true",
                    help="complete the interrupted campaign in --out DIR")  # fmt: skip
+    p.add_argument("--faults", choices=("random",), default=None,
+                   help="random: one stern fault per run (kind loe/stuck/hardover, time "
+                   "U[50, 550] s, lambda U[0.3, 1], hard-over side +-1) and the mission "
+                   "success rate (|depth error| <= 0.5 m outside the 100 s after each step, "
+                   "or a safe abort) of hinf, hinf-reliable, hinf-ftc, foftsmc and pid; "
+                   "needs --ftc FILE; runs on the Python sampled-data loop (10 Hz, noise), "
+                   "not the batched C engine, which has no detector")  # fmt: skip
+    p.add_argument("--ftc", type=Path, default=None, metavar="FILE",
+                   help="with --faults: the FTC design of 'auvcas ftc'")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print summary.json")
     add_estimation_arguments(p)
     p.add_argument(
@@ -140,6 +149,8 @@ def run(args: argparse.Namespace) -> int:
     """Run ``auvcas montecarlo``."""
     from auvcas.campaign.report import write_campaign
 
+    if args.faults is not None or args.ftc is not None:
+        return _run_faults(args)
     if args.resume and args.out is None:
         raise ValueError("--resume needs --out DIR (the folder of the interrupted campaign)")
     if args.gain is not None and args.controller != "hinf":
@@ -292,4 +303,53 @@ def _run_estimated(args: argparse.Namespace, spec) -> int:
         f"{summary['sse_pct_p50']:.3g}, p95 {summary['sse_pct_p95']:.3g}, max "
         f"{summary['sse_pct_max']:.3g}; status {summary['status_counts']}"
     )
+
+
+def _run_faults(args: argparse.Namespace) -> int:
+    """``--faults random``: mission success per controller on the Python sampled loop."""
+    import dataclasses
+    import json
+
+    from auvcas.campaign.fault_campaign import fault_campaign
+    from auvcas.core._io import write_json
+    from auvcas.faults.ftc import FTCDesign
+    from auvcas.sim.scenarios import scenario
+
+    if args.faults is None or args.ftc is None:
+        raise ValueError("--faults random and --ftc FILE go together")
+    if args.resume or args.scheduler is not None:
+        raise ValueError("--faults runs in this process: no --resume or --scheduler")
+    try:
+        design = FTCDesign.from_dict(json.loads(args.ftc.read_text()))
+    except (OSError, json.JSONDecodeError, ValueError) as exc:
+        raise ValueError(f"--ftc {args.ftc}: {exc}") from None
+    vehicle = vehicle_from_args(args)
+    sc = scenario(args.scenario, vehicle=vehicle, surge=vehicle.nominal_speed)
+    if design.vehicle != vehicle.name or design.surge != sc.surge:
+        raise ValueError(f"--ftc {args.ftc} is for {design.vehicle} at {design.surge:g} m/s")
+    if args.duration is not None:
+        sc = dataclasses.replace(sc, duration=args.duration)
+    from auvcas.campaign.draws import DrawLaw
+
+    camp = fault_campaign(
+        sc,
+        runs=args.runs,
+        seed=args.seed,
+        reliable_gain=design.reliable_gain,
+        detector=design.detector,
+        draw_law=DrawLaw(spread=args.spread),
+    )
+    out = camp.to_dict()
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        write_json(args.out / "faults.json", out)
+    if args.json:
+        print_json({k: v for k, v in out.items() if k != "records"})
+        return 0
+    print(f"montecarlo --faults random: {args.runs} runs, vehicle {vehicle.name} at "
+          f"{sc.surge:g} m/s, scenario {sc.name} (Python sampled loop, 10 Hz, noise)")  # fmt: skip
+    for c, rate in out["success_rate"].items():
+        print(f"  {c:<14} mission success {100 * rate:5.1f} %")
+    if args.out is not None:
+        print(f"wrote {args.out / 'faults.json'}")
     return 0
