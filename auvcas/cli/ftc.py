@@ -7,7 +7,12 @@ import json
 from pathlib import Path
 
 from auvcas.cli._common import add_scenario_argument, positive, print_json
-from auvcas.cli._vehicle_arg import add_vehicle_argument, vehicle_from_args
+from auvcas.cli._vehicle_arg import (
+    add_design_point_argument,
+    add_vehicle_argument,
+    design_point_from_args,
+    vehicle_from_args,
+)
 
 HELP = "design hinf-ftc: reliable H-inf gain and a fault detector calibrated by Monte Carlo"
 
@@ -39,6 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )  # fmt: skip
     add_scenario_argument(p, default="nominal")
     add_vehicle_argument(p)
+    add_design_point_argument(p)
     p.add_argument("--surge", type=positive, default=None, metavar="U",
                    help="design speed U [m/s] (default: the vehicle's nominal speed)")  # fmt: skip
     p.add_argument("--effectiveness-min", type=positive, default=0.3, metavar="L",
@@ -76,7 +82,10 @@ def run(args: argparse.Namespace) -> int:
     if args.effectiveness_min > 1:
         raise ValueError(f"--effectiveness-min must be in (0, 1], got {args.effectiveness_min:g}")
     vehicle = vehicle_from_args(args)
-    sc = scenario(args.scenario, vehicle=vehicle, surge=args.surge or vehicle.nominal_speed)
+    sc = scenario(
+        args.scenario, vehicle=vehicle, surge=args.surge or vehicle.nominal_speed,
+        design_point=design_point_from_args(args, vehicle),
+    )  # fmt: skip
     if args.duration is not None:
         sc = dataclasses.replace(sc, duration=args.duration)
     rel = design_reliable(sc.name, sc.plant, effectiveness_min=args.effectiveness_min)

@@ -324,7 +324,12 @@ def _run_faults(args: argparse.Namespace) -> int:
     except (OSError, json.JSONDecodeError, ValueError) as exc:
         raise ValueError(f"--ftc {args.ftc}: {exc}") from None
     vehicle = vehicle_from_args(args)
-    sc = scenario(args.scenario, vehicle=vehicle, surge=vehicle.nominal_speed)
+    sc = scenario(
+        args.scenario,
+        vehicle=vehicle,
+        surge=vehicle.nominal_speed,
+        design_point=design_point_from_args(args, vehicle),
+    )
     if design.vehicle != vehicle.name or design.surge != sc.surge:
         raise ValueError(f"--ftc {args.ftc} is for {design.vehicle} at {design.surge:g} m/s")
     if args.duration is not None:

@@ -419,9 +419,9 @@ def _run_ftc(args: argparse.Namespace, sc) -> int:
             f"--ftc {args.ftc} was designed for vehicle {design.vehicle} at {design.surge:g} m/s, "
             f"not {sc.vehicle.name} at {sc.surge:g} m/s"
         )
+    if args.control_rate is None and args.realism is None:
+        args.control_rate = PRESET_RATE
     realism = realism_from_args(args) or Realism()
-    if realism.control_rate is None:
-        realism = dataclasses.replace(realism, control_rate=PRESET_RATE)
     if realism.actuator is None:
         realism = dataclasses.replace(realism, actuator=Actuator())
     sc = dataclasses.replace(sc, gain=design.nominal_gain)
