@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from auvcas.core._validate import finite_float, positive_float
+from auvcas.core._validate import positive_float
 from auvcas.core.errors import SynthesisError
 from auvcas.design import blocks as lmi_blocks
 from auvcas.design.certificate import (
@@ -48,7 +48,7 @@ from auvcas.design.certificate import (
     hinf_norm,
     sample_deltas,
 )
-from auvcas.design.lmi import DEFAULT_EPS, SOLVER_OPTIONS, SynthesisResult
+from auvcas.design.lmi import SOLVER_OPTIONS, SynthesisResult
 from auvcas.design.options import SCENARIO_DEFAULTS, LMIOptions
 from auvcas.design.policy import design, guidance_transform, scenario_data
 
