@@ -92,7 +92,7 @@ def test_statistic_series_is_the_windowed_mean_square():
     J = statistic_series(r, 0.5, 7)
     for k in range(6, 40):
         assert J[k] == pytest.approx(np.mean((r[k - 6 : k + 1] / 0.5) ** 2), rel=1e-12)
-    det = FaultDetector(DetectorSettings(sigma0=0.5, threshold=1e9, window=7), 0.4)
+    det = FaultDetector(DetectorSettings(sigma0=0.5, threshold=1e9, window=7, arm_time=0.0), 0.4)
     for k, v in enumerate(r):
         det.feed(ResidualSample(t=k * 0.1, r=float(v), delta_obs=0.0, delta_model=0.0))
     np.testing.assert_allclose(det.J, J, rtol=1e-12)
