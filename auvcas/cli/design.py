@@ -8,6 +8,7 @@ from auvcas.cli._common import (
     add_scenario_argument,
     format_matrix,
     lmi_options,
+    positive,
     number,
     print_json,
     speed,
