@@ -8,8 +8,8 @@ from auvcas.cli._common import (
     add_scenario_argument,
     format_matrix,
     lmi_options,
-    positive,
     number,
+    positive,
     print_json,
     speed,
 )
