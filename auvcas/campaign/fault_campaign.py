@@ -27,10 +27,10 @@ from auvcas.control.hinf import HinfController
 from auvcas.faults.detector import DetectorSettings
 from auvcas.faults.ftc import simulate_ftc
 from auvcas.model.actuator import Actuator, Fault
+from auvcas.sim.closed_loop import DivergenceError
 from auvcas.sim.controllers import make_controller
 from auvcas.sim.sampled import Realism, Sensors, simulate_realistic
 from auvcas.sim.scenarios import Scenario
-from auvcas.sim.simulation import DivergenceError
 
 __all__ = [
     "CAMPAIGN_CONTROLLERS",

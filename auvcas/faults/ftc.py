@@ -36,9 +36,9 @@ from auvcas.control.open_loop import OpenLoop
 from auvcas.faults.detector import Detection, DetectorSettings, FaultDetector
 from auvcas.faults.residual import ParityResidual
 from auvcas.model.actuator import Actuator
+from auvcas.sim.closed_loop import build_closed_loop
 from auvcas.sim.sampled import DEFAULT_SIGMA, Realism, python_sampler, simulate_realistic
 from auvcas.sim.scenarios import Scenario, resolve_gain
-from auvcas.sim.simulation import build_closed_loop
 
 __all__ = [
     "DEFAULT_DROP_FRACTION",

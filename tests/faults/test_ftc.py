@@ -19,9 +19,9 @@ from auvcas.faults.detector import DetectorSettings, FaultDetector
 from auvcas.faults.ftc import simulate_ftc
 from auvcas.faults.residual import ParityResidual, residual_series
 from auvcas.model.actuator import Actuator, Fault
+from auvcas.sim.closed_loop import build_closed_loop
 from auvcas.sim.sampled import Realism, Sensors, python_sampler, simulate_realistic
 from auvcas.sim.scenarios import resolve_gain, scenario
-from auvcas.sim.simulation import build_closed_loop
 
 #: A detector that alarms on any residual above ~1 sigma0 for 1 s: it switches early and
 #: surely, which is what the bit-for-bit test needs (not a calibrated setting).
