@@ -188,6 +188,8 @@ def parse_knot_pairs(
         fields = part.split(":")
         if len(fields) != 2:
             raise ValueError(f"{name} knot {i}: expected 't:{value}', got {part!r}")
+        if any(f.strip().lower().lstrip("+-") in ("nan", "inf", "infinity") for f in fields):
+            raise ValueError(f"{name} knot {i} must be finite, got {part!r}")
         try:
             knots.append((parse_time(fields[0]), parse_value(fields[1])))
         except ValueError:

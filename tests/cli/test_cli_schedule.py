@@ -128,8 +128,8 @@ def test_standalone_c_mission_runs_the_schedule(schedule_file, tmp_path):
     sc_cli = auvcas.scenario("nominal", speed=auvcas.SpeedProfile(((0.0, 0.8), (300.0, 2.5))))
     m = build_standalone_mission(tmp_path / "cli", sc_cli, write=False, controller=ctrl)
     assert m.max_abs_diff <= 1e-9
-    n_table = ctrl.layout().size  # the table is data in mission.c, not code
-    assert f"PC[{n_table}]" in (tmp_path / "cli" / "mission.c").read_text()
+    n_table = ctrl.layout().size  # the table is data (the generated header), not code
+    assert f"PC[{n_table}]" in (tmp_path / "cli" / "mission_data.h").read_text()
 
 
 def test_schedule_ramp_script(tmp_path):
