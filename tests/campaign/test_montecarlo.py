@@ -54,6 +54,7 @@ def _close(a: float, b: float) -> bool:
     return (math.isnan(a) and math.isnan(b)) or abs(a - b) <= TOL
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("spec", "runs"),
     [
@@ -153,6 +154,7 @@ def test_same_seed_same_numbers_for_any_thread_count():
     assert other != d1
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_equals_the_thread_pool():
     """LocalCluster, 2 worker processes: bit-identical to the thread pool."""
     from dask.distributed import Client, LocalCluster

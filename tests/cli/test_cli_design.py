@@ -41,6 +41,7 @@ def test_help_documents_defaults():
     assert "--sweep" in out.stdout and "tradeoff.json" in out.stdout
 
 
+@pytest.mark.slow
 def test_design_json_states_its_system_and_both_loops(model):
     out = run_cli("design", "--scenario", "uncertain", "--surge", "1.5", "--json")
     assert out.returncode == 0, out.stderr
@@ -74,6 +75,7 @@ def test_design_json_states_its_system_and_both_loops(model):
     assert data["hinf_dynamic"] == pytest.approx(hinf_norm(A_cl, d.Di, Cz), rel=1e-8)
 
 
+@pytest.mark.slow
 def test_text_output():
     out = run_cli("design", "--scenario", "nominal")
     assert out.returncode == 0, out.stderr
@@ -82,6 +84,7 @@ def test_text_output():
     assert "feedthrough ||D_zw||" in out.stdout
 
 
+@pytest.mark.slow
 def test_feasibility_alpha_is_the_paper_mode(model):
     # The printed Theorem 3 solved for feasibility at the paper's alpha gives
     # K ~ (2.204, -1.005, 4.287) and max Re eig(A + B K T) = -0.446 (Clarabel; 3 decimals).
@@ -98,6 +101,7 @@ def test_feasibility_alpha_is_the_paper_mode(model):
     assert data["certificate"]["loop"] == "A + B K"  # the printed LMI certifies u = K x
 
 
+@pytest.mark.slow
 def test_alpha_slack_zero_is_the_minimiser():
     # Paper's output (rho = 0) and the minimiser itself: ||K|| on the bound, alpha ~ W_u.
     out = run_cli(
@@ -110,6 +114,7 @@ def test_alpha_slack_zero_is_the_minimiser():
     assert data["feedthrough_norm"] / data["alpha"] >= 0.99  # paper-reading
 
 
+@pytest.mark.slow
 def test_sweep_prints_table_and_writes_files(tmp_path):
     out = run_cli("design", "--sweep", "effort-weight=0:1:2", "--out", str(tmp_path))
     assert out.returncode == 0, out.stderr

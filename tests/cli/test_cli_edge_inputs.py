@@ -64,6 +64,7 @@ def test_nan_command_is_a_divergence_not_the_stern_limit():
     assert math.isnan(d)  # saturate keeps NaN
 
 
+@pytest.mark.slow
 def test_cvodes_failure_is_one_line_with_time_and_flag(capsys):
     rc = main(["simulate", "--gain", "1e308,1e308,1e308", "--backend", "cvodes",
                "--duration", "1"])  # fmt: skip
@@ -125,6 +126,7 @@ _texts = st.one_of(
 )
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None)
 @given(_texts)
 def test_cli_number_parsers_accept_or_give_one_line(text):

@@ -71,6 +71,7 @@ class _Peer:
             c.close()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("reply", "needle"),
     [

@@ -71,6 +71,7 @@ def test_runs_parser_accepts_positive_whole_numbers(v):
             _runs(text)
 
 
+@pytest.mark.slow
 def test_json_prints_the_summary_and_files_are_written(tmp_path, capsys):
     out = tmp_path / "camp"
     rc, stdout, err = _run(["montecarlo", "--scenario", "uncertain", "--runs", "7", GAIN,

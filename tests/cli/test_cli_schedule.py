@@ -110,6 +110,7 @@ def test_simulate_schedule_errors(schedule_file, tmp_path, capsys):
     assert rc == 2 and "--schedule" in err
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(find_compiler() is None or shutil.which("make") is None,
                     reason="no C compiler or make")  # fmt: skip
 def test_standalone_c_mission_runs_the_schedule(schedule_file, tmp_path):
@@ -132,6 +133,7 @@ def test_standalone_c_mission_runs_the_schedule(schedule_file, tmp_path):
     assert f"PC[{n_table}]" in (tmp_path / "cli" / "mission_data.h").read_text()
 
 
+@pytest.mark.slow
 def test_schedule_ramp_script(tmp_path):
     env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=str(REPO))
     run = subprocess.run(

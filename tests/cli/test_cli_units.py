@@ -44,6 +44,7 @@ def test_allow_extrapolation(capsys):
     assert json.loads(out)["surge"] == 50.0
 
 
+@pytest.mark.slow
 def test_stern_profile_beyond_limit_warns_first_knot(capsys):
     rc, out, err = run_cli(
         ["simulate", "--vehicle", "remus100", "--controller", "open-loop", "--stern-profile",

@@ -42,6 +42,7 @@ def files(closed_loop):
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("base", [codegen.CFLAGS, codegen.PORTABLE_CFLAGS])
 def test_compiles_warning_free(files, tmp_path, base):
     flags = (*base, "-Wall", "-Wextra", "-Werror")
@@ -49,6 +50,7 @@ def test_compiles_warning_free(files, tmp_path, base):
     assert lib.exists()
 
 
+@pytest.mark.slow
 def test_external_matches_in_process(closed_loop, tmp_path):
     import casadi as ca
 
@@ -72,6 +74,7 @@ def test_external_matches_in_process(closed_loop, tmp_path):
             np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-14)
 
 
+@pytest.mark.slow
 def test_cache_hit_does_not_compile(files, tmp_path, monkeypatch):
     lib = codegen.build_library(files, cache=tmp_path)
     mtime = lib.stat().st_mtime_ns
@@ -88,6 +91,7 @@ def test_cache_hit_does_not_compile(files, tmp_path, monkeypatch):
     assert other != lib
 
 
+@pytest.mark.slow
 def test_native_flags_key_on_the_machine(files, tmp_path, monkeypatch):
     """-march=native libraries only run on their CPU kind: another machine id, another file;
     portable flags do not depend on it."""
@@ -98,6 +102,7 @@ def test_native_flags_key_on_the_machine(files, tmp_path, monkeypatch):
     assert codegen.build_library(files, flags=codegen.PORTABLE_CFLAGS, cache=tmp_path) == portable
 
 
+@pytest.mark.slow
 def test_rejected_native_flags_fall_back_once(files, tmp_path, monkeypatch):
     """A compiler that rejects -march=native gets the portable flags; the rejection is
     remembered, so the next call is a cache hit that runs no compiler at all."""
@@ -123,6 +128,7 @@ def test_rejected_native_flags_fall_back_once(files, tmp_path, monkeypatch):
     assert codegen.build_library(files, compiler=str(fussy), cache=cache) == lib
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("damage", ["truncate", "garbage", "sidecar", "no_sidecar"])
 def test_corrupt_cache_is_rebuilt(files, tmp_path, damage):
     lib = codegen.build_library(files, cache=tmp_path)
@@ -144,6 +150,7 @@ def test_corrupt_cache_is_rebuilt(files, tmp_path, damage):
     assert mission.n_x == 4
 
 
+@pytest.mark.slow
 def test_concurrent_builds(files, tmp_path):
     """Two processes compiling the same library into one empty cache both succeed."""
     src = tmp_path / "files.json"
@@ -213,6 +220,7 @@ def test_generated_dynamics_equals_model(tmp_path):
             np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("make") is None, reason="no make")
 @pytest.mark.parametrize("speed", [None, SpeedProfile(((0.0, 1.5), (300.0, 2.5)))])
 def test_mission_project_equals_python_rk4(tmp_path, speed):

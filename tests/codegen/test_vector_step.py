@@ -66,6 +66,7 @@ def _has_libmvec() -> bool:
     return codegen.libmvec_available(codegen._command(None), codegen.CFLAGS)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("controller", "atan"),
     [("hinf", "libm"), ("foftsmc", "libm"), ("pid", "libm"), ("hinf", "libmvec")],

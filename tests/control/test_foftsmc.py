@@ -207,6 +207,7 @@ def _settling_time(t, z, step) -> float | None:
     return float(t[m][outside[-1] + 1] - step.start)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_every_step_settles(missions, name):
     res = missions[name]
@@ -283,6 +284,7 @@ def test_saturation_only_at_start(missions, name):
 
 
 # ------------------------------------------------------------------ backends
+@pytest.mark.slow
 def test_backends_agree():
     """c vs rk4 to 1e-9 (same step, compiled); rk4 (dt 0.01) vs CVODES (rtol 1e-10) in depth.
 

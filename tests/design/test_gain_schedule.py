@@ -68,6 +68,7 @@ def poly_schedule():
     return design_schedule("perturbed", GRID, method="polytopic")
 
 
+@pytest.mark.slow
 def test_every_grid_point_norm_below_alpha(grid_schedule):
     s = grid_schedule
     assert s.certified and s.method == "grid" and len(s.certificates) == GRID.size
@@ -203,6 +204,7 @@ def test_json_round_trip_and_bad_files(grid_schedule, tmp_path):
         load_schedule(tmp_path / "bad.txt")
 
 
+@pytest.mark.slow
 def test_one_point_schedule_reproduces_the_fixed_gain_bit_for_bit():
     from auvcas.codegen.compiler import find_compiler
     from auvcas.control.scheduled_hinf import ScheduledHinf
@@ -222,6 +224,7 @@ def test_one_point_schedule_reproduces_the_fixed_gain_bit_for_bit():
         np.testing.assert_array_max_ulp(a.theta_d, b.theta_d, maxulp=1)
 
 
+@pytest.mark.slow
 def test_backends_agree_on_a_speed_ramp(grid_schedule):
     from auvcas.codegen.compiler import find_compiler
     from auvcas.control.scheduled_hinf import ScheduledHinf
@@ -271,6 +274,7 @@ def test_polytopic_gain_at_random_speeds(poly_schedule, model):
     assert cons["ratio"] >= 1.0  # one gain law for every U and rate cannot beat per-U designs
 
 
+@pytest.mark.slow
 def test_polytopic_fast_sinusoidal_speed_trajectory_decays(model):
     """x' = A_cl(U(t)) x with U(t) = 1.75 + 1.25 sin(5 t): V = x^T X^-1 x decays at 2 r."""
     from scipy.integrate import solve_ivp
@@ -305,6 +309,7 @@ def test_polytopic_table_on_a_fast_nonlinear_speed_profile_stays_bounded(poly_sc
     assert abs(res.z[-1] - 2.0) < 0.1  # and the 2-m step is tracked
 
 
+@pytest.mark.slow
 def test_polytopic_infeasible_reports_largest_feasible_subinterval(model):
     with pytest.raises(ScheduleError, match="largest feasible sub-interval") as info:
         design_schedule("uncertain", GRID, method="polytopic")

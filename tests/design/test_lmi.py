@@ -408,6 +408,7 @@ def test_problem_is_reused_across_speeds_and_deterministic(model, plant2):
     assert len(lmi._cache()) == 0
 
 
+@pytest.mark.slow
 def test_concurrent_designs_match_sequential(model):
     # A shared cvxpy problem overwritten by another thread gave spurious
     # "certificate failed (solver status 'optimal')".  Truth: the sequential results.
@@ -483,6 +484,7 @@ def test_bad_inputs_raise_value_error_naming_them(plant2):
         lmi.analyze_nominal(SimpleNamespace(A=np.ones((2, 3)), B=np.ones((2, 1)), C=np.ones(3)))
 
 
+@pytest.mark.slow
 def test_timing_script_runs(tmp_path):
     out = subprocess.run(
         [

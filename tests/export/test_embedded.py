@@ -127,6 +127,7 @@ def test_scheduled_c_matches_python_vectors(schedule, sched_loop):
     assert np.abs(off - rows[:, 6]).max() > 1e-3
 
 
+@pytest.mark.slow
 @needs_cc
 def test_c_matches_python_vectors(loop):
     # truth: the Python (CasADi) sampled-data controller; the C is a different evaluation
@@ -140,6 +141,7 @@ def test_c_matches_python_vectors(loop):
     assert sat.sum() > 100 and (~sat).sum() > 1000  # both branches of sat() are exercised
 
 
+@pytest.mark.slow
 @needs_cc
 @pytest.mark.skipif(shutil.which("make") is None, reason="no make")
 def test_standalone_make_test(tmp_path):
@@ -161,6 +163,7 @@ def test_standalone_make_test(tmp_path):
     assert r.returncode != 0 and "FAIL" in r.stdout
 
 
+@pytest.mark.slow
 @needs_cc
 @pytest.mark.skipif(shutil.which("make") is None, reason="no make")
 def test_scheduled_make_test(schedule, tmp_path):

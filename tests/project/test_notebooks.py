@@ -8,6 +8,9 @@ from pathlib import Path
 
 import pytest
 
+#: Whole-study tests (notebooks, scripts, full reproductions): the slow suite.
+pytestmark = pytest.mark.slow
+
 nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")
 

@@ -16,6 +16,9 @@ import auvcas
 from auvcas.codegen.compiler import find_compiler
 from auvcas.model.disturbance import DisturbanceModel
 
+#: Whole-study tests (notebooks, scripts, full reproductions): the slow suite.
+pytestmark = pytest.mark.slow
+
 SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
 PNG = b"\x89PNG\r\n\x1a\n"
 

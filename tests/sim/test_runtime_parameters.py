@@ -87,6 +87,7 @@ def test_layout_pack_unpack_round_trip_and_errors():
             lay.pack(**bad)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 def test_one_library_per_law_serves_every_vehicle_speed_and_gain(tmp_path, monkeypatch):
     monkeypatch.setenv("AUVCAS_CACHE", str(tmp_path))

@@ -37,6 +37,7 @@ def _zoh_errors(sc, controller, dt, rates):
     return np.array(errs)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("make", "dt", "rates"),
     [

@@ -131,6 +131,7 @@ def test_c_divergence_is_reported_like_rk4(rate, dt, act, inside):
     assert (ref.value.time % (1.0 / rate) != 0.0) == inside
 
 
+@pytest.mark.slow
 def test_cvodes_failure_is_one_line():
     # an initial heave of 1e150 m/s overflows the model: CVODES gives up; the message is
     # the continuous backend's one line with the time and the flag

@@ -8,6 +8,7 @@ import pytest
 from auvcas.studies.extended import VARIANTS, ExtendedRow, _verdict, run_extended, write_extended
 
 
+@pytest.mark.slow
 def test_short_study_reports_lost_loops(tmp_path):
     variants = {k: VARIANTS[k] for k in ("ideal", "fault-stuck")}
     rows, results = run_extended(duration=600.0, variants=variants, controllers=("hinf",))

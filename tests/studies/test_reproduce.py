@@ -17,6 +17,9 @@ import auvcas
 from auvcas.sim.metrics import mission_metrics
 from auvcas.studies.reproduce import PLAIN, SCENARIOS
 
+#: Whole-study tests (notebooks, scripts, full reproductions): the slow suite.
+pytestmark = pytest.mark.slow
+
 EXPECTED_FILES = {
     "table2.csv",
     "table2.md",

@@ -51,6 +51,7 @@ def test_sweep_keeps_failures_as_rows():
     assert "infeasible" in sw.table()
 
 
+@pytest.mark.slow
 def test_mission_columns_and_files(tmp_path):
     sw = tradeoff.effort_sweep([1.0], scenarios=("perturbed",), simulate=True)
     (row,) = sw.rows

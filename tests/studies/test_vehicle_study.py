@@ -15,6 +15,9 @@ from auvcas.core import _io
 from auvcas.model.presets import remus100
 from auvcas.studies.vehicle import scaled_uncertainty
 
+#: Whole-study tests (notebooks, scripts, full reproductions): the slow suite.
+pytestmark = pytest.mark.slow
+
 
 def test_scaling_factors_are_the_stated_norm_ratios():
     v = remus100()
