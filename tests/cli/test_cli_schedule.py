@@ -113,6 +113,7 @@ def test_simulate_schedule_errors(schedule_file, tmp_path, capsys):
     assert rc == 2 and "--schedule" in err
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(find_compiler() is None or shutil.which("make") is None,
                     reason="no C compiler or make")  # fmt: skip
 def test_standalone_c_mission_runs_the_schedule(schedule_file, tmp_path):
@@ -131,10 +132,11 @@ def test_standalone_c_mission_runs_the_schedule(schedule_file, tmp_path):
     sc_cli = auvcas.scenario("nominal", speed=auvcas.SpeedProfile(((0.0, 0.8), (300.0, 2.5))))
     m = build_standalone_mission(tmp_path / "cli", sc_cli, write=False, controller=ctrl)
     assert m.max_abs_diff <= 1e-9
-    n_table = ctrl.layout().size  # the table is data in mission.c, not code
+    n_table = ctrl.layout().size  # the table is data (the generated header), not code
     assert f"PC[{n_table}]" in (tmp_path / "cli" / "mission_data.h").read_text()
 
 
+@pytest.mark.slow
 def test_schedule_ramp_script(tmp_path):
     env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=str(REPO))
     run = subprocess.run(
