@@ -78,6 +78,7 @@ def test_batch_metrics_equal_simulate(spec, runs):
     assert not np.any(res.column("iae") == res.nominal.metrics[0, RUN_METRICS.index("iae")])
 
 
+@pytest.mark.slow
 def test_sampled_signals_match_the_independent_loop():
     """Random omega amplitude/phase and Delta frequencies/phases: rk4 vs the numpy loop
     (DOP853, rtol 1e-11) and c (incremental trig in C) vs rk4 (numpy trig).
@@ -104,6 +105,7 @@ def test_sampled_signals_match_the_independent_loop():
     assert np.max(np.abs(auvcas.simulate(base, backend="rk4", dt=dt).x - r.x)) > 1e-5
 
 
+@pytest.mark.slow
 def test_draws_lie_in_their_bounds_and_follow_the_law():
     """Every column within its bounds; KS against the stated uniform law (p > 1e-4 per
     column, 34 columns: a 0.3 % family-wise false-alarm rate for a correct sampler)."""
@@ -144,6 +146,7 @@ def test_seeds_do_not_depend_on_the_number_of_runs():
     assert not np.array_equal(a, draw_campaign(7, 6, DrawLaw()).values)
 
 
+@pytest.mark.slow
 def test_same_seed_same_numbers_for_any_thread_count():
     spec = _spec(runs=mc.CHUNK_SIZE + 7, duration=30.0)
     plan = mc.plan_campaign(spec)
@@ -206,6 +209,7 @@ def _timing_free(summary: dict) -> dict:
             if k not in ("wall_s", "runs_per_s", "resumed_chunks", "workers")}  # fmt: skip
 
 
+@pytest.mark.slow
 def test_resume_after_an_interruption_gives_the_same_files(tmp_path):
     spec = _spec(runs=2 * mc.CHUNK_SIZE + 5, duration=10.0)
     plan = mc.plan_campaign(spec)
@@ -236,6 +240,7 @@ def test_a_stop_request_keeps_finished_chunks(tmp_path):
     assert 1 <= kept == exc.value.done < 4
 
 
+@pytest.mark.slow
 def test_replay_equals_the_batch(tmp_path):
     res = mc.run_campaign(_spec(runs=5, spread=0.6), workers=2)
     write_campaign(res, tmp_path, figures=False)

@@ -105,6 +105,7 @@ def _empty_file(part, stored):
     _chunk(part, 3).write_bytes(b"")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("tamper", "needle"),
     [

@@ -33,6 +33,7 @@ def guidance_T(U: float) -> np.ndarray:
     return np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0 / U, 0.0, 1.0]])
 
 
+@pytest.mark.slow
 def test_help_documents_defaults():
     out = run_cli("design", "--help")
     assert out.returncode == 0
@@ -127,6 +128,7 @@ def test_sweep_prints_table_and_writes_files(tmp_path):
     assert not list(tmp_path.glob("*.tmp*"))  # atomic writes leave no temporaries
 
 
+@pytest.mark.slow
 def test_infeasible_request_exits_1_naming_status():
     out = run_cli("design", "--scenario", "nominal", "--max-gain", "1e-9")
     assert out.returncode == 1
@@ -135,6 +137,7 @@ def test_infeasible_request_exits_1_naming_status():
     assert "status 'infeasible'" in lines[0] and "Traceback" not in out.stderr
 
 
+@pytest.mark.slow
 def test_low_speed_exits_1_with_named_status():
     out = run_cli("design", "--scenario", "perturbed", "--surge", "0.05")
     assert out.returncode == 1
@@ -142,6 +145,7 @@ def test_low_speed_exits_1_with_named_status():
     assert line.startswith("error: ") and "status 'infeasible'" in line and "U^2" in line
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("args", "fragment"),
     [
@@ -188,6 +192,7 @@ def _outside(lo: float, hi: float):
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("command", "flag"),
     [("design", f) for f in sorted(FLAG_RANGES)]
@@ -215,6 +220,7 @@ def test_max_gain_1e200_is_refused_not_an_overflow(command, capsys):
     assert "--max-gain" in err and "1e+200" in err
 
 
+@pytest.mark.slow
 def test_solver_failure_exits_1_saying_what_to_change(capsys):
     # --max-gain 1e12 is inside the range but too badly conditioned to solve: exit 1, the
     # solver status kept, the option and the range that solves named (no cvxpy API hint).
@@ -258,6 +264,7 @@ def test_design_reports_loop_margins_at_the_plant_input(capsys):
     assert text.startswith("remus100, scenario nominal, surge U = 1.5 m/s")
 
 
+@pytest.mark.slow
 def test_reliable_json_holds_at_lambda_min_rebuilt_from_k(model):
     # Truth: the loop A + lambda_min B K T rebuilt here from the printed K, its norm by the
     # independent Hamiltonian method; it must be within the printed alpha (certificate rtol).
@@ -276,6 +283,7 @@ def test_reliable_json_holds_at_lambda_min_rebuilt_from_k(model):
     assert set(data["cost"]) == {"lambda_min", "nominal", "reliable"}
 
 
+@pytest.mark.slow
 def test_reliable_bad_effectiveness_min_exits_2():
     out = run_cli("design", "--scenario", "nominal", "--reliable", "--effectiveness-min", "2")
     assert out.returncode == 2 and "error: --effectiveness-min" in out.stderr

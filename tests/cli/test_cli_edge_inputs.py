@@ -49,6 +49,7 @@ def test_extreme_step_counts_are_a_one_line_error_naming_the_options(args, tmp_p
     assert not (tmp_path / "o").exists()  # nothing written, nothing lost
 
 
+@pytest.mark.slow
 def test_nan_command_is_a_divergence_not_the_stern_limit():
     """K e = inf - inf: the old loop clipped NaN to -25 deg and reported success."""
     sc = scenario("nominal", gain=(1e308, -1e308, 0.0), x0=(5.0, 5.0, 0.0, 0.0), duration=1.0)
@@ -74,6 +75,7 @@ def test_cvodes_failure_is_one_line_with_time_and_flag(capsys):
     assert "at t = " in lines[0] and "CV_TOO_MUCH_WORK" in lines[0]
 
 
+@pytest.mark.slow
 def test_closed_stdout_is_a_clean_error():
     run = subprocess.run(
         f"{sys.executable} -m auvcas simulate --duration 2 --backend rk4 --json >&-",
@@ -83,6 +85,7 @@ def test_closed_stdout_is_a_clean_error():
     assert "standard output is closed" in run.stderr
 
 
+@pytest.mark.slow
 def test_broken_pipe_is_quiet():
     proc = subprocess.Popen(
         [sys.executable, "-m", "auvcas", "vehicles", "--json"],
@@ -146,6 +149,7 @@ def test_cli_number_parsers_accept_or_give_one_line(text):
             assert check(value)
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None)
 @given(_any_float, _any_float)
 def test_simulate_cli_with_any_dt_and_duration_never_tracebacks(dt, duration):

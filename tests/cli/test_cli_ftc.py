@@ -11,6 +11,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from auvcas.faults.detector import DetectorSettings
 from auvcas.faults.ftc import FTCDesign
@@ -37,6 +38,7 @@ def test_ftc_design_file_round_trip():
     assert back == d
 
 
+@pytest.mark.slow
 def test_hinf_ftc_needs_its_file_and_the_file_its_vehicle(tmp_path):
     out = run_cli("simulate", "--controller", "hinf-ftc")
     assert out.returncode == 2 and "--ftc FILE" in out.stderr
@@ -49,6 +51,7 @@ def test_hinf_ftc_needs_its_file_and_the_file_its_vehicle(tmp_path):
     assert out.returncode == 2 and "not an auvcas FTC design file" in out.stderr
 
 
+@pytest.mark.slow
 def test_montecarlo_faults_needs_ftc():
     out = run_cli("montecarlo", "--scenario", "nominal", "--runs", "2", "--faults", "random")
     assert out.returncode == 2 and "--ftc FILE" in out.stderr

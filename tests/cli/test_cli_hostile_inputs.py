@@ -194,6 +194,7 @@ def test_a_replay_with_a_missing_metric_is_one_line(tmp_path, capsys, replay_rec
     assert rc == 2 and "metrics lack iae" in err and _one_line(err)
 
 
+@pytest.mark.slow
 def test_a_replay_with_a_null_metric_runs(tmp_path, capsys, replay_record):
     """null is how a non-finite metric is written: read as NaN, compared as NaN."""
     p = _replay_file(tmp_path, replay_record, null="iae")

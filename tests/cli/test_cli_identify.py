@@ -30,6 +30,7 @@ def run_dir(tmp_path_factory):
     return d, cols
 
 
+@pytest.mark.slow
 def test_log_adds_the_cited_noise(run_dir, tmp_path, capsys):
     d, cols = run_dir
     rc, out, err = run_cli(["log", "--from-trajectory", str(d), "--out", str(tmp_path / "A.csv"),
@@ -83,6 +84,7 @@ def test_identify_writes_a_vehicle_that_design_accepts(run_dir, tmp_path, capsys
     assert rc == 0, err
 
 
+@pytest.mark.slow
 def test_failed_fit_exits_1_and_writes_nothing(run_dir, tmp_path, capsys):
     d, _ = run_dir
     run_cli(["log", "--from-trajectory", str(d), "--out", str(tmp_path / "A.csv")], capsys)

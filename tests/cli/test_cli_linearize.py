@@ -17,12 +17,14 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow
 def test_help_lists_linearize():
     out = run_cli("--help")
     assert out.returncode == 0
     assert "linearize" in out.stdout
 
 
+@pytest.mark.slow
 def test_linearize_json_matches_paper(paper_values):
     out = run_cli("linearize", "--surge", "2", "--method", "paper", "--json")
     assert out.returncode == 0, out.stderr
@@ -32,12 +34,14 @@ def test_linearize_json_matches_paper(paper_values):
     assert data["surge"] == 2.0 and data["point"] == [0.0, 0.0, 0.0] and data["method"] == "paper"
 
 
+@pytest.mark.slow
 def test_linearize_text_output():
     out = run_cli("linearize", "--surge", "1.5", "--point", "0,0,0.1")
     assert out.returncode == 0, out.stderr
     assert "A =" in out.stdout and "B =" in out.stdout and "C =" in out.stdout
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("args", "fragment"),
     [
@@ -60,6 +64,7 @@ def test_bad_arguments_exit_2_with_one_line(args, fragment):
     assert "Traceback" not in out.stderr
 
 
+@pytest.mark.slow
 def test_surge_defaults_to_the_vehicles_nominal_speed():
     import json
 

@@ -38,6 +38,7 @@ def test_bad_input_is_one_line_and_exit_2(args, needle, capsys):
     assert needle in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_unreachable_scheduler_is_exit_2_after_the_timeout(capsys):
     rc, _, err = _run(["montecarlo", "--scenario", "uncertain", "--runs", "2", GAIN,
                        "--scheduler", "tcp://127.0.0.1:9"], capsys)  # fmt: skip

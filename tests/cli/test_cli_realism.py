@@ -19,6 +19,7 @@ def _json(argv, capsys):
     return rc, json.loads(capsys.readouterr().out)
 
 
+@pytest.mark.slow
 def test_fault_flag_matches_python(capsys):
     rc, out = _json(
         ["simulate", "--duration", "60", "--fault", "loe:20:0.4", "--backend", "rk4"], capsys
@@ -32,6 +33,7 @@ def test_fault_flag_matches_python(capsys):
     np.testing.assert_array_equal(out["final_state"], res.x[-1])
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(codegen.find_compiler() is None, reason="no C compiler")
 def test_c_sil_equals_python_sampled(capsys):
     argv = ["simulate", "--duration", "100", "--control-rate", "10"]
@@ -55,6 +57,7 @@ def schedule_file(tmp_path_factory):
     return s.save(tmp_path_factory.mktemp("sched") / "schedule.json")
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(codegen.find_compiler() is None, reason="no C compiler")
 def test_c_sil_scheduled_equals_python_sampled(schedule_file, capsys):
     argv = ["simulate", "--duration", "100", "--control-rate", "10", "--schedule",
@@ -117,6 +120,7 @@ def test_realism_flag_errors(argv, msg, capsys):
     assert msg in err and len(err.splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_named_realism_stuck_is_reported_unbounded(capsys):
     # the stuck fin at 210 s (a -ve fin angle during the 2 -> 8 m dive) loses the loop: the
     # run is reported, with exit 3, not hidden (measured with the default rho = 1 design: the
@@ -125,6 +129,7 @@ def test_named_realism_stuck_is_reported_unbounded(capsys):
     assert rc == 3 and out["status"] in ("unbounded", "diverged")
 
 
+@pytest.mark.slow
 def test_mission_file_realism_equals_flags(tmp_path, capsys):
     f = tmp_path / "m.toml"
     f.write_text(

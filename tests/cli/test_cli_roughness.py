@@ -3,6 +3,7 @@ literal '%%' in help, ``simulate --out FILE`` refused before the run, one-line w
 
 from __future__ import annotations
 
+import pytest
 from _cli import run_cli
 
 from auvcas.cli import _one_line_warning
@@ -43,6 +44,7 @@ def test_warnings_are_one_line(capsys):
     assert err == "warning: C backend unavailable (no compiler); falling back\n"
 
 
+@pytest.mark.slow
 def test_open_loop_reports_extremes_not_step_metrics(tmp_path, capsys):
     # truth: the run's own trajectory.csv, read back with numpy
     import json

@@ -38,6 +38,7 @@ def schedule_file(tmp_path_factory):
     return out / "schedule.json"
 
 
+@pytest.mark.slow
 def test_schedule_out_and_json(schedule_file, capsys):
     data = json.loads(schedule_file.read_text())
     assert (schedule_file.parent / "schedule.png").read_bytes()[:8] == PNG
@@ -51,6 +52,7 @@ def test_schedule_out_and_json(schedule_file, capsys):
     assert {"A_cl", "B_w", "C_z", "D_zw", "alpha"} <= set(d["certificates"][0])
 
 
+@pytest.mark.slow
 def test_schedule_polytopic_text(capsys):
     rc, out, _ = _run(["schedule", "--scenario", "perturbed", "--points", "6", "--method",
                        "polytopic"], capsys)  # fmt: skip
@@ -72,11 +74,13 @@ def test_schedule_bad_input_exit_2(argv, capsys):
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_schedule_infeasible_exit_1(capsys):
     rc, _, err = _run(["schedule", "--scenario", "uncertain", "--method", "polytopic"], capsys)
     assert rc == 1 and err.startswith("error:") and "largest feasible sub-interval" in err
 
 
+@pytest.mark.slow
 def test_simulate_with_schedule(schedule_file, capsys):
     argv = ["simulate", "--scenario", "perturbed", "--schedule", str(schedule_file),
             "--speed-profile", "0:0.8,20:0.8,30:2.5", "--duration", "40", "--backend", "rk4",

@@ -98,6 +98,7 @@ def test_simulate_divergence_exit_1(capsys):
     assert "status: diverged at t =" in cap.out
 
 
+@pytest.mark.slow
 def test_runaway_paper_case1_gain_is_reported_not_passed_off(capsys):
     """The paper's case-1 gain as printed loops the vehicle: status
     unbounded on stderr and in the JSON, exit 3, the JSON still printed."""
@@ -109,6 +110,7 @@ def test_runaway_paper_case1_gain_is_reported_not_passed_off(capsys):
     assert cap.err.startswith("warning: run unbounded:") and len(cap.err.splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_settled_run_reports_status(capsys):
     rc = main(["simulate", "--scenario", "perturbed", GAIN, "--backend", "rk4", "--json"])
     data = json.loads(capsys.readouterr().out)
@@ -179,6 +181,7 @@ def test_bench_against_itself(capsys):
     assert rc == 0 and d["z_end_this"] == d["z_end_other"] and 0 < d["ratio"] < np.inf
 
 
+@pytest.mark.slow
 def test_design_point_auto_is_the_trim_for_real_vehicles_and_the_origin_for_the_paper(capsys):
     """--design-point auto: remus100 (7 N buoyant, z_G != 0) regulates about its level trim
     -- the same run as scenario(design_point="trim") through the Python API, bit for bit --

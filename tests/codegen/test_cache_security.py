@@ -376,6 +376,7 @@ def test_rejected_native_flags_fall_back_once(tmp_path, monkeypatch):
     assert codegen.build_library(FILES, compiler=str(fussy), cache=cache) == lib
 
 
+@pytest.mark.slow
 def test_concurrent_builds_all_succeed(tmp_path):
     """Three processes compiling the same library into one empty cache all load it."""
     cache = tmp_path / "cache"

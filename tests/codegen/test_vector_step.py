@@ -96,6 +96,7 @@ def test_lanes_equal_the_closed_loop_step(controller, atan, tmp_path):
                                        atol=1e-12)  # fmt: skip
 
 
+@pytest.mark.slow
 def test_masked_operations_follow_casadi_on_special_values(tmp_path):
     """fabs, comparisons, not, if_else_zero, fmin/fmax (C99 NaN rule) and sin/cos/atan/tanh
     on NaN, +/-inf, +/-0 and ordinary numbers: equal to CasADi's evaluation, NaN included."""
@@ -139,6 +140,7 @@ def test_an_unsupported_instruction_falls_back_to_four_scalar_steps(tmp_path):
         assert got[lane][0][0] == float(f(inputs[lane][0][0]))
 
 
+@pytest.mark.slow
 def test_vector_sincos_is_within_an_ulp_or_two(tmp_path):
     """auvcas_v4_sincos against mpmath (50 digits): <= 1 ulp for |x| <= 30 and <= 2 ulp up to
     1e5 (its stated bounds: Cody-Waite reduction, Taylor to r^17); sin(-0) = -0, and lanes
@@ -193,6 +195,7 @@ def test_vector_tanh_matches_the_scalar_bound(tmp_path):
     assert np.isnan(got[0]) and abs(got[1] - np.tanh(1.0)) <= 3e-16
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not _has_libmvec(), reason="needs glibc's libmvec and AVX2")
 def test_libmvec_atan_is_within_a_few_ulp(tmp_path):
     """_ZGVdN4v_atan against mpmath (50 digits): <= 3 ulp (glibc's accuracy goal for libmvec
@@ -222,6 +225,7 @@ def test_libmvec_atan_is_within_a_few_ulp(tmp_path):
     assert got[1] == math.pi / 2 and got[2] == -math.pi / 2  # pi/2 rounded: the double nearest
 
 
+@pytest.mark.slow
 def test_libmvec_request_without_avx2_falls_back_to_libm(tmp_path):
     """A build that cannot use libmvec (the portable flags: no AVX2) computes the requested
     vector atan with libm lane by lane: bit-equal to Python's math.atan (the same libm)."""

@@ -245,6 +245,7 @@ def _disturbance_delta_amplitude(res) -> float:
     return moment / abs(v.M_uuds * U**2 / v.pitch_inertia)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_no_chattering(missions, name):
     """Stern plane smooth after each step's first 20 s.

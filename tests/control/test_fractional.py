@@ -43,12 +43,14 @@ def test_half_derivative_of_ramp():
     assert _max_rel_err(f.response(T, T), ref) < REL_TOL_TIME
 
 
+@pytest.mark.slow
 def test_half_integral_of_step():
     f = OustaloupFilter(alpha=-0.5)
     ref = 2.0 * np.sqrt(T / math.pi)
     assert _max_rel_err(f.response(T, np.ones_like(T)), ref) < REL_TOL_TIME
 
 
+@pytest.mark.slow
 def test_fractional_integral_of_order_0p2_of_step():
     """The operator FOFTSMC uses (a - 1 = -0.2)."""
     f = OustaloupFilter(alpha=-0.2)

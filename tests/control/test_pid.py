@@ -133,6 +133,7 @@ def test_law_matches_formulas():
     assert xc_dot[0] == pytest.approx(want, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_remus_step_mission_settles():
     # the paper's mission (2, 8, 6 m at 0, 200, 400 s) on REMUS 100 at 1.5 m/s
     v = remus100()

@@ -49,6 +49,7 @@ _json = st.recursive(
 )  # fmt: skip
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None)
 @given(_json)
 def test_nesting_scan_equals_the_recursive_depth(value):

@@ -82,6 +82,7 @@ def test_every_grid_point_norm_below_alpha(grid_schedule):
         assert np.all(c.eigenvalues.real < -0.1 + 1e-6)  # decay_rate 0.1 imposed at the points
 
 
+@pytest.mark.slow
 def test_A_cl_is_the_jacobian_with_the_gain_in_guidance_coordinates(grid_schedule, model):
     dist = DisturbanceModel()
     for c in grid_schedule.certificates:
@@ -244,6 +245,7 @@ def test_backends_agree_on_a_speed_ramp(grid_schedule):
 # --------------------------------------------------------------------------- polytopic
 
 
+@pytest.mark.slow
 def test_polytopic_gain_at_random_speeds(poly_schedule, model):
     s = poly_schedule
     assert s.certified and s.method == "polytopic"
@@ -297,6 +299,7 @@ def test_polytopic_fast_sinusoidal_speed_trajectory_decays(model):
     assert np.all(np.isfinite(xs)) and np.max(np.abs(xs[:, -1])) < 1e-3 * np.max(np.abs(x0))
 
 
+@pytest.mark.slow
 def test_polytopic_table_on_a_fast_nonlinear_speed_profile_stays_bounded(poly_schedule):
     from auvcas.control.scheduled_hinf import ScheduledHinf
 

@@ -69,6 +69,7 @@ def _random_stable(rng, n, m, p):
     return A, rng.standard_normal((n, m)), rng.standard_normal((p, n))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", range(12))
 def test_random_mimo_against_sweep(seed):
     # Truth: a dense sweep refined by a scalar search (independent, a lower bound).  The
@@ -84,6 +85,7 @@ def test_random_mimo_against_sweep(seed):
     assert ours == pytest.approx(ref, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_rank_deficient_feedthrough_like_Do():
     # D = (0, W_u, 0) with three disturbance inputs: the case python-control's system_norm
     # rejects.  Truth: refined sweep (same tolerance reasoning as above).

@@ -371,6 +371,7 @@ def test_synthesis_error_pickles_with_its_fields():
     assert (str(back), back.status, back.theorem) == ("x", "infeasible", Theorem.UNCERTAIN)
 
 
+@pytest.mark.slow
 def test_scs_fallback(plant2):
     # SCS (first-order) with a larger margin; the same certificate decides.
     opts = LMIOptions(max_gain=20.0, decay_rate=0.1)

@@ -60,6 +60,7 @@ def _sweep(A, B, Kx, w):
     return -(Kx @ X)[:, 0, 0]
 
 
+@pytest.mark.slow
 def test_design_margins_against_a_frequency_sweep():
     plant = DivingPlaneModel(paper_vehicle()).linearize(surge=2.0)
     res = policy.design("nominal", plant)

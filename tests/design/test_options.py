@@ -42,6 +42,7 @@ def build(name: str, value: object) -> LMIOptions:
     return LMIOptions(**{name: value})
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(RANGES))
 @settings(max_examples=150, deadline=None)
 @given(value=ANY_FLOAT)
@@ -150,6 +151,7 @@ def test_design_rejects_options_of_another_type(model):
         policy.design("nominal", plant, {"max_gain": 20.0})
 
 
+@pytest.mark.slow
 def test_numerical_failure_names_the_option_and_a_range_that_solves(model):
     # --max-gain 1e12 used to end in "Try another solver, or solve with verbose=True".
     plant = model.linearize(surge=2.0)

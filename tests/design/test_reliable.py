@@ -50,6 +50,7 @@ def _grid_sigma(Acl, Bw, Cz, Dzw, w):
     )
 
 
+@pytest.mark.slow
 def test_certificate_holds_at_50_lambdas_by_independent_norm(reliable, paper_plant):
     # Tolerance: the certificate's own rtol (1e-6) for the Hamiltonian norm, which is
     # computed to ~1e-10; the grid value is a lower bound of the norm, so <= alpha exactly.

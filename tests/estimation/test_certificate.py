@@ -26,6 +26,7 @@ def paper_design():
     return sc, design(sc.name, sc.plant), DivingPlaneModel(paper_vehicle())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_discrete_norm_matches_python_control(seed) -> None:
     rng = np.random.default_rng(seed)
@@ -47,6 +48,7 @@ def _cert(sc, r, model, rate, **kw):
     return kd, output_feedback_certificate(kd, model, r.K, **args)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cancel", [False, True])
 def test_loop_eigenvalues_obey_the_separation_principle(paper_design, cancel) -> None:
     sc, r, model = paper_design

@@ -45,6 +45,7 @@ def test_steady_state_gain_equals_scipy_dare(vehicle, sensors) -> None:
     assert np.max(np.abs(d.P - P)) <= 1e-9 * np.max(np.abs(P))
 
 
+@pytest.mark.slow
 def test_van_loan_q_equals_quadrature() -> None:
     model, U = MODELS["remus100"]
     h = 0.1

@@ -107,6 +107,7 @@ def test_c_gain_table_matches_python(schedule, sched_loop):
         np.testing.assert_array_equal(c0.gain(u), cl0.controller.K)
 
 
+@pytest.mark.slow
 @needs_cc
 def test_scheduled_c_matches_python_vectors(schedule, sched_loop):
     # truth: the Python (CasADi) sampled-data ScheduledHinf; the same formulas evaluated in
@@ -186,6 +187,7 @@ def test_scheduled_make_test(schedule, tmp_path):
     assert r.returncode != 0 and "FAIL" in r.stdout
 
 
+@pytest.mark.slow
 @needs_cc
 def test_sil_scheduled_mission_equals_python(sched_loop):
     # truth: the Python sampled-data ScheduledHinf mission on a speed ramp 1.2 -> 2.9 m/s;
@@ -201,6 +203,7 @@ def test_sil_scheduled_mission_equals_python(sched_loop):
     assert np.ptp(c.U) > 1.5  # the ramp crossed most of the table
 
 
+@pytest.mark.slow
 @needs_cc
 @pytest.mark.parametrize("sensors", [None, Sensors(seed=5)], ids=["exact", "noisy"])
 def test_sil_mission_equals_python(loop, sensors):

@@ -61,6 +61,7 @@ def test_coefficient_graph_is_vehicle_coefficients(names, factors):
     assert np.allclose(got, want, rtol=1e-12, atol=1e-12 * np.abs(want).max())
 
 
+@pytest.mark.slow
 def test_step_sensitivity_matches_finite_differences(columns):
     p = build_problem([log(columns, seed=1)], remus100(), FREE)
     J = _jacobian_function(p)
@@ -83,6 +84,7 @@ def test_step_sensitivity_matches_finite_differences(columns):
     assert np.allclose(Ar, fd_r, atol=1e-8)
 
 
+@pytest.mark.slow
 def test_round_trip_within_three_standard_errors(fit):
     t = truth()
     assert fit.status == "Solve_Succeeded"
@@ -123,6 +125,7 @@ def test_converges_from_starts_50_percent_away(columns):
             assert abs(fit.estimates[n] - getattr(t, n)) < 3.0 * fit.standard_errors[n], n
 
 
+@pytest.mark.slow
 def test_failed_fit_is_an_error_with_the_status(columns):
     with pytest.raises(IdentificationError) as exc:
         identify([log(columns, seed=1)], remus100(), FREE, FitOptions(max_iter=1))
@@ -130,6 +133,7 @@ def test_failed_fit_is_an_error_with_the_status(columns):
     assert "Maximum_Iterations_Exceeded" in str(exc.value)
 
 
+@pytest.mark.slow
 def test_depth_bias_is_flagged_unidentifiable(columns):
     # z does not enter the dynamics (Eq. 3), so a constant depth bias and the initial depth
     # of each segment are the same unknown: an exactly singular direction along bias_z

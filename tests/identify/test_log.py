@@ -38,6 +38,7 @@ def _good(n=12, header=("t", "z", "theta", "delta", "U")):
     return header, rows
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None)
 @given(
     n=st.integers(MIN_ROWS, 40),

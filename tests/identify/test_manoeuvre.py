@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 from _cli import run_cli
 
 from auvcas.identify.manoeuvre import fly_profile, suggest_manoeuvre
@@ -22,6 +23,7 @@ from auvcas.sim.simulation import simulate
 FREE = ("Z_uw", "M_uw", "M_uq", "M_uuds")
 
 
+@pytest.mark.slow
 def test_suggested_profile_is_flown_as_predicted(tmp_path, capsys):
     v = remus100()
     out = tmp_path / "m.toml"
@@ -43,6 +45,7 @@ def test_suggested_profile_is_flown_as_predicted(tmp_path, capsys):
     assert np.max(np.abs(got - pred.outputs["theta"])) < 1e-4
 
 
+@pytest.mark.slow
 def test_more_free_coefficients_never_improve_the_worst_direction():
     # interlacing of singular values: adding a column to S cannot raise its smallest
     # singular value, whatever profile the helper picks for each set

@@ -34,6 +34,7 @@ def _open(sc, u0, actuator, backend="rk4", dt=0.01, duration=4.0):
                     actuator=actuator)  # fmt: skip
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", ["rk4", "c", "cvodes"])
 def test_lag_step_response_closed_form(sc, backend):
     # u0 / tau = 0.4 rad/s < r_max = 0.5: the rate limit never acts, the fin is the pure lag
@@ -90,6 +91,7 @@ def test_ideal_loop_unchanged(sc):
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", ["c", "cvodes"])
 def test_backends_agree_with_a_fault(backend):
     sc = auvcas.scenario("nominal", duration=40.0)

@@ -139,6 +139,7 @@ def _scenario(v, U, x0):
     return auvcas.scenario("nominal", vehicle=v, surge=U, gain=(0.0, 0.0, 0.0), x0=x0)
 
 
+@pytest.mark.slow
 def test_open_loop_constant_stern_matches_independent_integration():
     # from a perturbed trim, a constant stern angle for 10 s; RK4 at dt = 0.01 has global
     # error ~C dt^4 ~ 1e-9 here (open-loop growth e^{0.4 t} included): 1e-7 is the bound
@@ -155,6 +156,7 @@ def test_open_loop_constant_stern_matches_independent_integration():
     assert np.all(res.delta == tr.delta + 0.03)
 
 
+@pytest.mark.slow
 def test_open_loop_steps_match_independent_integration():
     # Stern steps on grid points: the RK4 step ending on a knot evaluates its last stage
     # with the new angle, an error ~ dt/6 |G| |d delta| per switch (G = input column,

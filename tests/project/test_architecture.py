@@ -12,6 +12,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 
 
+@pytest.mark.slow
 def test_import_linter_contracts_hold():
     # Through the interpreter running the tests, so an unactivated venv still finds it
     # (the test extra installs import-linter; without it this is a failure, not a skip).
@@ -63,6 +64,7 @@ def test_no_import_cycle_in_the_package():
     assert _cycle(graph) is None, f"import cycle: {' -> '.join(_cycle(graph))}"
 
 
+@pytest.mark.slow
 def test_import_and_cli_from_a_folder_holding_a_clone(tmp_path):
     """A folder named ``auvcas`` in the working directory (a clone) must not shadow the
     installed package: ``import auvcas`` gives the real package, package data loads."""

@@ -46,11 +46,13 @@ def _probe(*argvs: list[str]) -> list[dict]:
     return out
 
 
+@pytest.mark.slow
 def test_top_level_help_and_version_are_light():
     for res in _probe(["--help"], ["--version"], []):
         assert res["heavy"] == [], res
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", COMMANDS)
 def test_subcommand_help_and_bad_argument_are_light(command):
     help_, bad = _probe([command, "--help"], [command, "--no-such-option"])
@@ -58,6 +60,7 @@ def test_subcommand_help_and_bad_argument_are_light(command):
     assert bad["rc"] == 2 and bad["heavy"] == [], bad
 
 
+@pytest.mark.slow
 def test_bad_values_are_light():
     for argv in (["linearize", "--surge", "-1"], ["simulate", "--surge", "3 furlong"],
                  ["trim", "--surge-range", "2:1"], ["design", "--scenario", "nope"]):  # fmt: skip

@@ -37,6 +37,7 @@ def test_disturbance_estimate_gives_offset_free_depth(kind) -> None:
     assert err < 0.02
 
 
+@pytest.mark.slow
 def test_simulate_estimator_csv_and_rms(tmp_path, capsys) -> None:
     rc, out, _ = run_cli(
         ["simulate", "--vehicle", "remus100", "--control-rate", "10", "--estimator", "kf",

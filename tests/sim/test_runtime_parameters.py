@@ -122,6 +122,7 @@ def test_backends_agree_on_a_speed_ramp(name):
         assert np.max(np.abs(rc.x - r.x)) <= 1e-9  # same step compiled vs VM
 
 
+@pytest.mark.slow
 def test_u_of_t_reaches_plant_guidance_and_cancellation():
     """Against an independent numpy loop that uses U(t) in z', atan(w/U), A(U), B(U), F.
 
@@ -219,6 +220,7 @@ def _cli(*args):
     )
 
 
+@pytest.mark.slow
 def test_cli_speed_profile_runs_and_reports_it():
     args = ["--scenario", "nominal", "--gain", "2.204,-1.005,4.287", "--duration", "5"]
     run = _cli("simulate", *args, "--speed-profile", "0:1.5,3:2.5", "--backend", "rk4", "--json")

@@ -62,6 +62,7 @@ def _noise_is_the_table(res: SampledResult, sensors: Sensors | None) -> None:
     np.testing.assert_array_equal(res.y_sample, res.x[k] + table)
 
 
+@pytest.mark.slow
 @needs_cc
 @pytest.mark.parametrize("name", list(REALISMS))
 def test_c_equals_rk4(sc, rk4_runs, name):
@@ -78,6 +79,7 @@ def test_c_equals_rk4(sc, rk4_runs, name):
     np.testing.assert_array_equal(res.t_sample, ref.t_sample)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(REALISMS))
 def test_cvodes_agrees_with_rk4(sc, rk4_runs, name):
     real = REALISMS[name]
@@ -94,6 +96,7 @@ def test_cvodes_agrees_with_rk4(sc, rk4_runs, name):
         assert np.ptp(res.delta[k:]) == 0.0 and np.ptp(ref.delta[k:]) == 0.0
 
 
+@pytest.mark.slow
 @needs_cc
 @pytest.mark.parametrize("backend", ["c", "cvodes"])
 def test_c_sil_on_every_backend(sc, backend):

@@ -50,6 +50,7 @@ def test_rk4_fourth_order():
     assert 12 < errs[0] / errs[1] < 20  # 2^4 = 16 with a margin for higher-order terms
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["perturbed", "uncertain"])
 def test_rk4_matches_independent_numpy_scipy(name):
     """The CasADi assembly (model + D_i omega + M Delta N x + law) vs a numpy RHS in bench.py."""
@@ -102,6 +103,7 @@ def test_step_is_classical_rk4_of_rhs(dt):
         np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13)
 
 
+@pytest.mark.slow
 def test_c_matches_rk4_over_a_full_mission():
     """600 s: the C loop rotates sin t, cos t by dt between exact anchors (every 64 steps);
     the rk4 backend takes numpy's sin, cos of every grid time.  Truth: rk4."""

@@ -48,6 +48,7 @@ def test_verdict_ranks_settled_then_error_growth_then_travel():
     assert "max tracking error 0.6 m" in v and "fin travel 9 rad" in v
 
 
+@pytest.mark.slow
 def test_report_prints_the_sigmas_and_their_sources(tmp_path):
     # truth: Sensors.describe() of the variant (the report must render the values used)
     variants = {"noisy": VARIANTS["noisy"]}

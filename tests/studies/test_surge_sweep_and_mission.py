@@ -76,6 +76,7 @@ def test_paper_speed_gain_matches_lmi_design(sweep, model):
     assert sweep.rows[2].gain_norm <= sweep.max_gain * (1 + 1e-6)
 
 
+@pytest.mark.slow
 def test_certified_alpha_bounds_independent_norms(sweep):
     for row in sweep.rows[1:]:
         # The loop written out by hand: e = (w, q, theta - w/U) (Theorem 1), u = K e, and the
@@ -151,6 +152,7 @@ def test_compare_backends_agree():
         bench.compare_backends(sc, repeats=-1)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(
     find_compiler() is None or shutil.which("make") is None, reason="no C compiler or make"
 )
