@@ -62,6 +62,7 @@ def test_verdict_ranks_only_runs_that_kept_tracking():
     assert _verdict(rows, "stuck").startswith("- **stuck**: foftsmc degrades least")
 
 
+@pytest.mark.slow
 def test_report_prints_the_sigmas_and_their_sources(tmp_path):
     # truth: Sensors.describe() of the variant (the report must render the values used)
     variants = {"noisy": VARIANTS["noisy"]}
