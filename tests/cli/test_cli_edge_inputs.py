@@ -173,7 +173,8 @@ def test_simulate_cli_with_any_dt_and_duration_never_tracebacks(dt, duration):
         except SystemExit as exc:
             rc = exc.code
     if rc == 0:
-        assert json.loads(out.getvalue())["status"] in ("settled", "not settled")
+        # a bounded run (exit 0): settled, not settled or a fin limit cycle
+        assert json.loads(out.getvalue())["status"] in ("settled", "not settled", "limit cycle")
     else:
         assert rc in (2, 3) and len(err.getvalue().strip().splitlines()) == 1, err.getvalue()
 

@@ -24,7 +24,7 @@ from tests._cli import run_cli
 def test_disturbance_estimate_gives_offset_free_depth(kind) -> None:
     # REMUS 100, perturbed case: the vehicle is not neutrally buoyant at the origin, so the
     # H-inf law alone settles off the 2-m command (the Monte Carlo note's 8-45 % SSE)
-    sc = scenario("perturbed", vehicle=remus100(), surge=1.5)
+    sc = scenario("perturbed", vehicle=remus100(), surge=1.5, design_point="origin")
     real = Realism(control_rate=10.0)
     base = simulate_realistic(sc, None, Realism(control_rate=10.0, sensors=Sensors()),
                               duration=200.0)  # fmt: skip

@@ -130,11 +130,13 @@ def test_u_of_t_reaches_plant_guidance_and_cancellation():
     bound no constant-U shortcut would meet (holding U at 1.5 m/s moves z by ~0.1 m).
     """
     v = dataclasses.replace(auvcas.paper_vehicle(), Z_ww=-0.3, M_qq=-0.2, z_G=0.01)
-    sc = scenario("perturbed", vehicle=v, gain=K2, depth_steps=FAST, duration=9.0, speed=RAMP)
+    sc = scenario("perturbed", vehicle=v, gain=K2, depth_steps=FAST, duration=9.0, speed=RAMP,
+                  design_point="origin")  # fmt: skip
     r = auvcas.simulate(sc, backend="rk4")
     t, x = scipy_mission(sc, K2, dt=0.01, duration=9.0, method="DOP853", rtol=1e-11, atol=1e-12)
     assert np.max(np.abs(x - r.x)) <= 1e-6
-    frozen = scenario("perturbed", vehicle=v, gain=K2, depth_steps=FAST, duration=9.0, surge=1.5)
+    frozen = scenario("perturbed", vehicle=v, gain=K2, depth_steps=FAST, duration=9.0, surge=1.5,
+                      design_point="origin")  # fmt: skip
     assert np.max(np.abs(auvcas.simulate(frozen, backend="rk4").z - r.z)) > 1e-3
 
 

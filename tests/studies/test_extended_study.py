@@ -81,7 +81,7 @@ def test_lqr_baseline_runs_in_the_sampled_loop():
     # truth: the runs' own stern traces (fin travel is their total variation) and the
     # reference (the first 2 m step, settled before 200 s, within 2 % of 2 m at 195 s)
     variants = {k: VARIANTS[k] for k in ("ideal", "sampled")}
-    rows, results = run_extended(duration=250.0, variants=variants, controllers=("lqr",))
+    rows, results = run_extended(duration=200.0, variants=variants, controllers=("lqr",))
     for r in rows:
         assert r.status == "settled", r
         res = results[(r.variant, "lqr")]

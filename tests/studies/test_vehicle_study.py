@@ -91,7 +91,8 @@ def test_hinf_about_the_trim_holds_the_trim():
     np.testing.assert_allclose(xdot, 0.0, atol=1e-10)  # the trim residual bound
     # about the origin (the paper's law) the same state is not held
     plain = build_closed_loop(
-        auvcas.scenario("nominal", vehicle=v, surge=1.5, gain=K), auvcas.HinfController(K)
+        auvcas.scenario("nominal", vehicle=v, surge=1.5, gain=K, design_point="origin"),
+        auvcas.HinfController(K),
     )
     d2 = float(np.asarray(plain.rhs(0.0, x, 4.0, 1.5, plain.pc, plain.pp)[1]).ravel()[0])
     assert abs(d2 - tr.delta) > 1e-3
