@@ -12,13 +12,6 @@ from auvcas.estimation.sensors import DEFAULT_SENSORS, parse_sensors
 C_SIL = "c-sil"
 
 
-def _fault(text: str):
-
-    from auvcas.model.actuator import parse_fault
-
-    return parse_fault(text)
-
-
 def add_realism_arguments(p: argparse.ArgumentParser) -> None:
     """Add ``--realism --control-rate --actuator-tau --rate-limit --noise --seed --fault``."""
     g = p.add_argument_group("realism (default: the paper's ideal loop; docs/sensor-noise.md)")
@@ -56,8 +49,8 @@ def add_realism_arguments(p: argparse.ArgumentParser) -> None:
         help="sensor noise with the default sigmas (needs --control-rate)",
     )
     g.add_argument("--seed", type=int, default=None, metavar="N", help="noise seed (default 0)")
-    g.add_argument("--fault", type=finite_pair_list(_fault), default=None,
-                   metavar="KIND:T[:VALUE]",
+    g.add_argument("--fault", type=finite_pair_list("auvcas.model.actuator:parse_fault"),
+                   default=None, metavar="KIND:T[:VALUE]",
                    help="stern fault: loe:T:KEPT_FRACTION, stuck:T, hardover:T[:+-1], bias:T:RAD "
                    "(adds the servo)")  # fmt: skip
     add_estimation_arguments(p)
